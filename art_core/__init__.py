@@ -1,0 +1,33 @@
+"""ART -- Adaptive Regular Tiles: a lookup-table blue-noise sampler.
+
+One sample per tile on a regular lattice of Thue-Morse-identified tiles
+(Ahmed et al., "ART"), recursive, progressive and multi-class.
+
+Modules, one per concept of the paper:
+
+``ids``       Thue-Morse tile IDs, successors, children, environments (§3)
+``snap``      self-similar positions by digit concatenation (§4.2)
+``table``     the lookup table: format, validation, shipped tables (§4.3)
+``sequence``  progressive sequences, Algorithm 2 (NumPy reference and Dr.Jit)
+``lattice``   uniform level-0 lattices, aperiodic and periodic
+``analysis``  spectra, spacing and integration error of point sets
+
+>>> import art_core
+>>> art_core.ART(seed=1).random(4).shape
+(4, 2)
+"""
+
+from . import _llvm
+
+_llvm.configure_environment()  # no-op when the start-up hook already ran or drjit is loaded
+
+from .ids import ThueMorseIDs, periodic_environment, thue_morse  # noqa: E402
+from .table import Table, TableError, load_table, random_table, tables  # noqa: E402
+from .sequence import ART, sample, sample_np  # noqa: E402
+from .lattice import lattice, lattice_np  # noqa: E402
+
+__version__ = "0.1.0"
+
+__all__ = ["ThueMorseIDs", "periodic_environment", "thue_morse", "Table", "TableError",
+           "load_table", "random_table", "tables", "ART", "sample", "sample_np",
+           "lattice", "lattice_np", "__version__"]

@@ -1,0 +1,69 @@
+"""Snapping to self-similar positions (paper §4.2).
+
+Each tile ID ``t`` nominates the child sub-square ``h(t)`` that holds its
+optimized point.  Requiring the parent's point to coincide with the point of
+its nominated child, recursively, has the closed-form solution (Eq. 7) that for
+orthogonal tiles reduces to concatenating base-``r`` digits along the chain of
+nominated children::
+
+    x(t) = sum_i r^-(i+1) * cx(h^i(t)),   y(t) likewise with cy,
+
+where ``cx, cy`` are the column and row of the nominated child inside its
+parent.  The optimized coordinates only choose the digits; the distance the
+point moves is a bounded jitter of about one child tile.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["nominate", "snap"]
+
+
+def nominate(points: np.ndarray, ratio: int) -> np.ndarray:
+    """Index ``c = cy*r + cx`` of the child sub-square holding each point."""
+    cell = np.clip(np.floor(np.asarray(points) * ratio).astype(np.int64), 0, ratio - 1)
+    return cell[..., 1] * ratio + cell[..., 0]
+
+
+def snap(points: np.ndarray, children: np.ndarray, ratio: int):
+    """Snap one point per tile ID to its exact self-similar position.
+
+    Parameters
+    ----------
+    points : (M, 2) array
+        Optimized point of each 2D ID, in tile coordinates [0, 1)^2.
+    children : (M, r*r) int array
+        2D child IDs (``ThueMorseIDs.children_2d``).
+    ratio : int
+        Subdivision ratio ``r`` per axis.
+
+    Returns
+    -------
+    snapped : (M, 2) float64
+        Self-similar positions: ``snapped[t] == (c + snapped[h(t)]) / r``
+        with ``c`` the nominated child's (column, row).
+    nominated : (M,) int64
+        The nominated child index of each ID (``order[0]`` of the table).
+    jitter : (M,) float64
+        Distance moved, in tile units.
+    """
+    points = np.asarray(points, dtype=np.float64)
+    nominated = nominate(points, ratio)
+    M = len(points)
+    h = children[np.arange(M), nominated]
+    digits = np.stack([nominated % ratio, nominated // ratio], axis=-1).astype(np.float64)
+    # Eq. (7) summed over D digits, r^-D <= 2^-40, then the centre of the
+    # level-D cell: self-similar to 1e-12, and strictly inside the tile even
+    # where every nominated digit is r-1 (the infinite sum would be exactly 1).
+    D = int(np.ceil(40 / np.log2(ratio)))
+    snapped = np.zeros((M, 2))
+    cur = np.arange(M)
+    scale = 1.0 / ratio
+    for _ in range(D):
+        snapped += scale * digits[cur]
+        cur = h[cur]
+        scale /= ratio
+    snapped += 0.5 * ratio * scale
+    jitter = np.linalg.norm(snapped - points, axis=-1)
+    return snapped, nominated, jitter
