@@ -187,7 +187,7 @@ class Table:
         with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as z:
             for key, arr in entries.items():
                 buf = io.BytesIO()
-                np.lib.format.write_array(buf, np.ascontiguousarray(arr), allow_pickle=False)
+                np.lib.format.write_array(buf, np.asarray(arr), allow_pickle=False)
                 info = zipfile.ZipInfo(key + ".npy", date_time=(1980, 1, 1, 0, 0, 0))
                 info.compress_type = zipfile.ZIP_DEFLATED
                 z.writestr(info, buf.getvalue())
@@ -229,7 +229,7 @@ def load_table(table=None, *, validate: bool = True) -> Table:
             if missing:
                 raise TableError(f"table file {path} lacks entries {missing}")
             arrays = {a: z[a] for a in _ARRAYS}
-            meta = json.loads(str(z["meta"]))
+            meta = json.loads(str(z["meta"].ravel()[0]))
     except TableError:
         raise
     except Exception as e:  # zipfile.BadZipFile, EOFError, ValueError, OSError, JSONDecodeError ...

@@ -1,0 +1,136 @@
+"""Algorithm 2: the NumPy reference, its invariants, and the Dr.Jit version."""
+import numpy as np
+import pytest
+
+import art_core
+from art_core.sequence import ART, apply_symmetry_np, sample, sample_np
+
+ONE_MINUS = float(np.nextafter(np.float32(1), np.float32(0)))
+
+
+def strata_counts(pts, level, ratio):
+    k = ratio ** level
+    cell = np.floor(pts * k).astype(int)
+    return np.bincount(cell[..., 1].ravel() * k + cell[..., 0].ravel(), minlength=k * k)
+
+
+@pytest.mark.parametrize("symmetric", [False, True])
+def test_prefixes_are_stratified_at_every_level(small_table, symmetric):
+    t, r = small_table, small_table.ratio
+    levels = (1, 2, 3) if r == 2 else (1, 2)
+    rng = np.random.default_rng(0)
+    for tile in range(t.size):
+        sym = int(rng.integers(8)) if symmetric else None
+        for m in levels:
+            n = r ** (2 * m)
+            pts = sample_np(t, tile, np.arange(n), sym)
+            assert np.all(strata_counts(pts, m, r) == 1), (tile, m)
+
+
+def test_sample_zero_is_the_tile_point(small_table):
+    t = small_table
+    got = sample_np(t, np.arange(t.size), 0)
+    # (snapped points may lie within 2^-40 of the tile edge; samples are clamped below 1 in float32)
+    np.testing.assert_array_equal(got, np.minimum(t.points[:, 0], ONE_MINUS))
+
+
+def test_recursion_matches_children_sequences(table2):
+    """Sample r^2*q + d of a tile is sample q of its child order[d], scaled into it."""
+    t, r = table2, table2.ratio
+    q = np.arange(50)
+    for tile in (0, 77, 143):
+        for d in range(r * r):
+            c = t.order[tile, d]
+            child = t.children[tile, c]
+            inner = sample_np(t, child, q)
+            expect = (np.array([c % r, c // r]) + inner) / r
+            np.testing.assert_allclose(sample_np(t, tile, r * r * q + d), expect, atol=1e-15)
+
+
+def test_indices_near_2_32_stay_inside(small_table):
+    t = small_table
+    i = np.concatenate([2**32 - 1 - np.arange(2000), np.arange(2000) * 2147483])
+    tiles = np.arange(len(i)) % t.size
+    for s in range(8):
+        p = sample_np(t, tiles, i, s)
+        assert p.min() >= 0 and p.max() <= ONE_MINUS < 1
+
+
+def test_symmetries_are_the_eight_of_the_square():
+    x, y = np.array([0.1]), np.array([0.3])
+    images = {tuple(np.round(np.concatenate(apply_symmetry_np(x, y, s)), 6)) for s in range(8)}
+    assert len(images) == 8
+    assert images == ({(a, b) for a in (0.1, 0.9) for b in (0.3, 0.7)}
+                      | {(a, b) for a in (0.3, 0.7) for b in (0.1, 0.9)})
+
+
+def test_bad_arguments(table2):
+    with pytest.raises(ValueError, match="tile must be in"):
+        sample_np(table2, table2.size, 0)
+    with pytest.raises(ValueError, match="index must be in"):
+        sample_np(table2, 0, 2**32)
+
+
+# ---- Dr.Jit ---------------------------------------------------------------------
+
+def test_drjit_equals_reference(small_table, llvm, rng):
+    t = small_table
+    N = 100_000
+    tile = rng.integers(0, t.size, N)
+    idx = rng.integers(0, 2**32, N)
+    idx[: N // 2] = rng.integers(0, 1024, N // 2)  # shallow and deep indices
+    sym = rng.integers(0, 8, N)
+    ref = sample_np(t, tile, idx, sym)
+    U = llvm.UInt32
+    got = sample(t, U(tile.astype(np.uint32)), U(idx.astype(np.uint32)), U(sym.astype(np.uint32)))
+    got = np.stack([got.x.numpy(), got.y.numpy()], -1)
+    assert got.dtype == np.float32 and got.max() < 1.0 and got.min() >= 0.0
+    np.testing.assert_allclose(got, ref, rtol=0, atol=2.0**-23)
+
+
+def test_drjit_without_symmetry_and_other_classes(llvm, rng):
+    t = art_core.random_table(5, 2, seed=5, classes=2)
+    U = llvm.UInt32
+    tile, idx = rng.integers(0, t.size, 1000), rng.integers(0, 5000, 1000)
+    for cls in (0, 1):
+        got = sample(t, U(tile.astype(np.uint32)), U(idx.astype(np.uint32)), cls=cls)
+        np.testing.assert_allclose(np.stack([got.x.numpy(), got.y.numpy()], -1),
+                                   sample_np(t, tile, idx, cls=cls), atol=2.0**-23)
+
+
+def test_drjit_rejects_non_uint_arrays(table2, llvm):
+    with pytest.raises(TypeError, match="UInt32"):
+        sample(table2, llvm.Float([0.0]), llvm.UInt32([0]))
+
+
+# ---- the qmc-style engine -----------------------------------------------------------
+
+def test_engine_is_one_progressive_sequence(table2):
+    e = ART(table2, seed=4)
+    a = e.random(10)
+    b = e.random(6)
+    full = sample_np(table2, e.tile, np.arange(16), e.symmetry)
+    np.testing.assert_array_equal(np.concatenate([a, b]), full)
+    assert e.num_generated == 16
+    e.reset().fast_forward(3)
+    np.testing.assert_array_equal(e.random(2), full[3:5])
+
+
+def test_engine_seed_determinism(table2):
+    assert np.array_equal(ART(table2, seed=1).random(32), ART(table2, seed=1).random(32))
+    seqs = {ART(table2, seed=s).random(4).tobytes() for s in range(20)}
+    assert len(seqs) > 15
+
+
+def test_engine_arguments(table2):
+    e = ART(table2, tile=5, symmetry=0)
+    assert (e.tile, e.symmetry) == (5, 0)
+    np.testing.assert_array_equal(e.random(1)[0], np.minimum(table2.points[5, 0], ONE_MINUS))
+    with pytest.raises(ValueError, match="tile must be in"):
+        ART(table2, tile=table2.size)
+    with pytest.raises(ValueError, match="symmetry must be in 0..7"):
+        ART(table2, symmetry=8)
+    with pytest.raises(ValueError, match="n must be a non-negative integer"):
+        e.random(-1)
+    with pytest.raises(art_core.TableError, match="neither a shipped table"):
+        ART("nope")
