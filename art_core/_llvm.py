@@ -83,8 +83,15 @@ def llvm_status():
     return False, version, msg
 
 
+_checked = False
+
+
 def require_working_llvm() -> None:
     """Raise ``RuntimeError`` with what to install, instead of letting LLVM abort."""
+    global _checked
+    if _checked:
+        return
     ok, _, msg = llvm_status()
     if not ok:
         raise RuntimeError(msg)
+    _checked = True

@@ -20,7 +20,7 @@ import numpy as np
 from .ids import ThueMorseIDs
 from .table import Table
 
-__all__ = ["cell_ids_np", "lattice_np", "lattice", "environment_points"]
+__all__ = ["cell_ids_np", "lattice_np", "cell_ids", "lattice", "environment_points"]
 
 
 def cell_ids_np(table: Table, X, Y, periodic: bool = False) -> np.ndarray:
@@ -89,19 +89,11 @@ def _column_ids(n: int, X, UInt, lut):
     return dr.gather(UInt, lut, v % h.Q)
 
 
-def lattice(table: Table, X, Y, periodic: bool = False, cls: int = 0):
-    """Dr.Jit version of :func:`lattice_np` for ``UInt32`` arrays ``X, Y``.
-
-    Returns an ``Array2f`` (lattice coordinates) of the backend of ``X``.
-    """
+def cell_ids(table: Table, X, Y, periodic: bool = False):
+    """Dr.Jit version of :func:`cell_ids_np` for ``UInt32`` arrays ``X, Y``."""
     import drjit as dr
-    from ._llvm import require_working_llvm
-    from .sequence import DeviceTable, _array2f
-    UInt = type(X)
-    if not dr.is_array_v(UInt) or dr.type_v(UInt) != dr.VarType.UInt32:
-        raise TypeError(f"X must be a Dr.Jit UInt32 array, got {UInt.__name__}")
-    if dr.backend_v(UInt) == dr.JitBackend.LLVM:
-        require_working_llvm()
+    from .sequence import DeviceTable, _check_uint
+    UInt = _check_uint(X, "X")
     dev = DeviceTable.get(table, UInt)
     Y = UInt(Y)
     m = table.m
@@ -118,6 +110,17 @@ def lattice(table: Table, X, Y, periodic: bool = False, cls: int = 0):
             dr.make_opaque(luts[UInt])
         col = _column_ids(table.n, X, UInt, luts[UInt])
         row = _column_ids(table.n, Y, UInt, luts[UInt])
-    px, py = dev.point(row * m + col, cls)
+    return row * m + col
+
+
+def lattice(table: Table, X, Y, periodic: bool = False, cls: int = 0):
+    """Dr.Jit version of :func:`lattice_np` for ``UInt32`` arrays ``X, Y``.
+
+    Returns an ``Array2f`` (lattice coordinates) of the backend of ``X``.
+    """
+    from .sequence import DeviceTable, _array2f
+    tid = cell_ids(table, X, Y, periodic)
+    dev = DeviceTable.get(table, type(X))
+    px, py = dev.point(tid, cls)
     Float = dev.Float
-    return _array2f(Float)(Float(X) + px, Float(Y) + py)
+    return _array2f(Float)(Float(X) + px, Float(type(X)(Y)) + py)

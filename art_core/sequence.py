@@ -139,6 +139,18 @@ class DeviceTable:
         return dr.gather(self.Float, self.px, j), dr.gather(self.Float, self.py, j)
 
 
+def _check_uint(x, name):
+    """The Dr.Jit UInt32 type of ``x`` (refusing a broken LLVM before any kernel compiles)."""
+    import drjit as dr
+    from ._llvm import require_working_llvm
+    UInt = type(x)
+    if not dr.is_array_v(UInt) or dr.type_v(UInt) != dr.VarType.UInt32 or dr.depth_v(UInt) != 1:
+        raise TypeError(f"{name} must be a Dr.Jit UInt32 array, got {UInt.__name__}")
+    if dr.backend_v(UInt) == dr.JitBackend.LLVM:
+        require_working_llvm()
+    return UInt
+
+
 def _array2f(Float):
     import importlib
     return importlib.import_module(Float.__module__).Array2f
@@ -170,12 +182,7 @@ def sample(table: Table, tile, index, symmetry=None, cls: int = 0):
     >>> sample(t, UInt32(0, 0), UInt32(0, 1))       # doctest: +SKIP
     """
     import drjit as dr
-    from ._llvm import require_working_llvm
-    UInt = type(tile)
-    if not dr.is_array_v(UInt) or dr.type_v(UInt) != dr.VarType.UInt32:
-        raise TypeError(f"tile must be a Dr.Jit UInt32 array, got {UInt.__name__}")
-    if dr.backend_v(UInt) == dr.JitBackend.LLVM:
-        require_working_llvm()
+    UInt = _check_uint(tile, "tile")
     dev = DeviceTable.get(table, UInt)
     Float = dev.Float
     r, k = dev.r, dev.k

@@ -1,0 +1,381 @@
+"""Optimizing the point of every tile ID on the toroidal environment (paper §4.1, Algorithm 1).
+
+The environment is the ``P x P`` Cartesian product of the periodic Thue-Morse prefix that
+holds every factor of length ``n + 2 rho`` (:func:`art_core.ids.periodic_environment`):
+cell ``(X, Y)`` holds the 2D ID ``periodic_ids[Y] * m + periodic_ids[X]`` and every cell
+holding an ID shows that ID's one point.  Coordinates here are *cell units*: the sample of
+cell ``(X, Y)`` is ``(X, Y) + points[t]`` on a torus of side ``P``.
+
+Algorithm 1, as implemented by :class:`Optimizer`:
+
+* every iteration visits every ID once, in a random scanning order;
+* per visited ID the optimization sequence runs: a **Lloyd** step (move to the centroid of the
+  Voronoi cell) and then an **FPO** step (Schlömer et al. 2011: remove the point, move it to
+  the centre of the largest empty circle among its former Voronoi neighbours);
+* each step proposes one displacement per cell holding the ID; the displacements are
+  **averaged** over those cells, and a move that would leave the tile ``[0, 1)^2`` is
+  **rejected** (FPO moves are also rejected when they would shrink the ID's nearest-neighbour
+  distance, the step's acceptance criterion);
+* occasionally the ID points are **Latinized** (Saka et al. 2007, "combating the grid
+  structure"): per axis, the sorted coordinates are moved to evenly spaced quantiles, which
+  removes the spikes of the tiling's harmonics (the power at multiples of the lattice
+  frequency depends only on the marginal distribution of the points in their tiles).
+
+Everything is local: one toroidal KD-tree (``scipy.spatial.cKDTree``, ``boxsize=P``) per
+iteration gives every cell its ``k`` nearest neighbours; the Voronoi cell of a point is its
+neighbours' bisector half-planes clipped against each other (vectorized Sutherland-Hodgman),
+the FPO circles are the empty circumcircles of triples of its Voronoi neighbours.
+
+Batches: IDs are coloured greedily, in the random scanning order, so that no two IDs of one
+colour are neighbours (no cell of one lies among the ``k`` nearest neighbours of a cell of
+the other).  A step of an ID reads only its own cells and their neighbours, so processing one
+colour at once gives exactly the result of visiting its IDs one after another; the whole
+iteration equals a serial sweep in the order "colour by colour".  Deterministic for a seed.
+
+Multi-class tables (``classes > 1``, §4.1 "Multi-class blue noise"): every (ID, class) pair is
+a unit of its own; an iteration is a pass within each class followed by a pass over the union.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .ids import ThueMorseIDs, periodic_environment
+
+__all__ = ["Environment", "Optimizer", "latinize", "STEPS", "HEX_SPACING"]
+
+#: Optimization steps an :class:`Optimizer` may chain (applied in the given order per ID).
+STEPS = ("lloyd", "fpo")
+#: Nearest-neighbour distance of hexagonal packing at unit density (one point per cell).
+HEX_SPACING = math.sqrt(2.0 / math.sqrt(3.0))
+
+_RING_MAX = 12                       # Voronoi neighbours kept for FPO (a cell has ~6)
+_TRIPLES = np.array(list(itertools.combinations(range(_RING_MAX), 3)))
+_POLY_MAX = 24                       # vertices of a clipped Voronoi polygon
+
+
+def _check_int(value, name, minimum):
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+# ---------------------------------------------------------------------------------------
+# the environment
+# ---------------------------------------------------------------------------------------
+
+class Environment:
+    """The toroidal ``P x P`` optimization environment of ``n``-bit IDs, radius ``rho`` (§4.1).
+
+    Attributes
+    ----------
+    periodic_ids : (P,) int64   1D IDs of the cyclic prefix (columns and rows alike)
+    m, M, P : int               1D IDs, 2D IDs ``m*m``, environment period
+    cell_id : (P*P,) int64      2D ID of cell ``k = Y*P + X``
+    cell_xy : (P*P, 2) float64  lower-left corner ``(X, Y)`` of cell ``k``
+    multiplicity : (M,) int64   number of cells holding each ID (all >= 1)
+
+    >>> env = Environment(5, 1)
+    >>> env.P, env.M, int(env.multiplicity.sum())
+    (24, 144, 576)
+    """
+
+    def __init__(self, n: int, rho: int):
+        self.n, self.rho = int(n), int(rho)
+        self.ids = ThueMorseIDs(n)
+        self.periodic_ids = np.asarray(periodic_environment(n, rho), dtype=np.int64)
+        self.m = self.ids.m
+        self.M = self.m * self.m
+        self.P = len(self.periodic_ids)
+        Y, X = np.divmod(np.arange(self.P * self.P), self.P)
+        self.cell_id = self.periodic_ids[Y] * self.m + self.periodic_ids[X]
+        self.cell_xy = np.stack([X, Y], -1).astype(np.float64)
+        self.multiplicity = np.bincount(self.cell_id, minlength=self.M)
+        if self.multiplicity.min() < 1:  # cannot happen for a Thue-Morse environment
+            raise ValueError(f"environment n={n}, rho={rho} misses some IDs")
+        # CSR list of the cells of every ID
+        self.cells_sorted = np.argsort(self.cell_id, kind="stable")
+        self.cells_start = np.concatenate([[0], np.cumsum(self.multiplicity)])
+
+    def cells_of(self, ids) -> tuple[np.ndarray, np.ndarray]:
+        """Cells holding the given IDs: ``(cells, owner)`` with ``owner`` indexing ``ids``."""
+        ids = np.asarray(ids, dtype=np.int64)
+        counts = self.multiplicity[ids]
+        owner = np.repeat(np.arange(len(ids)), counts)
+        first = np.repeat(self.cells_start[ids], counts)
+        within = np.arange(len(owner)) - np.repeat(np.cumsum(counts) - counts, counts)
+        return self.cells_sorted[first + within], owner
+
+    def positions(self, points) -> np.ndarray:
+        """Samples of all cells in cell units, shape ``(P*P, 2)`` (``points`` is ``(M, 2)``)."""
+        return self.cell_xy + np.asarray(points)[self.cell_id]
+
+    def unit_points(self, points) -> np.ndarray:
+        """The level-0 environment point set scaled to ``[0, 1)^2`` (as for a table:
+        :func:`art_core.lattice.environment_points`)."""
+        return self.positions(points) / self.P
+
+    def min_distance(self, points) -> float:
+        """Normalized toroidal minimum distance of the environment point set (1 = hexagonal)."""
+        pos = self.positions(points)
+        d, _ = cKDTree(pos, boxsize=self.P).query(pos, k=2)
+        return float(d[:, 1].min() / HEX_SPACING)
+
+
+# ---------------------------------------------------------------------------------------
+# geometry: local Voronoi cells and empty circles, vectorized over many sites
+# ---------------------------------------------------------------------------------------
+
+def voronoi_cells(rel: np.ndarray, half_size: float = 3.0):
+    """Voronoi cells of sites at the origin given their neighbours' offsets ``rel`` (B, K, 2).
+
+    Each cell starts as the square ``[-half_size, half_size]^2`` and is clipped by the
+    bisector half-plane ``u . d <= |d|^2 / 2`` of every neighbour ``d`` (Sutherland-Hodgman,
+    all sites at once).  Returns ``(poly, count)``: ``poly[b, :count[b]]`` are the vertices in
+    counter-clockwise order, relative to the site.
+    """
+    B, K, _ = rel.shape
+    V = _POLY_MAX
+    L = float(half_size)
+    poly = np.zeros((B, V, 2))
+    poly[:, :4] = [[-L, -L], [L, -L], [L, L], [-L, L]]
+    count = np.full(B, 4)
+    half = 0.5 * np.einsum("bkc,bkc->bk", rel, rel)
+    idx = np.arange(V)[None, :]
+    rows = np.arange(B)[:, None]
+    for j in range(K):
+        s = np.einsum("bvc,bc->bv", poly, rel[:, j]) - half[:, j, None]
+        if not np.any(s > 0):
+            continue
+        valid = idx < count[:, None]
+        nxt = np.where(idx + 1 < count[:, None], idx + 1, 0)
+        s_n = s[rows, nxt]
+        p_n = poly[rows, nxt]
+        inside, inside_n = s <= 0, s_n <= 0
+        cross = (inside != inside_n) & valid
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.where(cross, s / (s - s_n), 0.0)
+        inter = poly + t[..., None] * (p_n - poly)
+        out = np.stack([poly, inter], 2).reshape(B, 2 * V, 2)
+        keep = np.stack([inside & valid, cross], 2).reshape(B, 2 * V)
+        pick = np.argsort(~keep, axis=1, kind="stable")[:, :V]
+        poly = out[rows, pick]
+        count = np.minimum(keep.sum(1), V)
+    return poly, count
+
+
+def polygon_centroids(poly: np.ndarray, count: np.ndarray) -> np.ndarray:
+    """Centroids of the polygons returned by :func:`voronoi_cells`."""
+    B, V, _ = poly.shape
+    idx = np.arange(V)[None, :]
+    valid = idx < count[:, None]
+    nxt = np.where(idx + 1 < count[:, None], idx + 1, 0)
+    q = poly[np.arange(B)[:, None], nxt]
+    cross = np.where(valid, poly[..., 0] * q[..., 1] - q[..., 0] * poly[..., 1], 0.0)
+    area = cross.sum(1) / 2.0
+    c = ((poly + q) * cross[..., None]).sum(1) / (6.0 * area[:, None])
+    return np.where(np.abs(area)[:, None] > 1e-12, c, 0.0)
+
+
+def voronoi_ring(rel, poly, count, tol: float = 1e-9) -> np.ndarray:
+    """Mask (B, K) of the neighbours whose bisector bounds the Voronoi cell (Voronoi neighbours)."""
+    V = poly.shape[1]
+    valid = np.arange(V)[None, :] < count[:, None]
+    s = np.einsum("bvc,bkc->bkv", poly, rel) - 0.5 * np.einsum("bkc,bkc->bk", rel, rel)[..., None]
+    s = np.where(valid[:, None, :], s, -np.inf)
+    return s.max(-1) >= -tol * (1.0 + np.einsum("bkc,bkc->bk", rel, rel))
+
+
+def largest_empty_circles(rel: np.ndarray, ring: np.ndarray):
+    """FPO targets: centre of the largest circle through three Voronoi neighbours that holds no
+    neighbour inside (the site itself removed).  ``rel`` (B, K, 2), ``ring`` (B, K) mask.
+
+    Returns ``(centre, radius)``; radius is 0 where no empty circle was found.
+    """
+    B, K, _ = rel.shape
+    R = _RING_MAX
+    pick = np.argsort(~ring, axis=1, kind="stable")[:, :R]        # ring first (nearest first)
+    nring = np.minimum(ring.sum(1), R)
+    q = np.take_along_axis(rel, pick[..., None], 1)                # (B, R, 2)
+    a, b, c = (q[:, _TRIPLES[:, i]] for i in range(3))             # (B, T, 2)
+    ok = _TRIPLES[None, :, 2] < nring[:, None]
+    aa, bb, cc = (np.einsum("btc,btc->bt", v, v) for v in (a, b, c))
+    d = 2.0 * (a[..., 0] * (b[..., 1] - c[..., 1]) + b[..., 0] * (c[..., 1] - a[..., 1])
+               + c[..., 0] * (a[..., 1] - b[..., 1]))
+    ok &= np.abs(d) > 1e-12
+    d = np.where(ok, d, 1.0)
+    ux = (aa * (b[..., 1] - c[..., 1]) + bb * (c[..., 1] - a[..., 1]) + cc * (a[..., 1] - b[..., 1])) / d
+    uy = (aa * (c[..., 0] - b[..., 0]) + bb * (a[..., 0] - c[..., 0]) + cc * (b[..., 0] - a[..., 0])) / d
+    centre = np.stack([ux, uy], -1)                                 # (B, T, 2)
+    r2 = np.einsum("btc,btc->bt", centre - a, centre - a)
+    dist2 = ((rel[:, None, :, :] - centre[:, :, None, :]) ** 2).sum(-1)  # (B, T, K)
+    empty = np.all(dist2 >= r2[..., None] * (1.0 - 1e-9), axis=-1)
+    score = np.where(ok & empty, r2, -1.0)
+    best = score.argmax(1)
+    rows = np.arange(B)
+    found = score[rows, best] > 0
+    return np.where(found[:, None], centre[rows, best], 0.0), np.sqrt(np.maximum(score[rows, best], 0.0))
+
+
+# ---------------------------------------------------------------------------------------
+# Latinization
+# ---------------------------------------------------------------------------------------
+
+def latinize(points: np.ndarray, weights=None, strength: float = 1.0) -> np.ndarray:
+    """Latinize the ID points (§4.1, Saka et al. 2007): per axis, move the ``k``-th smallest
+    coordinate to the ``k``-th of evenly spaced quantiles (weighted by ``weights``, e.g. the
+    number of cells holding each ID), blending by ``strength`` in [0, 1].
+
+    The order of the coordinates is kept, so a point stays in its sub-tile unless it sits on
+    a boundary; the marginals become uniform, which cancels the power of the tiling harmonics
+    (frequencies that are multiples of the lattice frequency).
+    """
+    if not 0.0 <= strength <= 1.0:
+        raise ValueError(f"strength must be in [0, 1], got {strength!r}")
+    p = np.array(points, dtype=np.float64)
+    w = np.ones(len(p)) if weights is None else np.asarray(weights, dtype=np.float64)
+    out = p.copy()
+    for axis in range(2):
+        o = np.argsort(p[:, axis], kind="stable")
+        cw = np.cumsum(w[o])
+        q = (cw - 0.5 * w[o]) / cw[-1]
+        out[o, axis] = (1.0 - strength) * p[o, axis] + strength * q
+    return np.clip(out, 0.0, np.nextafter(1.0, 0.0))
+
+
+# ---------------------------------------------------------------------------------------
+# Algorithm 1
+# ---------------------------------------------------------------------------------------
+
+@dataclasses.dataclass
+class SweepStats:
+    """What one iteration did: accepted / rejected moves per step, mean move length."""
+    accepted: dict
+    rejected_outside: dict
+    mean_move: dict
+    batches: int
+
+
+class Optimizer:
+    """Algorithm 1 on an :class:`Environment` (§4.1).
+
+    Parameters
+    ----------
+    env : Environment
+    steps : sequence of {'lloyd', 'fpo'}
+        The optimization sequence applied to each visited ID, in order (default: Lloyd, FPO).
+    k : int
+        Nearest neighbours of every cell used for the local Voronoi cells (default 16).
+    classes : int
+        Points per tile (multi-class when > 1).
+    """
+
+    def __init__(self, env: Environment, steps=STEPS, k: int = 16, classes: int = 1):
+        steps = tuple(steps)
+        bad = [s for s in steps if s not in STEPS]
+        if not steps or bad:
+            raise ValueError(f"steps must be a non-empty sequence of {STEPS}, got {steps!r}")
+        self.env = env
+        self.steps = steps
+        self.k = _check_int(k, "k", 6)
+        self.classes = _check_int(classes, "classes", 1)
+
+    # -- sites: one per (cell, class); units: one per (ID, class) --------------------------
+    def _site_positions(self, points):
+        """points (M, C, 2) -> positions (C*P*P, 2), class-major."""
+        env = self.env
+        return np.concatenate([env.positions(points[:, c]) for c in range(self.classes)])
+
+    def sweep(self, points: np.ndarray, rng: np.random.Generator, group: str = "union"):
+        """One iteration: every unit visited once, in a random scanning order.
+
+        ``points`` is ``(M, 2)`` or ``(M, C, 2)`` in tile coordinates; a new array is returned
+        with the :class:`SweepStats`.  ``group`` is 'union' (neighbours over all classes) or
+        'class' (neighbours within the same class only).
+        """
+        if group not in ("union", "class"):
+            raise ValueError(f"group must be 'union' or 'class', got {group!r}")
+        env, C = self.env, self.classes
+        squeeze = np.ndim(points) == 2
+        pts = np.array(points, dtype=np.float64).reshape(env.M, C, 2)
+        NP = env.P * env.P
+        pos = self._site_positions(pts)
+        site_unit = np.concatenate([env.cell_id * C + c for c in range(C)])   # unit = t*C + c
+        # toroidal k-NN, within a class or over the union
+        if group == "class" or C == 1:
+            nbr = np.empty((C * NP, self.k), dtype=np.int64)
+            for c in range(C):
+                sl = slice(c * NP, (c + 1) * NP)
+                _, j = cKDTree(pos[sl], boxsize=env.P).query(pos[sl], k=self.k + 1)
+                nbr[sl] = j[:, 1:] + c * NP
+        else:
+            _, j = cKDTree(pos, boxsize=env.P).query(pos, k=self.k + 1)
+            nbr = j[:, 1:]
+        order = rng.permutation(env.M * C)
+        batches = self._colour(site_unit, nbr, order)
+        stats = SweepStats({s: 0 for s in self.steps}, {s: 0 for s in self.steps},
+                           {s: 0.0 for s in self.steps}, len(batches))
+        flat = pts.reshape(-1, 2)
+        cell_xy = np.concatenate([env.cell_xy] * C)
+        for units in batches:
+            t, cls = np.divmod(units, C)
+            cells, owner = env.cells_of(t)
+            sites = cells + cls[owner] * NP
+            for step in self.steps:
+                rel = pos[nbr[sites]] - pos[sites, None]
+                rel -= env.P * np.round(rel / env.P)
+                poly, count = voronoi_cells(rel)
+                if step == "lloyd":
+                    disp = polygon_centroids(poly, count)
+                else:
+                    disp, radius = largest_empty_circles(rel, voronoi_ring(rel, poly, count))
+                D = np.stack([np.bincount(owner, disp[:, a], len(units)) for a in range(2)], -1)
+                D /= np.bincount(owner, minlength=len(units))[:, None]
+                new = flat[units] + D
+                ok = np.all((new >= 0.0) & (new < 1.0), axis=1)
+                stats.rejected_outside[step] += int((~ok).sum())
+                if step == "fpo":  # acceptance: the ID's nearest-neighbour distance must not shrink
+                    before = np.sqrt((rel ** 2).sum(-1)).min(1)
+                    after = np.sqrt(((rel - D[owner, None]) ** 2).sum(-1)).min(1)
+                    worst_b = np.full(len(units), np.inf)
+                    worst_a = np.full(len(units), np.inf)
+                    np.minimum.at(worst_b, owner, before)
+                    np.minimum.at(worst_a, owner, after)
+                    ok &= worst_a >= worst_b
+                move = units[ok]
+                stats.accepted[step] += int(ok.sum())
+                stats.mean_move[step] += float(np.linalg.norm(D[ok], axis=1).sum())
+                flat[move] = new[ok]
+                moved_sites = sites[ok[owner]]
+                pos[moved_sites] = cell_xy[moved_sites] + flat[site_unit[moved_sites]]
+        for s in self.steps:
+            stats.mean_move[s] /= max(1, env.M * C)
+        return (pts[:, 0] if squeeze else pts), stats
+
+    def _colour(self, site_unit, nbr, order):
+        """Greedy colouring of the unit conflict graph in scanning order -> list of batches."""
+        U = int(site_unit.max()) + 1
+        a = np.repeat(site_unit, nbr.shape[1])
+        b = site_unit[nbr.ravel()]
+        pairs = np.unique(np.concatenate([a * U + b, b * U + a]))
+        a, b = np.divmod(pairs, U)
+        keep = a != b
+        a, b = a[keep], b[keep]
+        start = np.searchsorted(a, np.arange(U + 1))
+        colour = np.full(U, -1, dtype=np.int64)
+        adj = [b[start[u]:start[u + 1]] for u in range(U)]
+        for u in order:
+            used = set(colour[adj[u]].tolist())
+            c = 0
+            while c in used:
+                c += 1
+            colour[u] = c
+        rank = np.empty(U, dtype=np.int64)
+        rank[order] = np.arange(U)
+        return [np.asarray(sorted(np.nonzero(colour == c)[0], key=lambda u: rank[u]), dtype=np.int64)
+                for c in range(colour.max() + 1)]
