@@ -176,14 +176,15 @@ def make_class(mi, dr):
             self.m_dimension = dr.opaque(mi.UInt32, 0)
             self._seeded = True
 
+        # (Calling a base method through super() re-enters the Python override once
+        # via the trampoline; seed and set_sample_count are idempotent, advance and
+        # schedule_state do not call the base, whose counters this sampler never reads.)
         def advance(self):
-            super().advance()
             self._pass += 1
             self.m_sample_index = self.m_lane_sample + dr.opaque(mi.UInt32, self._pass * self.cfg.samples_per_pass)
             self.m_dimension = dr.opaque(mi.UInt32, 0)
 
         def schedule_state(self):
-            super().schedule_state()
             dr.schedule(self.m_pixel_seed, self.m_lane_sample, self.m_sample_index, self.m_dimension)
 
         def _next_dimension(self):
@@ -219,9 +220,11 @@ def make_class(mi, dr):
             q = dim - cfg.light_dimension          # wraps to a huge value below the group
             in_group = q < cfg.light_samples
             q = dr.select(in_group, q, 0)
-            wx, wy = q % i, q // i
             w0, w1 = mi.sample_tea_32(self.m_pixel_seed, mi.UInt32(_WINDOW_KEY))
-            wtile = cell_ids(table, (w0 >> 8) + wx, (w1 >> 8) + wy)
+            # A random cyclic shift per pixel of which dimension takes which window
+            # cell keeps every dimension uniform on its own (e.g. under `path`).
+            wx, wy = (q % i + (w0 >> 3)) % i, (q // i + (w1 >> 3)) % i
+            wtile = cell_ids(table, (w0 >> 8) + wx, (w1 >> 8) + wy)  # window origin < 2^24
             if cfg.mode == "tiled":
                 s = sample(table, dr.select(in_group, wtile, tile), j,
                            dr.select(in_group, 0, sym))

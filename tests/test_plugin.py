@@ -1,0 +1,252 @@
+"""The `art` Mitsuba sampler: loading, validation, captured sample structure, renders."""
+import numpy as np
+import pytest
+
+import art_core
+from art_core.sequence import apply_symmetry_np, sample_np
+
+mi = pytest.importorskip("mitsuba")
+import drjit as dr  # noqa: E402
+import mitsuba_art  # noqa: E402,F401
+
+
+@pytest.fixture(scope="module", autouse=True)
+def variant():
+    mi.set_variant("llvm_ad_rgb")
+    yield
+
+
+@pytest.fixture(scope="module")
+def tpath(tmp_path_factory):
+    """A small valid table (12x12 IDs, 2x2) as a file, so that searches over all tiles are cheap."""
+    p = tmp_path_factory.mktemp("tables") / "small.npz"
+    art_core.random_table(5, 2, seed=11).save(p)
+    return str(p)
+
+
+def load(**params):
+    return mi.load_dict({"type": "art", **params})
+
+
+def capture(sampler, wavefront, calls):
+    """Draw `calls` ('1d'/'2d') in order; returns a list of (W,) or (W,2) arrays."""
+    sampler.seed(0, wavefront)
+    out = []
+    for c in calls:
+        if c == "2d":
+            p = sampler.next_2d()
+            out.append(np.stack([p.x.numpy(), p.y.numpy()], -1))
+        else:
+            out.append(sampler.next_1d().numpy())
+    return out
+
+
+def find_sequence(table, pts):
+    """(tile, symmetry) whose ART sequence starts with pts (float32 precision), or None."""
+    n = len(pts)
+    ref = np.stack([sample_np(table, t, np.arange(n), s) for t in range(table.size) for s in range(8)])
+    err = np.abs(ref - pts[None]).max(axis=(1, 2))
+    k = int(np.argmin(err))
+    return divmod(k, 8) if err[k] < 1e-6 else None
+
+
+# ---- loading and parameters --------------------------------------------------------
+
+def test_load_from_xml_and_dict(tpath):
+    s = mi.load_string(f"""<sampler type="art" version="3.0.0">
+        <integer name="sample_count" value="8"/>
+        <integer name="seed" value="3"/>
+        <string name="table" value="{tpath}"/>
+        <string name="mode" value="tiled"/>
+        <integer name="light_samples" value="16"/>
+        <integer name="light_dimension" value="2"/>
+        <integer name="samples_per_pass" value="4"/>
+    </sampler>""")
+    assert s.sample_count() == 8
+    assert s.cfg.mode == "tiled" and s.cfg.light_samples == 16 and s.cfg.window == 4
+    assert s.cfg.light_dimension == 2 and s.cfg.samples_per_pass == 4 and s.cfg.seed == 3
+    d = load(sample_count=4, table=tpath)
+    assert d.sample_count() == 4 and d.cfg.mode == "progressive" and d.cfg.light_dimension == 1
+    assert "ARTSampler" in str(d)
+
+
+@pytest.mark.parametrize("params,message", [
+    (dict(mode="sobol"), "unknown 'mode' 'sobol'; accepted values: progressive, tiled, multiclass"),
+    (dict(mode="tiled", light_samples=8), "needs a square 'light_samples'"),
+    (dict(mode="tiled", light_samples=0), "'light_samples' must be in [1, 65536]"),
+    (dict(light_dimension=0), "'light_dimension' must be >= 1"),
+    (dict(table="no_such_table"), "parameter 'table'"),
+    (dict(sample_count=0), "'sample_count' must be in"),
+    (dict(samples_per_pass=3, sample_count=4), "multiple of 'samples_per_pass'"),
+    (dict(mode="multiclass", sample_count=3), "'sample_count' must be 1"),
+    (dict(colour="red"), "unknown parameter(s) ['colour']"),
+])
+def test_bad_values_raise_at_load_time(tpath, params, message):
+    params = {"table": tpath, **params}
+    with pytest.raises(Exception) as e:
+        load(**params)
+    assert message in str(e.value), str(e.value)
+
+
+def test_unreadable_table_file(tmp_path):
+    bad = tmp_path / "broken.npz"
+    bad.write_bytes(b"PK\x03\x04 definitely not a table")
+    with pytest.raises(Exception, match="parameter 'table'.*cannot read table file"):
+        load(table=str(bad))
+
+
+def test_scalar_variant_refuses_clearly(tpath):
+    mi.set_variant("scalar_rgb")
+    try:
+        with pytest.raises(Exception, match="supports the llvm_\\* and cuda_\\* variants"):
+            load(table=tpath)
+    finally:
+        mi.set_variant("llvm_ad_rgb")
+
+
+# ---- captured structure -------------------------------------------------------------
+
+def test_progressive_pixels_get_prefixes_of_art_sequences(tpath):
+    table = art_core.load_table(tpath)
+    spp, pixels = 8, 6
+    s = load(sample_count=spp, table=tpath)
+    dims = capture(s, pixels * spp, ["2d", "2d", "1d", "2d"])
+    found = set()
+    for d in (0, 1, 3):
+        v = dims[d].reshape(pixels, spp, 2)
+        for p in range(pixels):
+            hit = find_sequence(table, v[p])
+            assert hit is not None, f"pixel {p}, dimension {d}: not an ART sequence prefix"
+            found.add(hit)
+    assert len(found) >= 15  # (pixel, dimension) pairs get their own random sequences
+
+
+def test_1d_dimensions_are_stratified(tpath):
+    spp, pixels = 16, 10
+    s = load(sample_count=spp, table=tpath)
+    v = capture(s, pixels * spp, ["2d", "1d"])[1].reshape(pixels, spp)
+    for k in (2, 4, 8, 16):
+        strata = np.floor(v[:, :k] * k).astype(int)
+        assert all(len(set(row)) == k for row in strata)
+
+
+def test_passes_continue_the_sequence(tpath):
+    spp, pixels = 8, 5
+    one = capture(load(sample_count=spp, table=tpath), pixels * spp, ["2d", "2d"])
+    s = load(sample_count=spp, samples_per_pass=2, table=tpath)
+    s.seed(0, pixels * 2)
+    passes = []
+    for k in range(4):
+        if k:
+            s.advance()
+        a, b = s.next_2d(), s.next_2d()
+        passes.append(np.stack([b.x.numpy(), b.y.numpy()], -1).reshape(pixels, 2, 2))
+    got = np.concatenate(passes, axis=1)
+    np.testing.assert_array_equal(got, one[1].reshape(pixels, spp, 2))
+    s.advance()
+    with pytest.raises(Exception, match="runs past sample_count"):
+        s.next_2d()
+
+
+@pytest.mark.parametrize("k", [4, 9])
+def test_tiled_light_group_is_window_times_sequences(tpath, k):
+    table = art_core.load_table(tpath)
+    i, p, pixels = int(np.sqrt(k)), 4, 3
+    s = load(sample_count=p, table=tpath, mode="tiled", light_samples=k)
+    dims = capture(s, pixels * p, ["2d"] * (1 + k + 1))
+    light = np.stack(dims[1:1 + k], axis=1).reshape(pixels, p, k, 2)  # pixel, pixel sample, q
+    for px in range(pixels):
+        cells = np.floor(light[px] * i).astype(int)
+        for j in range(p):  # each pixel sample: one point per window tile
+            assert len({tuple(c) for c in cells[j]}) == k
+        for q in range(k):  # each window tile: p samples of one ART sequence (window symmetry)
+            c = cells[:, q]
+            assert (c == c[0]).all()
+            local = light[px, :, q] * i - c
+            assert find_sequence(table, local) is not None
+    # dimensions outside the group stay progressive
+    outside = dims[-1].reshape(pixels, p, 2)
+    assert all(find_sequence(table, outside[px]) is not None for px in range(pixels))
+    # windows differ between pixels
+    assert len({light[px, 0].tobytes() for px in range(pixels)}) == pixels
+
+
+# ---- renders --------------------------------------------------------------------------
+
+def shadow_scene(sampler, integrator="direct", res=24):
+    T = mi.ScalarTransform4f
+    integ = {"type": integrator}
+    if integrator == "direct":
+        integ.update(emitter_samples=4, bsdf_samples=0)
+    elif integrator in ("path", "prb"):
+        integ.update(max_depth=3)
+    return mi.load_dict({
+        "type": "scene", "integrator": integ,
+        "sensor": {"type": "perspective", "fov": 50,
+                   "to_world": T().look_at(origin=[0, 3, 3], target=[0, 0, 0], up=[0, 1, 0]),
+                   "film": {"type": "hdrfilm", "width": res, "height": res, "rfilter": {"type": "box"}},
+                   "sampler": sampler},
+        "floor": {"type": "rectangle", "to_world": T().scale(3).rotate([1, 0, 0], -90),
+                  "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb", "value": 0.5}}},
+        "occluder": {"type": "sphere", "radius": 0.4, "center": [0, 0.6, 0]},
+        "light": {"type": "rectangle", "to_world": T().translate([0, 2.5, 0]).rotate([1, 0, 0], 90).scale(0.7),
+                  "emitter": {"type": "area", "radiance": {"type": "rgb", "value": 8.0}}}})
+
+
+@pytest.mark.parametrize("mode", ["progressive", "tiled"])
+def test_same_seed_same_image(tpath, mode):
+    sc = shadow_scene({"type": "art", "sample_count": 4, "table": tpath, "mode": mode, "light_samples": 4})
+    a, b = mi.render(sc, seed=5).numpy(), mi.render(sc, seed=5).numpy()
+    c = mi.render(sc, seed=6).numpy()
+    assert np.array_equal(a, b) and not np.array_equal(a, c)
+
+
+@pytest.mark.parametrize("integrator,mode,k", [("direct", "progressive", 4), ("direct", "tiled", 4),
+                                               ("path", "progressive", 1), ("path", "tiled", 1)])
+def test_renders_agree_with_independent(tpath, integrator, mode, k):
+    """(Under `path` a light group of k > 1 would correlate dimensions of one path: the
+    tiled modes are for `direct`, whose k emitter samples are averaged; see check_scene.)"""
+    ref = mi.render(shadow_scene({"type": "independent", "sample_count": 256}, integrator), seed=1).numpy()
+    sc = shadow_scene({"type": "art", "sample_count": 16, "table": tpath, "mode": mode,
+                       "light_samples": k}, integrator)
+    img = mi.render(sc, seed=2).numpy()
+    assert np.all(np.isfinite(img))
+    # unbiased: the image means agree to within a fraction of a percent
+    assert abs(img.mean() - ref.mean()) < 0.01 * ref.mean()
+    # and per-pixel errors are noise-sized
+    assert np.sqrt(np.mean((img - ref) ** 2)) < 0.1 * ref.mean()
+
+
+def test_multipass_render_equals_single_pass(tpath):
+    def scene(spp_pass):
+        sc = shadow_scene({"type": "art", "sample_count": 8, "table": tpath, "samples_per_pass": spp_pass})
+        return sc
+    one = mi.render(scene(8), seed=3).numpy()
+    d = {"type": "direct", "emitter_samples": 4, "bsdf_samples": 0, "samples_per_pass": 2}
+    sc = scene(2)
+    two = mi.render(sc, integrator=mi.load_dict(d), seed=3).numpy()
+    np.testing.assert_allclose(two, one, rtol=1e-4, atol=1e-5)
+
+
+def test_prb_gradients(tpath):
+    sc = shadow_scene({"type": "art", "sample_count": 4, "table": tpath}, "prb", res=16)
+    params = mi.traverse(sc)
+    key = "floor.bsdf.reflectance.value"
+    dr.enable_grad(params[key])
+    params.update()
+    img = mi.render(sc, params, seed=0, spp=4)
+    dr.backward(dr.mean(img))
+    g = dr.grad(params[key]).numpy()
+    assert np.all(np.isfinite(g)) and np.all(g > 0)
+
+
+def test_spectral_variant(tpath):
+    mi.set_variant("llvm_ad_spectral")
+    try:
+        s = load(table=tpath, mode="tiled", light_samples=4)
+        assert s.cfg.light_dimension == 2  # wavelength 1D before the emitter samples
+        img = mi.render(shadow_scene({"type": "art", "sample_count": 4, "table": tpath,
+                                      "mode": "tiled", "light_samples": 4}), seed=0).numpy()
+        assert np.all(np.isfinite(img)) and img.mean() > 0
+    finally:
+        mi.set_variant("llvm_ad_rgb")
