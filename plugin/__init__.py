@@ -20,7 +20,7 @@ from art_core._llvm import llvm_status, require_working_llvm
 
 from .sampler import MODES, SamplerConfig
 
-__all__ = ["register", "check_variant", "llvm_status", "require_working_llvm", "MODES", "SamplerConfig"]
+__all__ = ["register", "check_variant", "check_scene", "light_dimension", "llvm_status", "require_working_llvm", "MODES", "SamplerConfig"]
 
 _classes = {}
 
@@ -71,3 +71,48 @@ def _install():
 
 
 _install()
+
+
+def light_dimension(sensor):
+    """Index of the first dimension after the camera's own for ``sensor`` (notes §3):
+    film position (2D), then aperture (2D, thin lens), time (1D, motion blur),
+    wavelength (1D, spectral variants)."""
+    import mitsuba as mi
+    return (1 + int(sensor.needs_aperture_sample()) + int(sensor.shutter_open_time() > 0)
+            + int(mi.is_spectral))
+
+
+def check_scene(scene, sensor=0):
+    """Check that a scene's ``art`` sampler fits its integrator and sensor.
+
+    In the ``tiled`` and ``multiclass`` modes the light group must be exactly the
+    ``emitter_samples`` of a ``direct`` integrator: its k samples are averaged, so
+    spreading them over one window is unbiased, whereas under ``path`` a group of
+    k > 1 would correlate dimensions of one path.  Raises ``ValueError`` naming
+    the parameter to change; returns the sampler (or None if it is not ``art``).
+    """
+    import re
+    sensor = scene.sensors()[sensor]
+    s = sensor.sampler()
+    cfg = getattr(s, "cfg", None)
+    if not isinstance(cfg, SamplerConfig):
+        return None
+    if cfg.mode == "progressive":
+        return s
+    integ = scene.integrator()
+    k = cfg.light_samples
+    if integ.class_name() != "DirectIntegrator":
+        if k > 1:
+            raise ValueError(f"art sampler: mode '{cfg.mode}' with light_samples={k} supplies the emitter "
+                             f"samples of the 'direct' integrator, not of {integ.class_name()}: use mode "
+                             f"'progressive' (or light_samples=1)")
+        return s
+    m = re.search(r"emitter_samples = (\d+)", str(integ))
+    if m and int(m.group(1)) != k:
+        raise ValueError(f"art sampler: 'light_samples' ({k}) must equal the direct integrator's "
+                         f"emitter_samples ({m.group(1)})")
+    expect = light_dimension(sensor)
+    if cfg.light_dimension != expect:
+        raise ValueError(f"art sampler: 'light_dimension' is {cfg.light_dimension}, but this sensor draws "
+                         f"{expect} dimension(s) before the emitter samples: set light_dimension={expect}")
+    return s

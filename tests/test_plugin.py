@@ -250,3 +250,21 @@ def test_spectral_variant(tpath):
         assert np.all(np.isfinite(img)) and img.mean() > 0
     finally:
         mi.set_variant("llvm_ad_rgb")
+
+
+def test_check_scene(tpath):
+    def scene(integ, sensor="perspective", k=4, **kw):
+        return mi.load_dict({"type": "scene", "integrator": integ,
+                             "sensor": {"type": sensor, **({"aperture_radius": 0.1, "focus_distance": 3}
+                                                           if sensor == "thinlens" else {}),
+                                        "sampler": {"type": "art", "table": tpath, "mode": "tiled",
+                                                    "light_samples": k, **kw}}})
+    direct = {"type": "direct", "emitter_samples": 4, "bsdf_samples": 0}
+    assert mitsuba_art.check_scene(scene(direct)) is not None
+    with pytest.raises(ValueError, match="must equal the direct integrator's emitter_samples"):
+        mitsuba_art.check_scene(scene(direct, k=9))
+    with pytest.raises(ValueError, match="set light_dimension=2"):
+        mitsuba_art.check_scene(scene(direct, sensor="thinlens"))
+    assert mitsuba_art.check_scene(scene(direct, sensor="thinlens", light_dimension=2)) is not None
+    with pytest.raises(ValueError, match="use mode 'progressive'"):
+        mitsuba_art.check_scene(scene({"type": "path"}))
