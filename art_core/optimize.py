@@ -379,3 +379,121 @@ class Optimizer:
         rank[order] = np.arange(U)
         return [np.asarray(sorted(np.nonzero(colour == c)[0], key=lambda u: rank[u]), dtype=np.int64)
                 for c in range(colour.max() + 1)]
+
+
+# ---------------------------------------------------------------------------------------
+# snap-aware refinement (an extra optimizer, beyond the paper)
+# ---------------------------------------------------------------------------------------
+
+def snapped_points(nominated: np.ndarray, children: np.ndarray, ratio: int) -> np.ndarray:
+    """Self-similar points of given nominations: digit concatenation along the chain of
+    nominated children (§4.2, Eq. 7), exactly as :func:`art_core.snap.snap` computes them."""
+    nominated = np.asarray(nominated, dtype=np.int64)
+    M = len(nominated)
+    h = children[np.arange(M), nominated]
+    digits = np.stack([nominated % ratio, nominated // ratio], -1).astype(np.float64)
+    D = int(np.ceil(40 / np.log2(ratio)))
+    out = np.zeros((M, 2))
+    cur = np.arange(M)
+    scale = 1.0 / ratio
+    for _ in range(D):
+        out += scale * digits[cur]
+        cur = h[cur]
+        scale /= ratio
+    return out + 0.5 * ratio * scale
+
+
+class NominationRefiner:
+    """Snap-aware refinement: a discrete local search over the nominated children.
+
+    After snapping (§4.2) a point is a function of the nominations alone: ID ``t`` that
+    nominates child ``c`` sits at ``(c + point(child_c)) / r``, and every ID whose chain of
+    nominations passes through ``t`` moves with it, by ``1/r`` per generation.  The refiner
+    visits the IDs in a random order and gives each the nomination (of its ``r*r``) that
+    minimizes a Gaussian repulsion energy ``sum exp(-d^2 / (2 sigma^2))`` over the pairs of
+    environment samples it moves (its own cells and those of its nominating ancestors up to
+    ``depth`` generations); the table stays exactly self-similar throughout.  Not in the
+    paper, which alternates continuous optimization and snapping instead; this closes the
+    gap that snapping's jitter leaves in the spacing.
+    """
+
+    def __init__(self, env: Environment, children: np.ndarray, ratio: int, sigma: float = 0.35,
+                 k: int = 16, depth: int | None = None):
+        self.env, self.children, self.ratio = env, np.asarray(children, dtype=np.int64), int(ratio)
+        if not sigma > 0:
+            raise ValueError(f"sigma must be > 0 (cell units), got {sigma!r}")
+        self.sigma = float(sigma)
+        self.k = _check_int(k, "k", 4)
+        self.depth = (4 if ratio == 2 else 2) if depth is None else _check_int(depth, "depth", 0)
+        digits = np.arange(ratio * ratio)
+        self.offsets = np.stack([digits % ratio, digits // ratio], -1).astype(np.float64)
+
+    def energy(self, nominated) -> float:
+        env = self.env
+        pos = env.positions(snapped_points(nominated, self.children, self.ratio))
+        pairs = cKDTree(pos, boxsize=env.P).query_pairs(4 * self.sigma, output_type="ndarray")
+        d = pos[pairs[:, 0]] - pos[pairs[:, 1]]
+        d -= env.P * np.round(d / env.P)
+        return float(np.exp(-(d ** 2).sum(-1) / (2 * self.sigma ** 2)).sum())
+
+    def sweep(self, nominated: np.ndarray, rng: np.random.Generator):
+        """One pass over all IDs in a random order; returns (nominated, changed count)."""
+        env, ch, r = self.env, self.children, self.ratio
+        nom = np.array(nominated, dtype=np.int64)
+        M, P = env.M, env.P
+        p = snapped_points(nom, ch, r)
+        pos = env.cell_xy + p[env.cell_id]
+        _, nbr = cKDTree(pos, boxsize=P).query(pos, k=self.k + 1)
+        nbr = nbr[:, 1:]
+        inv2s2 = 1.0 / (2.0 * self.sigma ** 2)
+        D = int(np.ceil(40 / np.log2(r)))
+        cands = np.arange(r * r)
+        changed = 0
+        for t in rng.permutation(M):
+            h = ch[np.arange(M), nom]
+            # new point of t for every candidate: digits along the new chain (t's digit replaced)
+            newp = np.zeros((r * r, 2))
+            cur = ch[t, cands]
+            digit = self.offsets[cands]
+            scale = 1.0 / r
+            newp += scale * digit
+            for _ in range(D - 1):
+                scale /= r
+                c_here = np.where(cur == t, cands, nom[cur])
+                newp += scale * self.offsets[c_here]
+                cur = np.where(cur == t, ch[t, cands], h[cur])
+            newp += 0.5 * r * scale
+            delta = newp - p[t]                                   # (C, 2)
+            # moved IDs: t and its nominating ancestors, shift / r^generation
+            moved, gen = [t], [0]
+            frontier = [t]
+            for g in range(1, self.depth + 1):
+                nxt = np.nonzero(np.isin(h, frontier))[0]
+                nxt = nxt[nxt != t]
+                if not len(nxt):
+                    break
+                moved.extend(nxt.tolist()); gen.extend([g] * len(nxt))
+                frontier = nxt
+            moved = np.asarray(moved); gen = np.asarray(gen)
+            uniq, first = np.unique(moved, return_index=True)
+            moved, gen = moved[first], gen[first]
+            sites, owner = env.cells_of(moved)
+            shift = delta[:, None, :] / (float(r) ** gen[owner])[None, :, None]   # (C, S, 2)
+            nb = nbr[sites]                                              # (S, K)
+            rel = pos[nb] - pos[sites, None]
+            rel -= P * np.round(rel / P)
+            # shift of neighbours that move too
+            where = {s: i for i, s in enumerate(sites.tolist())}
+            idx = np.array([[where.get(j, -1) for j in row] for row in nb.tolist()])
+            nshift = np.where((idx >= 0)[None, ..., None], shift[:, np.maximum(idx, 0)], 0.0)  # (C,S,K,2)
+            w = np.where(idx >= 0, 0.5, 1.0)
+            new_rel = rel[None] + nshift - shift[:, :, None, :]
+            e_new = (w * np.exp(-(new_rel ** 2).sum(-1) * inv2s2)).sum((1, 2))
+            best = int(np.argmin(e_new))
+            cur_c = nom[t]
+            if best != cur_c and e_new[best] < e_new[cur_c] - 1e-12:
+                nom[t] = best
+                p = snapped_points(nom, ch, r)
+                pos = env.cell_xy + p[env.cell_id]
+                changed += 1
+        return nom, changed

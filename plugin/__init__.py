@@ -20,7 +20,7 @@ from art_core._llvm import llvm_status, require_working_llvm
 
 from .sampler import MODES, SamplerConfig
 
-__all__ = ["register", "check_variant", "check_scene", "light_dimension", "llvm_status", "require_working_llvm", "MODES", "SamplerConfig"]
+__all__ = ["register", "check_variant", "check_scene", "load_file", "light_dimension", "llvm_status", "require_working_llvm", "MODES", "SamplerConfig"]
 
 _classes = {}
 
@@ -48,14 +48,18 @@ def register(variant=None):
     if variant is None:
         return
 
-    def construct(props):
-        check_variant(variant)
-        if variant not in _classes:
-            from .sampler import make_class
-            _classes[variant] = make_class(mi, dr)
-        return _classes[variant](props)
+    def constructor(mode):
+        def construct(props):
+            check_variant(variant)
+            if variant not in _classes:
+                from .sampler import make_class
+                _classes[variant] = make_class(mi, dr)
+            return _classes[variant](props, mode=mode)
+        return construct
 
-    mi.register_sampler("art", construct)
+    mi.register_sampler("art", constructor(None))
+    mi.register_sampler("art_tiled", constructor("tiled"))
+    mi.register_sampler("art_multiclass", constructor("multiclass"))
 
 
 def _on_variant_change(old, new):
@@ -83,13 +87,16 @@ def light_dimension(sensor):
 
 
 def check_scene(scene, sensor=0):
-    """Check that a scene's ``art`` sampler fits its integrator and sensor.
+    """Fit a scene's ``art`` sampler to its integrator and sensor, and check it.
 
-    In the ``tiled`` and ``multiclass`` modes the light group must be exactly the
-    ``emitter_samples`` of a ``direct`` integrator: its k samples are averaged, so
-    spreading them over one window is unbiased, whereas under ``path`` a group of
-    k > 1 would correlate dimensions of one path.  Raises ``ValueError`` naming
-    the parameter to change; returns the sampler (or None if it is not ``art``).
+    Resolves the automatic values (``light_samples=0``: the ``direct``
+    integrator's ``emitter_samples``; an unset ``light_dimension``: the
+    dimensions this sensor draws first).  In the ``tiled`` and ``multiclass``
+    modes the light group must be exactly the ``emitter_samples`` of a
+    ``direct`` integrator: its k samples are averaged, so spreading them over
+    one window is unbiased, whereas under ``path`` a group of k > 1 would
+    correlate dimensions of one path.  Raises ``ValueError`` naming the
+    parameter to change; returns the sampler (or None if it is not ``art``).
     """
     import re
     sensor = scene.sensors()[sensor]
@@ -100,6 +107,14 @@ def check_scene(scene, sensor=0):
     if cfg.mode == "progressive":
         return s
     integ = scene.integrator()
+    m = re.search(r"emitter_samples = (\d+)", str(integ))
+    if cfg.light_samples == 0:
+        if integ.class_name() != "DirectIntegrator" or not m:
+            raise ValueError(f"art sampler: 'light_samples' is auto, which needs a 'direct' integrator, "
+                             f"not {integ.class_name()}: set light_samples")
+        cfg.set_light_samples(int(m.group(1)))
+    if cfg.light_dimension_auto:
+        cfg.light_dimension = light_dimension(sensor)
     k = cfg.light_samples
     if integ.class_name() != "DirectIntegrator":
         if k > 1:
@@ -107,7 +122,6 @@ def check_scene(scene, sensor=0):
                              f"samples of the 'direct' integrator, not of {integ.class_name()}: use mode "
                              f"'progressive' (or light_samples=1)")
         return s
-    m = re.search(r"emitter_samples = (\d+)", str(integ))
     if m and int(m.group(1)) != k:
         raise ValueError(f"art sampler: 'light_samples' ({k}) must equal the direct integrator's "
                          f"emitter_samples ({m.group(1)})")
@@ -116,3 +130,11 @@ def check_scene(scene, sensor=0):
         raise ValueError(f"art sampler: 'light_dimension' is {cfg.light_dimension}, but this sensor draws "
                          f"{expect} dimension(s) before the emitter samples: set light_dimension={expect}")
     return s
+
+
+def load_file(path, **params):
+    """``mi.load_file`` followed by :func:`check_scene` (resolving automatic values)."""
+    import mitsuba as mi
+    scene = mi.load_file(str(path), **{k: str(v) for k, v in params.items()})
+    check_scene(scene)
+    return scene

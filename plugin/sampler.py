@@ -42,18 +42,23 @@ class SamplerConfig:
             self.table = load_table(table)
         except TableError as e:
             raise ValueError(f"art sampler: parameter 'table': {e} (shipped tables: {tables()})") from None
-        self.light_samples = integer("light_samples", light_samples, 1, 1 << 16)
-        self.window = math.isqrt(self.light_samples)
-        if mode != "progressive" and self.window ** 2 != self.light_samples:
-            raise ValueError(f"art sampler: mode '{mode}' needs a square 'light_samples' "
-                             f"(1, 4, 9, 16, 25, ...: an i x i window of tiles), got {self.light_samples}")
+        self.set_light_samples(integer("light_samples", light_samples, 0, 1 << 16))
         # Pinhole sensor: dimension 0 is the film position; spectral variants draw a
         # wavelength (1D) before the emitter samples (notes §3).
-        auto = 1 + (1 if spectral else 0)
-        self.light_dimension = auto if light_dimension == -1 else integer("light_dimension", light_dimension, 1)
+        self.light_dimension_auto = light_dimension == -1
+        self.light_dimension = (1 + (1 if spectral else 0) if self.light_dimension_auto
+                                else integer("light_dimension", light_dimension, 1))
         spp_pass = integer("samples_per_pass", samples_per_pass, 0) or self.sample_count
         self.samples_per_pass = spp_pass
         self.check_sample_count(self.sample_count)
+
+    def set_light_samples(self, k):
+        """k light samples per pixel sample; 0 = 'auto', taken from the scene's
+        ``direct`` integrator by ``mitsuba_art.check_scene``/``load_file``."""
+        self.light_samples, self.window = k, math.isqrt(k)
+        if self.mode != "progressive" and self.window ** 2 != k:
+            raise ValueError(f"art sampler: mode '{self.mode}' needs a square 'light_samples' "
+                             f"(1, 4, 9, 16, 25, ...: an i x i window of tiles; 0 = auto), got {k}")
 
     def check_sample_count(self, spp):
         if self.mode == "multiclass" and spp != self.table.classes:
@@ -65,13 +70,17 @@ class SamplerConfig:
                              f"'samples_per_pass' ({self.samples_per_pass})")
 
     @classmethod
-    def from_properties(cls, props, spectral):
-        known = {"sample_count": 4, "seed": 0, "table": None, "mode": "progressive",
-                 "light_samples": 1, "light_dimension": -1, "samples_per_pass": 0}
+    def from_properties(cls, props, spectral, mode=None):
+        """Parse Mitsuba properties; ``mode`` presets the mode (the ``art_tiled`` and
+        ``art_multiclass`` plugin names), whose light count then defaults to auto."""
+        known = {"sample_count": 4, "seed": 0, "table": None, "mode": mode or "progressive",
+                 "light_samples": 0 if mode else 1, "light_dimension": -1, "samples_per_pass": 0}
         values = {k: (props.get(k) if k in props else d) for k, d in known.items()}
         unknown = [k for k in props.keys() if k not in known and not k.startswith("_")]
         if unknown:
             raise ValueError(f"art sampler: unknown parameter(s) {unknown}; accepted: {sorted(known)}")
+        if mode and values["mode"] != mode:
+            raise ValueError(f"art sampler: plugin 'art_{mode}' has mode '{mode}', got mode={values['mode']!r}")
         return cls(spectral=spectral, **values)
 
 
@@ -84,8 +93,12 @@ def make_class(mi, dr):
         r"""
         .. _sampler-art:
 
-        ART sampler (:monosp:`art`)
-        ---------------------------
+        ART sampler (:monosp:`art`, :monosp:`art_tiled`, :monosp:`art_multiclass`)
+        ----------------------------------------------------------------------------
+
+        The names ``art_tiled`` and ``art_multiclass`` preset ``mode``, so that one
+        scene file with ``<sampler type="$sampler">`` serves Mitsuba's samplers and
+        every ART mode.
 
         .. pluginparameters::
 
@@ -114,8 +127,10 @@ def make_class(mi, dr):
              must equal the table's class count.
          * - light_samples
            - |int|
-           - *k*, the ``emitter_samples`` of the ``direct`` integrator (default: 1);
-             a square in the tiled modes.
+           - *k*, the ``emitter_samples`` of the ``direct`` integrator; a square in
+             the tiled modes.  0 = auto: taken from the integrator by
+             ``mitsuba_art.load_file``/``check_scene`` (default: 1 for ``art``,
+             auto for ``art_tiled`` and ``art_multiclass``).
          * - light_dimension
            - |int|
            - Index of the first dimension of the light group (default: 1 in RGB
@@ -141,10 +156,10 @@ def make_class(mi, dr):
                 </sampler>
         """
 
-        def __init__(self, props=None, config=None):
+        def __init__(self, props=None, config=None, mode=None):
             props = mi.Properties() if props is None else props
             super().__init__(props)
-            self.cfg = config or SamplerConfig.from_properties(props, mi.is_spectral)
+            self.cfg = config or SamplerConfig.from_properties(props, mi.is_spectral, mode)
             super().set_sample_count(self.cfg.sample_count)
             self._pass = 0
             self._seeded = False
@@ -216,6 +231,10 @@ def make_class(mi, dr):
                 p = sample(table, tile, j, sym)
                 return mi.Point2f(p.x, p.y)
             # Light group: emitter sample q of the window, cell (q mod i, q div i).
+            if cfg.light_samples == 0:
+                raise RuntimeError("art sampler: 'light_samples' is auto (0) and was never resolved: load the "
+                                   "scene with mitsuba_art.load_file() or call mitsuba_art.check_scene(scene), "
+                                   "or set light_samples to the direct integrator's emitter_samples")
             i = cfg.window
             q = dim - cfg.light_dimension          # wraps to a huge value below the group
             in_group = q < cfg.light_samples

@@ -73,7 +73,7 @@ def test_load_from_xml_and_dict(tpath):
 @pytest.mark.parametrize("params,message", [
     (dict(mode="sobol"), "unknown 'mode' 'sobol'; accepted values: progressive, tiled, multiclass"),
     (dict(mode="tiled", light_samples=8), "needs a square 'light_samples'"),
-    (dict(mode="tiled", light_samples=0), "'light_samples' must be in [1, 65536]"),
+    (dict(mode="tiled", light_samples=-1), "'light_samples' must be in [0, 65536]"),
     (dict(light_dimension=0), "'light_dimension' must be >= 1"),
     (dict(table="no_such_table"), "parameter 'table'"),
     (dict(sample_count=0), "'sample_count' must be in"),
@@ -264,7 +264,21 @@ def test_check_scene(tpath):
     with pytest.raises(ValueError, match="must equal the direct integrator's emitter_samples"):
         mitsuba_art.check_scene(scene(direct, k=9))
     with pytest.raises(ValueError, match="set light_dimension=2"):
-        mitsuba_art.check_scene(scene(direct, sensor="thinlens"))
-    assert mitsuba_art.check_scene(scene(direct, sensor="thinlens", light_dimension=2)) is not None
+        mitsuba_art.check_scene(scene(direct, sensor="thinlens", light_dimension=1))
+    assert mitsuba_art.check_scene(scene(direct, sensor="thinlens")).cfg.light_dimension == 2
     with pytest.raises(ValueError, match="use mode 'progressive'"):
         mitsuba_art.check_scene(scene({"type": "path"}))
+
+
+def test_mode_aliases_and_auto_light_samples(tpath):
+    s = mi.load_dict({"type": "art_tiled", "table": tpath})
+    assert s.cfg.mode == "tiled" and s.cfg.light_samples == 0
+    s.seed(0, 8)
+    with pytest.raises(Exception, match="'light_samples' is auto"):
+        s.next_2d()
+    sc = shadow_scene({"type": "art_tiled", "sample_count": 4, "table": tpath})
+    smp = mitsuba_art.check_scene(sc)
+    assert smp.cfg.light_samples == 4 and smp.cfg.window == 2 and smp.cfg.light_dimension == 1
+    assert np.isfinite(mi.render(sc).numpy()).all()
+    with pytest.raises(Exception, match="plugin 'art_tiled' has mode 'tiled'"):
+        mi.load_dict({"type": "art_tiled", "table": tpath, "mode": "progressive"})
