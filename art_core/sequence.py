@@ -32,7 +32,7 @@ import numpy as np
 
 from .table import Table, load_table
 
-__all__ = ["sample_np", "sample", "ART", "apply_symmetry_np"]
+__all__ = ["sample_np", "sample", "depth_for", "ART", "apply_symmetry_np"]
 
 _ONE_MINUS = np.nextafter(np.float32(1), np.float32(0))  # largest float32 below 1
 
@@ -118,13 +118,15 @@ class DeviceTable:
         self.r = table.ratio
         self.k = self.r.bit_length() - 1
         self.classes = table.classes
-        self.children = UInt(table.children.ravel().astype(np.uint32))
-        self.order = UInt(table.order.ravel().astype(np.uint32))
+        # One gather per level: step[t*r^2 + rank] = (child ID << 8) | child index.
+        rows = np.arange(table.size)[:, None]
+        step = (table.children[rows, table.order].astype(np.uint32) << 8) | table.order.astype(np.uint32)
+        self.step = UInt(step.ravel())
         p32 = np.minimum(table.points.astype(np.float32), _ONE_MINUS)  # stay below 1 in float32
         self.px = Float(p32[..., 0].ravel())
         self.py = Float(p32[..., 1].ravel())
         self.periodic_ids = UInt(table.periodic_ids.astype(np.uint32))
-        dr.make_opaque(self.children, self.order, self.px, self.py, self.periodic_ids)
+        dr.make_opaque(self.step, self.px, self.py, self.periodic_ids)
 
     @classmethod
     def get(cls, table: Table, UInt):
@@ -166,13 +168,27 @@ def apply_symmetry(x, y, symmetry):
     return x, y
 
 
-def sample(table: Table, tile, index, symmetry=None, cls: int = 0):
+def depth_for(table: Table, count: int) -> int:
+    """Levels of Algorithm 2 needed for the indices ``0 .. count-1``."""
+    r2, d = table.ratio ** 2, 0
+    while r2 ** d < count:
+        d += 1
+    return d
+
+
+def sample(table: Table, tile, index, symmetry=None, cls: int = 0, depth=None):
     """Dr.Jit Algorithm 2: sample ``index`` of tile ``tile`` (UInt32 arrays).
 
     Works in every Dr.Jit backend (``drjit.llvm``, ``drjit.cuda``, their ``ad``
     variants, as used by Mitsuba's ``llvm_*``/``cuda_*`` variants); the array
     types are taken from ``tile``.  The recursion is a symbolic
     ``dr.while_loop``: one kernel, each lane stops at its own depth.
+
+    With ``depth`` (a Python int, e.g. :func:`depth_for` of the sample count)
+    the caller promises ``index < r^(2*depth)`` and the levels are unrolled:
+    every lane descends ``depth`` levels, the extra ones through nominated
+    children (rank 0), which leaves the point unchanged by self-similarity
+    (§4.2) -- faster for the short sequences of a renderer.
 
     Returns an ``Array2f`` of the same backend, in [0, 1)^2.
 
@@ -190,15 +206,20 @@ def sample(table: Table, tile, index, symmetry=None, cls: int = 0):
     index = UInt(index)
 
     def body(i, tid, X, Y, scale):
-        c = dr.gather(UInt, dev.order, tid * (r * r) + (i & r2m))
-        tid = dr.gather(UInt, dev.children, tid * (r * r) + c)
-        return (i >> (2 * k), tid, X * r + (c & (r - 1)), Y * r + (c >> k), scale * (1.0 / r))
+        s = dr.gather(UInt, dev.step, tid * (r * r) + (i & r2m))
+        c = s & 0xFF
+        return (i >> (2 * k), s >> 8, X * r + (c & (r - 1)), Y * r + (c >> k), scale * (1.0 / r))
 
     zero = dr.zeros(UInt, dr.width(index))
-    i, tid, X, Y, scale = dr.while_loop(
-        state=(index, UInt(tile), zero, UInt(zero), dr.full(Float, 1.0, dr.width(index))),
-        cond=lambda i, tid, X, Y, scale: i > 0,
-        body=body, labels=("i", "tid", "X", "Y", "scale"), label="art_sample")
+    state = (index, UInt(tile), zero, UInt(zero), dr.full(Float, 1.0, dr.width(index)))
+    if depth is None:
+        i, tid, X, Y, scale = dr.while_loop(
+            state=state, cond=lambda i, tid, X, Y, scale: i > 0,
+            body=body, labels=("i", "tid", "X", "Y", "scale"), label="art_sample")
+    else:
+        for _ in range(int(depth)):
+            state = body(*state)
+        i, tid, X, Y, scale = state
     px, py = dev.point(tid, cls)
     # X*scale is exact (X < 2^16, scale a power of two); one rounding in the fma.
     x = dr.fma(px, scale, Float(X) * scale)

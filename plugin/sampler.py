@@ -87,7 +87,7 @@ class SamplerConfig:
 def make_class(mi, dr):
     """The ``ARTSampler`` class for the current Mitsuba variant."""
     from art_core.lattice import cell_ids
-    from art_core.sequence import DeviceTable, apply_symmetry, sample
+    from art_core.sequence import DeviceTable, apply_symmetry, depth_for, sample
 
     class ARTSampler(mi.Sampler):
         r"""
@@ -119,7 +119,7 @@ def make_class(mi, dr):
              pixel sample *j* is sample *j* of it.
              ``tiled`` (paper §5.1, Fig. 5d): the ``light_samples`` = *k* = *i*²
              emitter samples of pixel sample *j* come from an *i* × *i* window of
-             the aperiodic ART lattice (random per pixel), sample *j* of each tile,
+             the ART lattice (random per pixel), sample *j* of each tile,
              scaled into the unit square: each pixel sample gets one point per tile
              and the pixel's *p·k* shadow samples are one blue-noise set.
              ``multiclass`` (Fig. 5e): as ``tiled`` with a multi-class table, pixel
@@ -164,6 +164,7 @@ def make_class(mi, dr):
             self._pass = 0
             self._seeded = False
             self.m_pixel_seed = mi.UInt32(0)
+            self.m_window = mi.Vector2u(0)
             self.m_lane_sample = mi.UInt32(0)
             self.m_sample_index = mi.UInt32(0)
             self.m_dimension = mi.UInt32(0)
@@ -185,6 +186,8 @@ def make_class(mi, dr):
             dr.make_opaque(base)
             # One hash per pixel; per-dimension hashes derive from it.
             self.m_pixel_seed = mi.sample_tea_32(base, lane // spw)[0]
+            # Tiled modes: per-pixel window origin, cell shift and symmetry.
+            self.m_window = mi.Vector2u(mi.sample_tea_32(self.m_pixel_seed, mi.UInt32(_WINDOW_KEY)))
             self.m_lane_sample = lane % spw
             self._pass = 0
             self.m_sample_index = mi.UInt32(self.m_lane_sample)
@@ -200,7 +203,8 @@ def make_class(mi, dr):
             self.m_dimension = dr.opaque(mi.UInt32, 0)
 
         def schedule_state(self):
-            dr.schedule(self.m_pixel_seed, self.m_lane_sample, self.m_sample_index, self.m_dimension)
+            dr.schedule(self.m_pixel_seed, self.m_window, self.m_lane_sample, self.m_sample_index,
+                        self.m_dimension)
 
         def _next_dimension(self):
             if not self._seeded:
@@ -227,8 +231,9 @@ def make_class(mi, dr):
             tile = h0 % table.size
             sym = h1 & 7
             j = self.m_sample_index
+            depth = depth_for(table, cfg.sample_count)  # unrolled levels: j < sample_count
             if cfg.mode == "progressive":
-                p = sample(table, tile, j, sym)
+                p = sample(table, tile, j, sym, depth=depth)
                 return mi.Point2f(p.x, p.y)
             # Light group: emitter sample q of the window, cell (q mod i, q div i).
             if cfg.light_samples == 0:
@@ -239,18 +244,20 @@ def make_class(mi, dr):
             q = dim - cfg.light_dimension          # wraps to a huge value below the group
             in_group = q < cfg.light_samples
             q = dr.select(in_group, q, 0)
-            w0, w1 = mi.sample_tea_32(self.m_pixel_seed, mi.UInt32(_WINDOW_KEY))
+            w0, w1 = self.m_window.x, self.m_window.y
             # A random cyclic shift per pixel of which dimension takes which window
             # cell keeps every dimension uniform on its own (e.g. under `path`).
             wx, wy = (q % i + (w0 >> 3)) % i, (q // i + (w1 >> 3)) % i
-            wtile = cell_ids(table, (w0 >> 8) + wx, (w1 >> 8) + wy)  # window origin < 2^24
+            # The window is cut from the periodic environment: for i <= 2*rho+1 its
+            # columns and rows are factors of T, i.e. a window of the aperiodic lattice.
+            wtile = cell_ids(table, (w0 >> 8) + wx, (w1 >> 8) + wy, periodic=True)
             if cfg.mode == "tiled":
                 s = sample(table, dr.select(in_group, wtile, tile), j,
-                           dr.select(in_group, 0, sym))
+                           dr.select(in_group, 0, sym), depth=depth)
             else:  # multiclass: class j's point of the window tile, level 0
                 dev = DeviceTable.get(table, mi.UInt32)
                 sx, sy = dev.point(wtile, dr.minimum(j, table.classes - 1))
-                s = sample(table, tile, j, sym)
+                s = sample(table, tile, j, sym, depth=depth)
                 s = type(s)(dr.select(in_group, sx, s.x), dr.select(in_group, sy, s.y))
             gx, gy = apply_symmetry((mi.Float(wx) + s.x) / i, (mi.Float(wy) + s.y) / i, w0 & 7)
             one_minus = _ONE_MINUS
@@ -263,6 +270,7 @@ def make_class(mi, dr):
             if with_state and self._seeded:
                 mi.Sampler.seed(other, 0, self.wavefront_size())
                 other.m_pixel_seed = mi.UInt32(self.m_pixel_seed)
+                other.m_window = mi.Vector2u(self.m_window)
                 other.m_lane_sample = mi.UInt32(self.m_lane_sample)
                 other.m_sample_index = mi.UInt32(self.m_sample_index)
                 other.m_dimension = mi.UInt32(self.m_dimension)

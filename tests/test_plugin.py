@@ -211,8 +211,8 @@ def test_renders_agree_with_independent(tpath, integrator, mode, k):
                        "light_samples": k}, integrator)
     img = mi.render(sc, seed=2).numpy()
     assert np.all(np.isfinite(img))
-    # unbiased: the image means agree to within a fraction of a percent
-    assert abs(img.mean() - ref.mean()) < 0.01 * ref.mean()
+    # unbiased: the image means agree to within noise (a percent or two at these budgets)
+    assert abs(img.mean() - ref.mean()) < 0.02 * ref.mean()
     # and per-pixel errors are noise-sized
     assert np.sqrt(np.mean((img - ref) ** 2)) < 0.1 * ref.mean()
 

@@ -134,3 +134,17 @@ def test_engine_arguments(table2):
         e.random(-1)
     with pytest.raises(art_core.TableError, match="neither a shipped table"):
         ART("nope")
+
+
+def test_drjit_unrolled_depth_equals_reference(small_table, llvm, rng):
+    """Fixed-depth retrieval (extra levels through nominated children) equals Algorithm 2."""
+    from art_core.sequence import depth_for
+    t = small_table
+    U = llvm.UInt32
+    for count in (1, 4, 16, 100, 4096):
+        d = depth_for(t, count)
+        assert t.ratio ** (2 * d) >= count and (d == 0 or t.ratio ** (2 * (d - 1)) < count)
+        tile, idx, sym = rng.integers(0, t.size, 20000), rng.integers(0, count, 20000), rng.integers(0, 8, 20000)
+        got = sample(t, U(tile.astype(np.uint32)), U(idx.astype(np.uint32)), U(sym.astype(np.uint32)), depth=d)
+        np.testing.assert_allclose(np.stack([got.x.numpy(), got.y.numpy()], -1),
+                                   sample_np(t, tile, idx, sym), rtol=0, atol=2.0**-23)
