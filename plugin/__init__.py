@@ -20,9 +20,21 @@ from art_core._llvm import llvm_status, require_working_llvm
 
 from .sampler import MODES, SamplerConfig
 
-__all__ = ["register", "check_variant", "check_scene", "load_file", "light_dimension", "llvm_status", "require_working_llvm", "MODES", "SamplerConfig"]
+__all__ = ["set_default_table", "register", "check_variant", "check_scene", "load_file", "light_dimension", "llvm_status", "require_working_llvm", "MODES", "SamplerConfig"]
 
 _classes = {}
+
+
+def set_default_table(table=None):
+    """Use ``table`` (a shipped name, a file or a ``Table``; None: the shipped default)
+    for every ``art`` sampler that names none, e.g. in scene files shared with
+    Mitsuba's samplers.  Returns the previous setting."""
+    from art_core.table import load_table
+    from .sampler import _DEFAULTS
+    if table is not None:
+        load_table(table)  # fail now, not at scene load
+    old, _DEFAULTS["table"] = _DEFAULTS["table"], table
+    return old
 
 
 def check_variant(variant=None):

@@ -14,6 +14,9 @@ from art_core.table import TableError, load_table, tables
 
 MODES = ("progressive", "tiled", "multiclass")
 
+#: Table used when a sampler names none (set with ``mitsuba_art.set_default_table``).
+_DEFAULTS = {"table": None}
+
 _ONE_MINUS = 1.0 - 2.0**-24  # largest float32 below 1
 
 #: Extra per-pixel hash input for the window origin and symmetry of tiled modes.
@@ -73,7 +76,7 @@ class SamplerConfig:
     def from_properties(cls, props, spectral, mode=None):
         """Parse Mitsuba properties; ``mode`` presets the mode (the ``art_tiled`` and
         ``art_multiclass`` plugin names), whose light count then defaults to auto."""
-        known = {"sample_count": 4, "seed": 0, "table": None, "mode": mode or "progressive",
+        known = {"sample_count": 4, "seed": 0, "table": _DEFAULTS["table"], "mode": mode or "progressive",
                  "light_samples": 0 if mode else 1, "light_dimension": -1, "samples_per_pass": 0}
         values = {k: (props.get(k) if k in props else d) for k, d in known.items()}
         unknown = [k for k in props.keys() if k not in known and not k.startswith("_")]

@@ -1,0 +1,58 @@
+#!/usr/bin/env python3
+"""Soft-shadow variance comparison: ART against Mitsuba's samplers (the main command).
+
+    python scripts/compare.py                         # default study: bars.xml, 128², 4 seeds
+    python scripts/compare.py --scene scenes/slanted.xml --samplers art,art_tiled,ldsampler \\
+        --budgets 4x1,4x4,4x16 --res 64 --seeds 2 --out results/quick
+
+Writes results.csv/.json/.md, mse_vs_samples.png, fig9_insets.png, error_maps.png,
+reference.exr and renders/*.exr to --out; references are cached in --cache.
+"""
+import argparse
+import sys
+from pathlib import Path
+
+
+def main(argv=None):
+    from mitsuba_art import study
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    d = study.StudyConfig()
+    ap.add_argument("--scene", default=d.scene, help="scene XML (default: scenes/bars.xml)")
+    ap.add_argument("--samplers", default=",".join(d.samplers),
+                    help=f"comma-separated, from {', '.join(study.ALL_SAMPLERS)}")
+    ap.add_argument("--budgets", default=",".join(map(str, d.budgets)),
+                    help="comma-separated PxK: p pixel samples x k light samples (default: the Fig. 9 "
+                         "series 4x{1,4,16,64} and the equal-budget series {16,64,256}x1)")
+    ap.add_argument("--res", type=int, default=d.res)
+    ap.add_argument("--seeds", type=int, default=d.seeds, help="independent renders per cell")
+    ap.add_argument("--out", default=d.out)
+    ap.add_argument("--cache", default=d.cache, help="reference cache folder")
+    ap.add_argument("--ref-spp", type=int, default=d.ref_spp)
+    ap.add_argument("--ref-light-samples", type=int, default=d.ref_light_samples)
+    ap.add_argument("--ref-passes", type=int, default=d.ref_passes)
+    ap.add_argument("--table", default=None, help="ART table name or file (default: the shipped default)")
+    ap.add_argument("--variant", default=d.variant)
+    ap.add_argument("--readme", default=None, help="also put the table and plot into this README "
+                                                   "(between <!-- study:begin --> and <!-- study:end -->)")
+    a = ap.parse_args(argv)
+    try:
+        cfg = study.StudyConfig(scene=a.scene, samplers=tuple(s.strip() for s in a.samplers.split(",") if s.strip()),
+                                budgets=tuple(study.parse_budgets(a.budgets)), res=a.res, seeds=a.seeds,
+                                out=a.out, cache=a.cache, ref_spp=a.ref_spp, ref_light_samples=a.ref_light_samples,
+                                ref_passes=a.ref_passes, variant=a.variant, table=a.table)
+        rows, files = study.run(cfg)
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    md = Path(files["md"]).read_text()
+    print(md)
+    for k, v in files.items():
+        print(f"{k:11s} {v}")
+    if a.readme:
+        study.update_readme(a.readme, md, files["plot"])
+        print(f"updated {a.readme}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
