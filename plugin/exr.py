@@ -33,11 +33,11 @@ def read_exr(path):
     if not path.is_file():
         raise FileNotFoundError(f"no EXR file at {path}")
     with OpenEXR.File(str(path)) as f:
-        header = f.header()
+        meta = f.header().get(META_KEY)  # read inside: the header does not outlive the file
+        meta = str(meta) if meta is not None else None
         ch = f.channels()
         if "RGB" in ch:
             img = np.array(ch["RGB"].pixels, dtype=np.float32)
         else:
             img = np.stack([np.array(ch[c].pixels, dtype=np.float32) for c in "RGB"], -1)
-    meta = header.get(META_KEY)
-    return img, (json.loads(meta) if isinstance(meta, str) else {})
+    return img, (json.loads(meta) if meta else {})
