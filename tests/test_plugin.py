@@ -282,3 +282,42 @@ def test_mode_aliases_and_auto_light_samples(tpath):
     assert np.isfinite(mi.render(sc).numpy()).all()
     with pytest.raises(Exception, match="plugin 'art_tiled' has mode 'tiled'"):
         mi.load_dict({"type": "art_tiled", "table": tpath, "mode": "progressive"})
+
+
+@pytest.fixture(scope="module")
+def mcpath(tmp_path_factory):
+    p = tmp_path_factory.mktemp("tables") / "mc4.npz"
+    art_core.random_table(5, 2, seed=12, classes=4).save(p)
+    return str(p)
+
+
+def test_multiclass_light_group_is_window_times_classes(mcpath):
+    """Pixel sample j takes class j's point in each tile of an i x i window (Fig. 5e)."""
+    from mitsuba_art.capture import light_samples
+    table = art_core.load_table(mcpath)
+    k, p, pixels = 9, 4, 3
+    pts = light_samples({"type": "art_multiclass", "table": mcpath}, p, k, pixels=pixels)
+    i = 3
+    sym_pts = {s: np.stack(apply_symmetry_np(table.points[..., 0], table.points[..., 1], s), -1)
+               for s in range(8)}  # (M, C, 2) per symmetry
+    for px in range(pixels):
+        cells = np.floor(pts[px] * i).astype(int)            # (p, k, 2)
+        local = pts[px] * i - cells
+        for j in range(p):
+            assert len({tuple(c) for c in cells[j]}) == k    # one point per window tile
+        for q in range(k):
+            assert (cells[:, q] == cells[0, q]).all()        # the same tile for every class
+            # the p points are the p classes of one tile, under the window's symmetry
+            ok = any(np.abs(sym_pts[s][t] - local[:, q]).max() < 1e-6
+                     for s in range(8) for t in range(table.size))
+            assert ok, (px, q)
+
+
+def test_multiclass_rejects_mismatched_counts(mcpath):
+    with pytest.raises(Exception, match="'sample_count' must be 4"):
+        mi.load_dict({"type": "art_multiclass", "table": mcpath, "sample_count": 2})
+    with pytest.raises(Exception, match="needs a square 'light_samples'"):
+        mi.load_dict({"type": "art_multiclass", "table": mcpath, "sample_count": 4, "light_samples": 5})
+    s = mi.load_dict({"type": "art_multiclass", "table": mcpath, "sample_count": 4})
+    with pytest.raises(Exception, match="'sample_count' must be 4"):
+        s.set_sample_count(8)
