@@ -45,6 +45,7 @@ def main(argv=None):
     ap.add_argument("--res", type=int, default=256)
     ap.add_argument("--out", default="results/benchmark.json")
     ap.add_argument("--skip-render", action="store_true")
+    ap.add_argument("--skip-adaptive", action="store_true")
     args = ap.parse_args(argv)
 
     import drjit as dr
@@ -111,6 +112,11 @@ def main(argv=None):
             fig[f"{name}_render_warm_s"] = warm
         fig["art_vs_ldsampler_render"] = fig["art_render_warm_s"] / fig["ldsampler_render_warm_s"]
         fig["art_tiled_vs_ldsampler_render"] = fig["art_tiled_render_warm_s"] / fig["ldsampler_render_warm_s"]
+
+    # -- adaptive sampling (paper §5.2; the paper: 13 M/s on one Core i7 core) ----------
+    if not args.skip_adaptive:
+        from art_core.adaptive import benchmark_adaptive
+        fig.update(benchmark_adaptive(table, repeats=args.repeats))
 
     fig = {k: (round(v, 4) if isinstance(v, float) else v) for k, v in fig.items()}
     out = Path(args.out)
