@@ -6,7 +6,10 @@ One sample per tile on a regular lattice of Thue-Morse-identified tiles
 Modules, one per concept of the paper:
 
 ``ids``       Thue-Morse tile IDs, successors, children, environments (§3)
+``optimize``  Algorithm 1 on the toroidal environment; snap-aware refinement (§4.1)
 ``snap``      self-similar positions by digit concatenation (§4.2)
+``rank``      void-and-cluster ranking of the children (§4.3)
+``build``     the construction pipeline and the recorded shipped tables (§4.1-4.3)
 ``table``     the lookup table: format, validation, shipped tables (§4.3)
 ``sequence``  progressive sequences, Algorithm 2 (NumPy reference and Dr.Jit)
 ``lattice``   uniform level-0 lattices, aperiodic and periodic

@@ -34,6 +34,10 @@ iteration equals a serial sweep in the order "colour by colour".  Deterministic 
 
 Multi-class tables (``classes > 1``, §4.1 "Multi-class blue noise"): every (ID, class) pair is
 a unit of its own; an iteration is a pass within each class followed by a pass over the union.
+
+Beyond the paper, :class:`NominationRefiner` optimizes *after* snapping: a snapped table is a
+function of the nominated children alone, so a discrete local search over the nominations
+improves the spacing of the self-similar set directly, without any further jitter.
 """
 
 from __future__ import annotations
@@ -47,7 +51,9 @@ from scipy.spatial import cKDTree
 
 from .ids import ThueMorseIDs, periodic_environment
 
-__all__ = ["Environment", "Optimizer", "latinize", "STEPS", "HEX_SPACING"]
+__all__ = ["Environment", "Optimizer", "latinize", "NominationRefiner", "snapped_points",
+           "voronoi_cells", "polygon_centroids", "voronoi_ring", "largest_empty_circles",
+           "STEPS", "HEX_SPACING"]
 
 #: Optimization steps an :class:`Optimizer` may chain (applied in the given order per ID).
 STEPS = ("lloyd", "fpo")
@@ -291,12 +297,14 @@ class Optimizer:
         env = self.env
         return np.concatenate([env.positions(points[:, c]) for c in range(self.classes)])
 
-    def sweep(self, points: np.ndarray, rng: np.random.Generator, group: str = "union"):
+    def sweep(self, points: np.ndarray, rng: np.random.Generator, group: str = "union",
+              frozen=()):
         """One iteration: every unit visited once, in a random scanning order.
 
         ``points`` is ``(M, 2)`` or ``(M, C, 2)`` in tile coordinates; a new array is returned
         with the :class:`SweepStats`.  ``group`` is 'union' (neighbours over all classes) or
-        'class' (neighbours within the same class only).
+        'class' (neighbours within the same class only); classes in ``frozen`` keep their
+        points (they still act as neighbours).
         """
         if group not in ("union", "class"):
             raise ValueError(f"group must be 'union' or 'class', got {group!r}")
@@ -317,6 +325,8 @@ class Optimizer:
             _, j = cKDTree(pos, boxsize=env.P).query(pos, k=self.k + 1)
             nbr = j[:, 1:]
         order = rng.permutation(env.M * C)
+        if len(frozen):
+            order = order[~np.isin(order % C, list(frozen))]
         batches = self._colour(site_unit, nbr, order)
         stats = SweepStats({s: 0 for s in self.steps}, {s: 0 for s in self.steps},
                            {s: 0.0 for s in self.steps}, len(batches))
@@ -376,9 +386,9 @@ class Optimizer:
                 c += 1
             colour[u] = c
         rank = np.empty(U, dtype=np.int64)
-        rank[order] = np.arange(U)
+        rank[order] = np.arange(len(order))
         return [np.asarray(sorted(np.nonzero(colour == c)[0], key=lambda u: rank[u]), dtype=np.int64)
-                for c in range(colour.max() + 1)]
+                for c in range(colour.max() + 1)]  # uncoloured (frozen) units have colour -1
 
 
 # ---------------------------------------------------------------------------------------
@@ -408,27 +418,42 @@ class NominationRefiner:
 
     After snapping (§4.2) a point is a function of the nominations alone: ID ``t`` that
     nominates child ``c`` sits at ``(c + point(child_c)) / r``, and every ID whose chain of
-    nominations passes through ``t`` moves with it, by ``1/r`` per generation.  The refiner
-    visits the IDs in a random order and gives each the nomination (of its ``r*r``) that
-    minimizes a Gaussian repulsion energy ``sum exp(-d^2 / (2 sigma^2))`` over the pairs of
-    environment samples it moves (its own cells and those of its nominating ancestors up to
-    ``depth`` generations); the table stays exactly self-similar throughout.  Not in the
-    paper, which alternates continuous optimization and snapping instead; this closes the
-    gap that snapping's jitter leaves in the spacing.
+    nominations passes through ``t`` moves with it, by ``1/r`` per generation.  A
+    :meth:`sweep` visits the IDs in a random order and gives each the nomination (of its
+    ``r*r``) that minimizes the energy of the pairs of environment samples it moves (its own
+    cells and those of its nominating ancestors up to ``depth`` generations); the table stays
+    exactly self-similar throughout.  Not in the paper, which alternates continuous
+    optimization and snapping instead; this closes the gap that snapping's jitter leaves.
+
+    Energies: Gaussian repulsion ``sum exp(-d^2 / (2 sigma^2))`` (``sigma`` in cell units), or
+    with ``hinge`` (a normalized distance) the spacing deficit ``sum max(0, hinge - d)^2``.
+    Both add ``mean_weight * |S|^2 / (P*P)``, ``S`` the summed offset of all environment
+    samples from their tile centres: a table whose points lean to one side of their tiles
+    shifts every randomized sequence coherently, an integration error that decays only as
+    ``1/N`` (measured: 2x the MSE of jittered sampling at N=1024 for a mean offset of 0.39).
+    :meth:`polish` then works on the closest pairs with joint moves.
     """
 
     def __init__(self, env: Environment, children: np.ndarray, ratio: int, sigma: float = 0.35,
-                 k: int = 16, depth: int | None = None):
+                 k: int = 16, depth: int | None = None, mean_weight: float = 1.0,
+                 hinge: float | None = None):
         self.env, self.children, self.ratio = env, np.asarray(children, dtype=np.int64), int(ratio)
         if not sigma > 0:
             raise ValueError(f"sigma must be > 0 (cell units), got {sigma!r}")
         self.sigma = float(sigma)
+        if not mean_weight >= 0:
+            raise ValueError(f"mean_weight must be >= 0, got {mean_weight!r}")
+        self.mean_weight = float(mean_weight)
+        if hinge is not None and not hinge > 0:
+            raise ValueError(f"hinge must be None or a normalized distance > 0, got {hinge!r}")
+        self.hinge = None if hinge is None else float(hinge) * HEX_SPACING
         self.k = _check_int(k, "k", 4)
         self.depth = (4 if ratio == 2 else 2) if depth is None else _check_int(depth, "depth", 0)
         digits = np.arange(ratio * ratio)
         self.offsets = np.stack([digits % ratio, digits // ratio], -1).astype(np.float64)
 
     def energy(self, nominated) -> float:
+        """Gaussian energy (width ``sigma``) of the snapped environment, for diagnostics."""
         env = self.env
         pos = env.positions(snapped_points(nominated, self.children, self.ratio))
         pairs = cKDTree(pos, boxsize=env.P).query_pairs(4 * self.sigma, output_type="ndarray")
@@ -449,6 +474,9 @@ class NominationRefiner:
         D = int(np.ceil(40 / np.log2(r)))
         cands = np.arange(r * r)
         changed = 0
+        mult = env.multiplicity.astype(np.float64)
+        n_sites = float(mult.sum())
+        S = (mult[:, None] * (p - 0.5)).sum(0)          # summed offset from the tile centre
         for t in rng.permutation(M):
             h = ch[np.arange(M), nom]
             # new point of t for every candidate: digits along the new chain (t's digit replaced)
@@ -488,12 +516,168 @@ class NominationRefiner:
             nshift = np.where((idx >= 0)[None, ..., None], shift[:, np.maximum(idx, 0)], 0.0)  # (C,S,K,2)
             w = np.where(idx >= 0, 0.5, 1.0)
             new_rel = rel[None] + nshift - shift[:, :, None, :]
-            e_new = (w * np.exp(-(new_rel ** 2).sum(-1) * inv2s2)).sum((1, 2))
+            d2 = (new_rel ** 2).sum(-1)
+            if self.hinge is None:
+                e_new = (w * np.exp(-d2 * inv2s2)).sum((1, 2))
+            else:
+                e_new = (w * np.maximum(0.0, self.hinge - np.sqrt(d2)) ** 2).sum((1, 2))
+            if self.mean_weight:
+                dS = (delta[:, None, :] * (mult[moved] / float(r) ** gen)[None, :, None]).sum(1)
+                e_new = e_new + self.mean_weight * ((S + dS) ** 2).sum(-1) / n_sites
             best = int(np.argmin(e_new))
             cur_c = nom[t]
             if best != cur_c and e_new[best] < e_new[cur_c] - 1e-12:
                 nom[t] = best
                 p = snapped_points(nom, ch, r)
                 pos = env.cell_xy + p[env.cell_id]
+                S = (mult[:, None] * (p - 0.5)).sum(0)
                 changed += 1
         return nom, changed
+
+    def _nn(self, nom):
+        env = self.env
+        p = snapped_points(nom, self.children, self.ratio)
+        pos = env.positions(p)
+        d, j = cKDTree(pos, boxsize=env.P).query(pos, k=2)
+        return p, d[:, 1] / HEX_SPACING, j[:, 1]
+
+    def polish(self, nominated, threshold: float = 0.62, rounds: int = 3, mean_tol: float = 0.002):
+        """Max-min polish: for every pair of samples closer than ``threshold`` (normalized
+        distance), closest first, try joint nominations of the two IDs and of the IDs around
+        them (:meth:`_polish_moves`) and keep the one that most reduces the squared spacing
+        deficit ``sum max(0, threshold - d_nn)^2``, with the mean offset kept within
+        ``mean_tol`` of the tile centre.  Returns ``(nominated, changed count)``."""
+        env = self.env
+        state = _Spacing(env, self.children, self.ratio, nominated, threshold)
+        changed = 0
+        for _ in range(rounds):
+            close = np.nonzero(state.nd < threshold)[0]
+            if not len(close):
+                break
+            close = close[np.argsort(state.nd[close], kind="stable")]
+            pairs = list(dict.fromkeys(tuple(sorted((int(env.cell_id[s]), int(env.cell_id[state.nn[s]]))))
+                                       for s in close))
+            improved = False
+            for ta, tb in pairs:
+                best = (state.deficit, None)
+                tol = max(mean_tol, state.dev)
+                for trial in self._polish_moves(state.nom, ta, tb):
+                    d_t, dev_t = state.evaluate(trial)
+                    if dev_t <= tol and d_t < best[0] - 1e-15:
+                        best = (d_t, trial)
+                if best[1] is not None:
+                    state = _Spacing(env, self.children, self.ratio, best[1], threshold)
+                    changed += 1
+                    improved = True
+            if not improved:
+                break
+        return state.nom, changed
+
+    def _polish_moves(self, nom, ta, tb):
+        """Joint nominations of ``ta, tb``; ``ta`` or ``tb`` jointly with the nomination of
+        its (new) nominated child; single changes of their chain children (two generations) and
+        of the IDs of their cells' nearest neighbours; and ``ta`` or ``tb`` jointly with each
+        of those."""
+        env, ch, r2 = self.env, self.children, self.ratio * self.ratio
+        p = snapped_points(nom, ch, self.ratio)
+        pos = env.positions(p)
+        tree = cKDTree(pos, boxsize=env.P)
+        others = set()
+        for t in (ta, tb):
+            u = t
+            for _ in range(2):
+                u = int(ch[u, nom[u]])
+                others.add(u)
+            cells, _ = env.cells_of([t])
+            _, nb = tree.query(pos[cells], k=7)
+            others.update(int(x) for x in env.cell_id[nb[:, 1:].ravel()])
+        others -= {ta, tb}
+        seen = set()
+
+        def emit(changes):
+            trial = nom.copy()
+            for t, c in changes:
+                trial[t] = c
+            key = trial.tobytes()
+            if key not in seen and not np.array_equal(trial, nom):
+                seen.add(key)
+                return trial
+            return None
+
+        for ca in range(r2):
+            for cb in range(r2):
+                x = emit([(ta, ca), (tb, cb)])
+                if x is not None:
+                    yield x
+        for t in (ta, tb):                 # two generations: the ID and its new nominated child
+            for ct in range(r2):
+                u = int(ch[t, ct])
+                for cu in range(r2):
+                    x = emit([(t, ct), (u, cu)])
+                    if x is not None:
+                        yield x
+        for u in sorted(others):
+            for cu in range(r2):
+                x = emit([(u, cu)])
+                if x is not None:
+                    yield x
+                for t in (ta, tb):
+                    for ct in range(r2):
+                        x = emit([(u, cu), (t, ct)])
+                        if x is not None:
+                            yield x
+
+
+class _Spacing:
+    """Nearest-neighbour distances of the snapped environment for given nominations, with an
+    incremental evaluation of the squared spacing deficit below ``threshold`` for a trial
+    change (only moved samples and those within ``threshold`` of their new places change)."""
+
+    def __init__(self, env, children, ratio, nom, threshold):
+        self.env, self.children, self.ratio = env, children, ratio
+        self.nom = np.array(nom, dtype=np.int64)
+        self.th = float(threshold) * HEX_SPACING
+        self.mult = env.multiplicity.astype(np.float64)
+        self.p = snapped_points(self.nom, children, ratio)
+        self.pos = env.positions(self.p)
+        self.tree = cKDTree(self.pos, boxsize=env.P)
+        d, j = self.tree.query(self.pos, k=2)
+        self.dist, self.nn = d[:, 1], j[:, 1]
+        self.nd = self.dist / HEX_SPACING
+        self.deficit = float((np.maximum(0.0, self.th - self.dist) ** 2).sum() / HEX_SPACING ** 2)
+        self.dev = self._dev(self.p)
+
+    def _dev(self, p):
+        return float(np.abs((self.mult[:, None] * (p - 0.5)).sum(0) / self.mult.sum()).max())
+
+    def evaluate(self, trial):
+        env, P = self.env, self.env.P
+        p_new = snapped_points(trial, self.children, self.ratio)
+        # deep ancestors move by |delta| / r^generation: below 1e-7 cells they are left out of
+        # the evaluation (the accepted state is recomputed exactly)
+        moved = np.nonzero(np.abs(p_new - self.p).max(1) > 1e-7)[0]
+        if not len(moved):
+            return self.deficit, self.dev
+        C, _ = env.cells_of(moved)
+        newC = env.cell_xy[C] + p_new[env.cell_id[C]]
+        near = self.tree.query_ball_point(newC % P, self.th)
+        A = np.unique(np.concatenate([C, np.nonzero(np.isin(self.nn, C))[0],
+                                      np.fromiter((i for x in near for i in x), dtype=np.int64)]))
+        posA = self.pos[A].copy()
+        inC = np.isin(A, C)
+        lookup = {int(c): i for i, c in enumerate(C)}
+        for i in np.nonzero(inC)[0]:
+            posA[i] = newC[lookup[int(A[i])]]
+        # distances to unmoved samples (old tree, moved ones masked) and to the moved ones
+        d, j = self.tree.query(posA % P, k=10)
+        bad = np.isin(j, C) | (j == A[:, None])
+        d = np.where(bad, np.inf, d)
+        best = d.min(1)
+        dc, jc = cKDTree(newC % P, boxsize=P).query(posA % P, k=2)
+        own = np.full(len(A), -1)
+        own[inC] = [lookup[int(a)] for a in A[inC]]
+        dc = np.where(jc == own[:, None], np.inf, dc)
+        best = np.minimum(best, dc.min(1))
+        old = (np.maximum(0.0, self.th - self.dist[A]) ** 2).sum()
+        new = (np.maximum(0.0, self.th - best) ** 2).sum()
+        return self.deficit + float(new - old) / HEX_SPACING ** 2, self._dev(p_new)

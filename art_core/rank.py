@@ -19,6 +19,20 @@ Ostromoukhov 2007 does for Polyominoes), judged on the environment with its neig
 per cell.  The prefix of ranks ``0..j`` is then a well spread set at that density, which is
 exactly what Algorithm 2 delivers for partial octaves (sample ``i`` takes rank
 ``i mod r^2`` at the deepest level, ranks of the upper levels spread the tiles it lands in).
+
+Two additions to the energy, both measured on half-plane integration of partial octaves:
+
+* **net-like stratification** (Bayer 1973; the (0, s, 2)-net property of Sobol prefixes):
+  every aligned block of ``2^s`` consecutive ranks should take children in distinct
+  elementary intervals ``2^-a x 2^-b`` (``a + b = s``) of the parent -- rank 1 diagonal to
+  rank 0 in 2x2, ranks 0-3 in distinct quadrants, rows and columns in 4x4.  A partial octave
+  has two points in some sub-tiles and one in others; stratified ranks balance them along
+  every row and column.  Measured: 2x2 at N=100 went from 1.11x to 0.95x the MSE of
+  jittered sampling, 4x4 at N=1024 from 1.31x to 1.03x that of Owen-Sobol.  A violated
+  interval costs ``net_weight`` (soft, so that a near-collision may break it: the hard
+  constraint cost 4x4 its spacing at N=1024, 0.386 < 0.40);
+* **centred ranks**: the usage-weighted mean position of each rank's children within their
+  parents is held at the centre (``mean_weight``), as the refinement does for the points.
 """
 
 from __future__ import annotations
@@ -28,7 +42,6 @@ import heapq
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .ids import ThueMorseIDs
 from .snap import nominate
 
 __all__ = ["rank", "level1_environment", "ORDERS"]
@@ -56,8 +69,9 @@ def level1_environment(points, children, ratio, periodic_ids):
     return slots, cell_id
 
 
-def rank(points, children, ratio: int, periodic_ids, *, seed=0, sigma: float = 0.5,
-         order: str = "random", progress: bool = False) -> np.ndarray:
+def rank(points, children, ratio: int, periodic_ids, *, seed=0, sigma: float = 0.35,
+         order: str = "random", stratify: bool = True, net_weight: float = 0.5,
+         mean_weight: float = 1.0, progress: bool = False) -> np.ndarray:
     """Rank the children of every ID (§4.3); returns ``order`` of shape ``(M, r*r)``, uint8.
 
     Parameters
@@ -76,8 +90,23 @@ def rank(points, children, ratio: int, periodic_ids, *, seed=0, sigma: float = 0
         Gaussian width relative to the hexagonal spacing of the ranked density.
     order : {'random', 'void'}
         'random': within a rank the IDs take their turn in a random order; 'void': the ID
-        whose best child lies in the largest void goes first (Ulichney's rule, lazily
-        updated priority queue).
+        whose best child lies in the largest void goes first (Ulichney's rule; a lazily
+        updated priority queue, exact for the energy alone, approximate with the mean penalty).
+    stratify : bool
+        Net-like stratification of the ranks (as in a Bayer matrix or a Sobol prefix): every
+        aligned block of ``2^s`` consecutive ranks takes children in distinct elementary
+        intervals of every shape ``2^-a x 2^-b`` with ``a + b = s`` of the parent tile.  For
+        2x2: rank 1 is diagonal to rank 0; for 4x4: ranks 0-3 lie in distinct quadrants, rows
+        and columns.  A choice the constraint leaves empty (it should not happen) falls back
+        to the smaller blocks.
+    net_weight : float
+        ``inf``: the stratification is a hard constraint; finite: a penalty per violated
+        interval shape, added to the energy (a child may break the stratification where all
+        stratified choices would sit too close to ranked points).
+    mean_weight : float
+        Penalty keeping the usage-weighted mean position of each rank's children, within
+        their parent tile, at the tile centre (a lean of one rank shifts every partial octave
+        coherently).
     progress : bool
         Show a tqdm bar over the ranks.
     """
@@ -95,6 +124,10 @@ def rank(points, children, ratio: int, periodic_ids, *, seed=0, sigma: float = 0
         raise ValueError(f"order must be one of {ORDERS}, got {order!r}")
     if not sigma > 0:
         raise ValueError(f"sigma must be > 0, got {sigma!r}")
+    if not net_weight > 0:
+        raise ValueError(f"net_weight must be > 0 (inf: hard constraint), got {net_weight!r}")
+    if not mean_weight >= 0:
+        raise ValueError(f"mean_weight must be >= 0, got {mean_weight!r}")
     rng = np.random.default_rng(seed)
     slots, cell_id = level1_environment(points, children, ratio, periodic_ids)
     P = len(periodic_ids)
@@ -112,6 +145,18 @@ def rank(points, children, ratio: int, periodic_ids, *, seed=0, sigma: float = 0
     taken[np.arange(M), result[:, 0]] = True
     ranked = np.zeros(K * r2, dtype=bool)
     ranked[np.arange(K) * r2 + result[cell_id, 0]] = True
+    # child positions within the parent tile, and the cells of each ID (usage weights)
+    c_all = np.arange(r2)
+    inside = (np.stack([c_all % ratio, c_all // ratio], -1)[None] + points[children]) / ratio  # (M, r2, 2)
+    mult = np.bincount(cell_id, minlength=M).astype(np.float64)
+    n_sites = float(mult.sum())
+    # elementary intervals of the child grid: cell[s] is (a, b) -> interval index of child c
+    kbits = ratio.bit_length() - 1
+    cx, cy = c_all % ratio, c_all // ratio
+    shapes = {s: [(a, s - a) for a in range(max(0, s - kbits), min(kbits, s) + 1)]
+              for s in range(1, 2 * kbits + 1)} if stratify else {}
+    interval = {(a, b): (cx >> (kbits - a)) * (1 << b) + (cy >> (kbits - b))
+                for s in shapes for a, b in shapes[s]}
 
     ranks = range(1, r2)
     if progress:
@@ -128,12 +173,37 @@ def rank(points, children, ratio: int, periodic_ids, *, seed=0, sigma: float = 0
             part = src[lo:lo + 8192]
             _add_kernel(E, tree, flat, part, cut, inv, P)
 
+        S = np.zeros(2)                          # summed offset of this rank's picks from 0.5
+
         def score(t):
             e = E[cells[t][:, None] * r2 + np.arange(r2)[None, :]].sum(0)
+            if mean_weight:
+                d = S[None, :] + mult[t] * (inside[t] - 0.5)
+                e = e + mean_weight * ((d ** 2).sum(-1) - (S ** 2).sum()) / n_sites
             e[taken[t]] = np.inf
+            if np.isfinite(net_weight) and shapes:
+                viol = np.zeros(r2)
+                for s2 in shapes:
+                    prev = result[t, j - j % (1 << s2):j]
+                    for ab in shapes[s2]:
+                        viol += np.isin(interval[ab], interval[ab][prev])
+                return e + net_weight * viol
+            for s in sorted(shapes, reverse=True):    # largest blocks first; relax if empty
+                allowed = np.ones(r2, dtype=bool)
+                for s2 in shapes:
+                    if s2 > s:
+                        continue
+                    b0 = j - j % (1 << s2)
+                    prev = result[t, b0:j]
+                    for ab in shapes[s2]:
+                        allowed &= ~np.isin(interval[ab], interval[ab][prev])
+                if np.isfinite(e[allowed]).any():
+                    e = np.where(allowed, e, np.inf)
+                    break
             return e
 
         def place(t, c):
+            S[:] += mult[t] * (inside[t, c] - 0.5)
             result[t, j] = c
             taken[t, c] = True
             new = cells[t] * r2 + c
@@ -157,7 +227,7 @@ def rank(points, children, ratio: int, periodic_ids, *, seed=0, sigma: float = 0
                     continue
                 e = score(t)
                 best = float(e.min())
-                if best > key + 1e-12:          # stale: energies only grow, push back
+                if best > key + 1e-12:          # stale: the energies grew, push back
                     heapq.heappush(heap, (best, tb, t))
                     continue
                 place(t, int(np.argmin(e)))

@@ -1,0 +1,94 @@
+#!/usr/bin/env python
+"""Build the shipped ART tables from their recorded seeds (paper §4.1-4.3).
+
+    python scripts/build_tables.py                      # every table in art_core.build.SHIPPED
+    python scripts/build_tables.py --name art64_2x2     # one table
+    python scripts/build_tables.py --check              # rebuild, compare with the shipped checksums
+    python scripts/build_tables.py --name art64_4x4 --seed 7 --out /tmp/tables   # an experiment
+
+Tables go to ``art_core/tables/<name>.npz`` (``--out`` to change); a JSON report (timing,
+per-iteration jitter, spacing, checksum) and the unsnapped points of the last iteration
+(``<name>.unsnapped.npy``, for the before/after figures of ``table_quality.py``) go to
+``--report`` (default ``results/build_tables/``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from art_core import __version__, load_table  # noqa: E402
+from art_core.build import SHIPPED, build  # noqa: E402
+from art_core.table import TABLE_DIR, TableError  # noqa: E402
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--name", action="append", choices=sorted(SHIPPED),
+                    help="table to build (repeatable; default: all shipped tables)")
+    ap.add_argument("--seed", type=int, help="override the recorded seed (experiments)")
+    ap.add_argument("--iterations", type=int, help="override the number of optimize<->snap iterations")
+    ap.add_argument("--out", type=Path, default=TABLE_DIR, help=f"table folder (default {TABLE_DIR})")
+    ap.add_argument("--report", type=Path, default=ROOT / "results" / "build_tables",
+                    help="folder for the JSON report and the unsnapped points")
+    ap.add_argument("--check", action="store_true",
+                    help="rebuild and verify that the checksum equals the shipped file's (writes no table)")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bars")
+    args = ap.parse_args(argv)
+    if args.check and (args.seed is not None or args.iterations is not None):
+        ap.error("--check rebuilds the recorded configuration; it does not combine with --seed/--iterations")
+
+    names = args.name or sorted(SHIPPED)
+    args.report.mkdir(parents=True, exist_ok=True)
+    failures = 0
+    for name in names:
+        spec = dict(SHIPPED[name])
+        if args.seed is not None:
+            spec["seed"] = args.seed
+        t0 = time.perf_counter()
+        res = build(name, iterations=args.iterations, progress=not args.no_progress, **spec)
+        wall = time.perf_counter() - t0
+        table = res.table
+        report = {
+            "name": name, "art_core_version": __version__, "spec": spec,
+            "checksum": table.checksum(), "seconds": {k: round(v, 2) for k, v in res.seconds.items()},
+            "wall_seconds": round(wall, 2), "history": res.history,
+        }
+        if args.check:
+            try:
+                shipped = load_table(name)
+                ok = shipped.checksum() == table.checksum()
+            except TableError as e:
+                ok, shipped = False, None
+                print(f"{name}: cannot load the shipped table: {e}")
+            report["check"] = {"ok": ok, "shipped": shipped.checksum() if shipped else None}
+            failures += not ok
+            print(f"{name}: {'OK' if ok else 'MISMATCH'} checksum {table.checksum()[:16]} "
+                  f"(shipped {shipped.checksum()[:16] if shipped else '-'}) in {wall:.0f} s")
+        else:
+            path = table.save(Path(args.out) / f"{name}.npz")
+            np.save(args.report / f"{name}.unsnapped.npy", res.unsnapped)
+            report["file"] = {"path": str(path), "bytes": path.stat().st_size}
+            it = res.history["iterations"]
+            print(f"{name}: {table!r} -> {path} ({path.stat().st_size / 1024:.0f} KiB) in {wall:.0f} s "
+                  f"(optimize {res.seconds['optimize']:.0f} s, refine {res.seconds['refine']:.0f} s, "
+                  f"rank {res.seconds['rank']:.0f} s)")
+            print("  jitter per iteration (mean/max): "
+                  + ", ".join(f"{r['jitter_mean']:.3f}/{r['jitter_max']:.3f}" for r in it))
+            f = res.history["final"]
+            print(f"  environment min distance: unsnapped {f['min_distance_unsnapped']:.3f}, "
+                  f"table {f['min_distance']:.3f}; mean offset {f['mean_offset']}")
+        (args.report / f"{name}.json").write_text(json.dumps(report, indent=1, sort_keys=True))
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
