@@ -15,9 +15,14 @@
    randomized sequence a coherent shift, an integration error that decays only as ``1/N``.
 3. **Ranking** (§4.3, :func:`art_core.rank.rank`).
 
-Multi-class (``classes > 1``, §4.1): each iteration is a pass within each class and one over the
-union; class 0 is the progressive (snapped) class, the other classes get two final passes with
-class 0 frozen.
+Multi-class (``classes > 1``, §4.1 "Multi-class blue noise", Wei 2010): ``c`` points per tile,
+one per class.  Each iteration is a pass within each class (optimizer ``steps``) and then one over
+the union (optimizer ``union_steps``) whose displacements are scaled by ``union_step`` < 1 --
+"displacements of the global pass are substantially smaller than in the class-wise pass, hence the
+optimization converges".  Class 0 is the progressive class: it is snapped, refined and ranked as a
+single-class table, so the table's invariants hold; the other classes are level-0 points and get
+``final_passes`` class + union passes around the final class 0 (frozen).  The options of
+:data:`MULTICLASS_DEFAULTS` apply (and are recorded) only when ``classes > 1``.
 """
 
 from __future__ import annotations
@@ -27,12 +32,12 @@ import time
 
 import numpy as np
 
-from .optimize import Environment, NominationRefiner, Optimizer, latinize, snapped_points
+from .optimize import HEX_SPACING, Environment, NominationRefiner, Optimizer, latinize, snapped_points
 from .rank import ORDERS, rank
 from .snap import snap
 from .table import Table
 
-__all__ = ["build", "build_table", "BuildResult", "DEFAULTS", "SHIPPED"]
+__all__ = ["build", "build_table", "BuildResult", "DEFAULTS", "MULTICLASS_DEFAULTS", "SHIPPED"]
 
 #: Default construction parameters (every one is recorded in the table's provenance).
 DEFAULTS = dict(
@@ -55,6 +60,13 @@ DEFAULTS = dict(
     rank_mean_weight=1.0,
 )
 
+
+#: Multi-class options (§4.1), accepted and recorded only when ``classes > 1``.
+MULTICLASS_DEFAULTS = dict(
+    union_steps=("lloyd", "fpo"),      # optimizer of the union pass (the class pass uses `steps`)
+    union_step=0.5,                    # displacement factor of the union pass, in (0, 1]
+    final_passes=2,                    # class + union passes of classes 1.. around the final class 0
+)
 
 #: The shipped tables: name -> the arguments of :func:`build` (recorded seeds).
 #: ``scripts/build_tables.py`` rebuilds them; ``--check`` verifies the checksums.
@@ -122,10 +134,12 @@ def build(name: str, n: int = 21, ratio: int = 2, rho: int = 6, seed: int = 0,
     _check("rho", rho, isinstance(rho, (int, np.integer)) and rho >= 1, "an integer >= 1")
     _check("classes", classes, isinstance(classes, (int, np.integer)) and 1 <= classes <= 16,
            "an integer in 1..16")
-    unknown = sorted(set(options) - set(DEFAULTS))
+    accepted = dict(DEFAULTS, **(MULTICLASS_DEFAULTS if classes > 1 else {}))
+    unknown = sorted(set(options) - set(accepted))
     if unknown:
-        raise ValueError(f"unknown option(s) {unknown}; accepted: {sorted(DEFAULTS)}")
-    opt = dict(DEFAULTS, **options)
+        extra = " (multi-class options need classes > 1)" if set(unknown) & set(MULTICLASS_DEFAULTS) else ""
+        raise ValueError(f"unknown option(s) {unknown}; accepted: {sorted(accepted)}{extra}")
+    opt = dict(accepted, **options)
     if iterations is not None:
         opt["iterations"] = iterations
     _check("iterations", opt["iterations"], isinstance(opt["iterations"], (int, np.integer))
@@ -134,11 +148,20 @@ def build(name: str, n: int = 21, ratio: int = 2, rho: int = 6, seed: int = 0,
     _check("latinize_every", opt["latinize_every"], isinstance(opt["latinize_every"], (int, np.integer))
            and opt["latinize_every"] >= 0, "an integer >= 0")
 
+    if classes > 1:
+        us = opt["union_step"]
+        _check("union_step", us, isinstance(us, (int, float, np.floating)) and not isinstance(us, bool)
+               and 0 < us <= 1, "a number in (0, 1]")
+        fp = opt["final_passes"]
+        _check("final_passes", fp, isinstance(fp, (int, np.integer)) and not isinstance(fp, bool) and fp >= 0,
+               "an integer >= 0")
     env = Environment(n, rho)                       # validates n
     children = env.ids.children_2d(ratio)           # validates ratio
     rng = np.random.default_rng(seed)
     C = int(classes)
     optimizer = Optimizer(env, steps=opt["steps"], k=opt["k"], classes=C)
+    union = Optimizer(env, steps=opt["union_steps"], k=opt["k"], classes=C) if C > 1 else optimizer
+    union_step = float(opt["union_step"]) if C > 1 else 1.0
     bar = _bars(progress)
     hist = {"iterations": []}
     seconds = {}
@@ -149,9 +172,11 @@ def build(name: str, n: int = 21, ratio: int = 2, rho: int = 6, seed: int = 0,
     unsnapped = points.copy()
     its = bar(range(opt["iterations"]), desc=f"{name}: optimize+snap", unit="it")
     for it in its:
-        if C > 1:
+        if C > 1:  # §4.1: within each class, then over the union with smaller displacements
             points, _ = optimizer.sweep(points, rng, group="class")
-        points, stats = optimizer.sweep(points, rng, group="union")
+            points, stats = union.sweep(points, rng, group="union", step_scale=union_step)
+        else:
+            points, stats = optimizer.sweep(points, rng, group="union")
         if opt["latinize_every"] and (it + 1) % opt["latinize_every"] == 0:
             for c in range(C):
                 points[:, c] = latinize(points[:, c], env.multiplicity, opt["latinize_strength"])
@@ -196,7 +221,8 @@ def build(name: str, n: int = 21, ratio: int = 2, rho: int = 6, seed: int = 0,
     for cyc in bar(range(opt["cycles"]), desc=f"{name}: cycles", unit="cycle"):
         p = points.copy()
         p[:, 0] = snapped_points(best[1], children, ratio)
-        p, _ = optimizer.sweep(p, rng, group="union", frozen=tuple(range(1, C)))
+        # class 0 alone (for one class, 'class' and 'union' are the same pass)
+        p, _ = optimizer.sweep(p, rng, group="class", frozen=tuple(range(1, C)))
         _, nom, _ = snap(p[:, 0], children, ratio)
         if opt["hinge"] and opt["hinge_sweeps"]:
             refiner = NominationRefiner(env, children, ratio, k=opt["k"], mean_weight=opt["mean_weight"],
@@ -214,9 +240,9 @@ def build(name: str, n: int = 21, ratio: int = 2, rho: int = 6, seed: int = 0,
     nom = best[1]
     points[:, 0] = snapped_points(nom, children, ratio)
     if C > 1:  # the other classes settle around the final class 0
-        for _ in range(2):
+        for _ in range(opt["final_passes"]):
             points, _ = optimizer.sweep(points, rng, group="class", frozen=(0,))
-            points, _ = optimizer.sweep(points, rng, group="union", frozen=(0,))
+            points, _ = union.sweep(points, rng, group="union", frozen=(0,), step_scale=union_step)
     seconds["refine"] = time.perf_counter() - t0
 
     # 3. ranking ---------------------------------------------------------------------------------
@@ -232,6 +258,9 @@ def build(name: str, n: int = 21, ratio: int = 2, rho: int = 6, seed: int = 0,
         "min_distance": _r(env.min_distance(points[:, 0])),
         "mean_offset": [_r(v) for v in (points[:, 0] * w).sum(0) / w.sum()],
     }
+    if C > 1:
+        hist["final"]["class_min_distance"] = [_r(env.min_distance(points[:, c])) for c in range(C)]
+        hist["final"]["union_min_distance"] = _r(multiclass_min_distance(env, points))
     from . import __version__
     params = {k: (list(v) if isinstance(v, tuple) else v) for k, v in opt.items()}
     provenance = {
@@ -245,6 +274,19 @@ def build(name: str, n: int = 21, ratio: int = 2, rho: int = 6, seed: int = 0,
     table = Table(name=name, n=int(n), ratio=int(ratio), points=points, children=children, order=order,
                   periodic_ids=env.periodic_ids, provenance=provenance).validate()
     return BuildResult(table, unsnapped, hist, seconds)
+
+
+def multiclass_min_distance(env: Environment, points) -> float:
+    """Normalized toroidal minimum distance of the union of all classes on the environment
+    (``points`` (M, C, 2); 1 = hexagonal packing at the union's density)."""
+    from scipy.spatial import cKDTree
+    pts = np.asarray(points, dtype=np.float64)
+    if pts.ndim != 3 or pts.shape[0] != env.M or pts.shape[2] != 2:
+        raise ValueError(f"points must have shape ({env.M}, C, 2), got {pts.shape}")
+    C = pts.shape[1]
+    pos = np.concatenate([env.positions(pts[:, c]) for c in range(C)])
+    d, _ = cKDTree(pos, boxsize=env.P).query(pos, k=2)
+    return float(d[:, 1].min() / HEX_SPACING * np.sqrt(C))
 
 
 def _polish(env, children, ratio, nom, opt, hist, key):

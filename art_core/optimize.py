@@ -298,16 +298,23 @@ class Optimizer:
         return np.concatenate([env.positions(points[:, c]) for c in range(self.classes)])
 
     def sweep(self, points: np.ndarray, rng: np.random.Generator, group: str = "union",
-              frozen=()):
+              frozen=(), step_scale: float = 1.0):
         """One iteration: every unit visited once, in a random scanning order.
 
         ``points`` is ``(M, 2)`` or ``(M, C, 2)`` in tile coordinates; a new array is returned
         with the :class:`SweepStats`.  ``group`` is 'union' (neighbours over all classes) or
         'class' (neighbours within the same class only); classes in ``frozen`` keep their
-        points (they still act as neighbours).
+        points (they still act as neighbours).  ``step_scale`` in (0, 1] multiplies every
+        averaged displacement: §4.1 makes the union pass of a multi-class iteration take
+        "substantially smaller" steps than the class-wise pass, so that the two converge.
         """
         if group not in ("union", "class"):
             raise ValueError(f"group must be 'union' or 'class', got {group!r}")
+        if isinstance(step_scale, (bool, np.bool_)) or not 0.0 < float(step_scale) <= 1.0:
+            raise ValueError(f"step_scale must be a number in (0, 1], got {step_scale!r}")
+        bad = [c for c in frozen if not (isinstance(c, (int, np.integer)) and 0 <= c < self.classes)]
+        if bad:
+            raise ValueError(f"frozen must hold class indices in 0..{self.classes - 1}, got {tuple(frozen)!r}")
         env, C = self.env, self.classes
         squeeze = np.ndim(points) == 2
         pts = np.array(points, dtype=np.float64).reshape(env.M, C, 2)
@@ -346,6 +353,8 @@ class Optimizer:
                     disp, radius = largest_empty_circles(rel, voronoi_ring(rel, poly, count))
                 D = np.stack([np.bincount(owner, disp[:, a], len(units)) for a in range(2)], -1)
                 D /= np.bincount(owner, minlength=len(units))[:, None]
+                if step_scale != 1.0:
+                    D *= step_scale
                 new = flat[units] + D
                 ok = np.all((new >= 0.0) & (new < 1.0), axis=1)
                 stats.rejected_outside[step] += int((~ok).sum())

@@ -13,6 +13,8 @@ import art_core
 from art_core.table import TableError, load_table, tables
 
 MODES = ("progressive", "tiled", "multiclass")
+#: How the pixel sample index j maps to the sequence index of each dimension.
+SCRAMBLES = ("permute", "xor", "none")
 
 #: Table used when a sampler names none (set with ``mitsuba_art.set_default_table``).
 _DEFAULTS = {"table": None}
@@ -27,7 +29,7 @@ class SamplerConfig:
     """The validated parameters of one ``art`` sampler (plain Python, no JIT state)."""
 
     def __init__(self, sample_count, seed=0, table=None, mode="progressive", light_samples=1,
-                 light_dimension=-1, samples_per_pass=0, spectral=False):
+                 light_dimension=-1, samples_per_pass=0, index_scramble="permute", spectral=False):
         def integer(name, value, lo, hi=None):
             if isinstance(value, bool) or not isinstance(value, int):
                 raise ValueError(f"art sampler: '{name}' must be an integer, got {value!r}")
@@ -41,6 +43,10 @@ class SamplerConfig:
         if mode not in MODES:
             raise ValueError(f"art sampler: unknown 'mode' {mode!r}; accepted values: {', '.join(MODES)}")
         self.mode = mode
+        if index_scramble not in SCRAMBLES:
+            raise ValueError(f"art sampler: unknown 'index_scramble' {index_scramble!r}; accepted values: "
+                             f"{', '.join(SCRAMBLES)}")
+        self.index_scramble = index_scramble
         try:
             self.table = load_table(table)
         except TableError as e:
@@ -77,7 +83,8 @@ class SamplerConfig:
         """Parse Mitsuba properties; ``mode`` presets the mode (the ``art_tiled`` and
         ``art_multiclass`` plugin names), whose light count then defaults to auto."""
         known = {"sample_count": 4, "seed": 0, "table": _DEFAULTS["table"], "mode": mode or "progressive",
-                 "light_samples": 0 if mode else 1, "light_dimension": -1, "samples_per_pass": 0}
+                 "light_samples": 0 if mode else 1, "light_dimension": -1, "samples_per_pass": 0,
+                 "index_scramble": "permute"}
         values = {k: (props.get(k) if k in props else d) for k, d in known.items()}
         unknown = [k for k in props.keys() if k not in known and not k.startswith("_")]
         if unknown:
@@ -139,6 +146,16 @@ def make_class(mi, dr):
            - Index of the first dimension of the light group (default: 1 in RGB
              variants, 2 in spectral ones, for a pinhole sensor; a thin-lens sensor
              adds one).  Dimensions outside the group behave as in progressive mode.
+         * - index_scramble
+           - |string|
+           - How pixel sample *j* picks its sample in each dimension's sequence:
+             ``permute`` (default) a random permutation of 0..``sample_count``-1
+             per (pixel, dimension) -- the padding Mitsuba's samplers use, so that
+             dimensions pair up independently while each keeps its whole ART set;
+             ``xor`` a random digital shift; ``none`` sample *j* itself (then every
+             prefix of a pixel's samples is progressive, but dimensions correlate).
+             The light group of the tiled modes shares one permutation, so every
+             pixel sample still takes the same sample of every window tile.
          * - samples_per_pass
            - |int|
            - Must equal the integrator's ``samples_per_pass`` when that (deprecated)
@@ -221,10 +238,27 @@ def make_class(mi, dr):
             return dim
 
         # -- samples --------------------------------------------------------------
+        def _index(self, key):
+            """Sequence index of pixel sample j in one dimension (or light group).
+
+            ``permute``: a random permutation of 0..sample_count-1 per key (Kensler),
+            the padding Mitsuba's own samplers use, so that dimensions pair up
+            independently while each keeps its whole set of samples; ``xor``: a
+            random digital shift of j (keeps aligned blocks of r^(2L) samples
+            stratified); ``none``: j itself.
+            """
+            j = self.m_sample_index
+            mode = self.cfg.index_scramble
+            if mode == "permute":
+                return mi.permute_kensler(j, self.cfg.sample_count, key)
+            if mode == "xor":
+                return j ^ (key & (_pow2(self.cfg.sample_count) - 1))
+            return j
+
         def next_1d(self, active=True):
             dim = self._next_dimension()
-            scramble = mi.sample_tea_32(self.m_pixel_seed, dim ^ 0x5BD1E995)[0]
-            return mi.radical_inverse_2(self.m_sample_index, scramble)
+            h0, h1 = mi.sample_tea_32(self.m_pixel_seed, dim ^ 0x5BD1E995)
+            return mi.radical_inverse_2(self._index(h1), h0)
 
         def next_2d(self, active=True):
             dim = self._next_dimension()
@@ -233,8 +267,8 @@ def make_class(mi, dr):
             h0, h1 = mi.sample_tea_32(self.m_pixel_seed, dim)
             tile = h0 % table.size
             sym = h1 & 7
-            j = self.m_sample_index
-            depth = depth_for(table, cfg.sample_count)  # unrolled levels: j < sample_count
+            depth = depth_for(table, _pow2(cfg.sample_count))  # unrolled levels: all indices used
+            j = self._index(h1 >> 3)
             if cfg.mode == "progressive":
                 p = sample(table, tile, j, sym, depth=depth)
                 return mi.Point2f(p.x, p.y)
@@ -254,12 +288,14 @@ def make_class(mi, dr):
             # The window is cut from the periodic environment: for i <= 2*rho+1 its
             # columns and rows are factors of T, i.e. a window of the aperiodic lattice.
             wtile = cell_ids(table, (w0 >> 8) + wx, (w1 >> 8) + wy, periodic=True)
+            # One index map for the whole group: pixel sample j takes the same sample of every tile.
+            j = dr.select(in_group, self._index(w0 ^ w1), j)
             if cfg.mode == "tiled":
                 s = sample(table, dr.select(in_group, wtile, tile), j,
                            dr.select(in_group, 0, sym), depth=depth)
             else:  # multiclass: class j's point of the window tile, level 0
                 dev = DeviceTable.get(table, mi.UInt32)
-                sx, sy = dev.point(wtile, dr.minimum(j, table.classes - 1))
+                sx, sy = dev.point(wtile, dr.minimum(self.m_sample_index, table.classes - 1))
                 s = sample(table, tile, j, sym, depth=depth)
                 s = type(s)(dr.select(in_group, sx, s.x), dr.select(in_group, sy, s.y))
             gx, gy = apply_symmetry((mi.Float(wx) + s.x) / i, (mi.Float(wy) + s.y) / i, w0 & 7)
@@ -296,6 +332,11 @@ def make_class(mi, dr):
             return self.to_string()
 
     return ARTSampler
+
+
+def _pow2(n):
+    """Smallest power of two >= n."""
+    return 1 << max(0, int(n) - 1).bit_length()
 
 
 def _copy_config(cfg):

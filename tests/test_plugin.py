@@ -41,13 +41,22 @@ def capture(sampler, wavefront, calls):
     return out
 
 
-def find_sequence(table, pts):
-    """(tile, symmetry) whose ART sequence starts with pts (float32 precision), or None."""
+def _lexsort(a):
+    a = np.round(a, 5)
+    return a[np.lexsort((a[..., 1], a[..., 0]))]
+
+
+def find_sequence(table, pts, ordered=False):
+    """(tile, symmetry) whose ART sequence starts with pts -- in this order, or as a set
+    (the sampler's default index permutation) -- to float32 precision; None if none does."""
     n = len(pts)
     ref = np.stack([sample_np(table, t, np.arange(n), s) for t in range(table.size) for s in range(8)])
+    if not ordered:
+        ref = np.stack([_lexsort(r) for r in ref])
+        pts = _lexsort(pts)
     err = np.abs(ref - pts[None]).max(axis=(1, 2))
     k = int(np.argmin(err))
-    return divmod(k, 8) if err[k] < 1e-6 else None
+    return divmod(k, 8) if err[k] < 2e-5 else None
 
 
 # ---- loading and parameters --------------------------------------------------------
@@ -80,6 +89,7 @@ def test_load_from_xml_and_dict(tpath):
     (dict(samples_per_pass=3, sample_count=4), "multiple of 'samples_per_pass'"),
     (dict(mode="multiclass", sample_count=3), "'sample_count' must be 1"),
     (dict(colour="red"), "unknown parameter(s) ['colour']"),
+    (dict(index_scramble="owen"), "unknown 'index_scramble' 'owen'; accepted values: permute, xor, none"),
 ])
 def test_bad_values_raise_at_load_time(tpath, params, message):
     params = {"table": tpath, **params}
@@ -106,28 +116,44 @@ def test_scalar_variant_refuses_clearly(tpath):
 
 # ---- captured structure -------------------------------------------------------------
 
-def test_progressive_pixels_get_prefixes_of_art_sequences(tpath):
+@pytest.mark.parametrize("scramble", ["none", "permute", "xor"])
+def test_progressive_pixels_get_prefixes_of_art_sequences(tpath, scramble):
+    """Each (pixel, dimension) receives the first spp samples of one ART sequence: in order
+    with index_scramble='none', as a set otherwise (the pairing across dimensions is permuted)."""
     table = art_core.load_table(tpath)
     spp, pixels = 8, 6
-    s = load(sample_count=spp, table=tpath)
+    s = load(sample_count=spp, table=tpath, index_scramble=scramble)
     dims = capture(s, pixels * spp, ["2d", "2d", "1d", "2d"])
-    found = set()
+    found, in_order = set(), 0
     for d in (0, 1, 3):
         v = dims[d].reshape(pixels, spp, 2)
         for p in range(pixels):
-            hit = find_sequence(table, v[p])
+            hit = find_sequence(table, v[p], ordered=scramble == "none")
             assert hit is not None, f"pixel {p}, dimension {d}: not an ART sequence prefix"
             found.add(hit)
+            in_order += find_sequence(table, v[p], ordered=True) is not None
     assert len(found) >= 15  # (pixel, dimension) pairs get their own random sequences
+    if scramble == "permute":
+        assert in_order < 6  # the order really is permuted
+    if scramble == "none":
+        assert in_order == 18
 
 
-def test_1d_dimensions_are_stratified(tpath):
+@pytest.mark.parametrize("scramble", ["none", "permute"])
+def test_1d_dimensions_are_stratified(tpath, scramble):
+    """A pixel's spp values of a 1D dimension fill the spp strata; without index scrambling
+    every power-of-two prefix does."""
     spp, pixels = 16, 10
-    s = load(sample_count=spp, table=tpath)
-    v = capture(s, pixels * spp, ["2d", "1d"])[1].reshape(pixels, spp)
-    for k in (2, 4, 8, 16):
-        strata = np.floor(v[:, :k] * k).astype(int)
-        assert all(len(set(row)) == k for row in strata)
+    s = load(sample_count=spp, table=tpath, index_scramble=scramble)
+    v1, v2 = capture(s, pixels * spp, ["2d", "1d", "1d"])[1:]
+    for v in (v1.reshape(pixels, spp), v2.reshape(pixels, spp)):
+        for k in ((2, 4, 8, 16) if scramble == "none" else (16,)):
+            strata = np.floor(v[:, :k] * k).astype(int)
+            assert all(len(set(row)) == k for row in strata)
+    # with the index permutation, two 1D dimensions are not a digital shift of one another
+    d = np.round((v1 - v2).reshape(pixels, spp) % 1.0, 6)
+    distinct = np.mean([len(np.unique(row)) for row in d])
+    assert distinct > 8 if scramble == "permute" else distinct <= 8
 
 
 def test_passes_continue_the_sequence(tpath):
