@@ -121,10 +121,14 @@ def plan(cfg: StudyConfig):
             if s in ("art_tiled", "art_multiclass") and math.isqrt(b.k) ** 2 != b.k:
                 raise ValueError(f"budget {b}: sampler {s} needs a square light count k (1, 4, 9, 16, ...)")
             if s == "art_multiclass":
-                mc = load_table(cfg.table or _multiclass_table(b.p))
-                if mc.classes != b.p:
-                    raise ValueError(f"budget {b}: art_multiclass takes one pixel sample per class; "
-                                     f"table {mc.name!r} has {mc.classes} classes")
+                # one pixel sample per class: budgets of other p are skipped (said in the notes),
+                # and an error is raised only when no budget fits
+                fits = [bb for bb in cfg.budgets if _multiclass_fits(cfg, bb.p)]
+                if not fits:
+                    raise ValueError(f"art_multiclass takes one pixel sample per class, and no budget's p "
+                                     f"{sorted({bb.p for bb in cfg.budgets})} matches a multi-class table")
+                if b not in fits:
+                    continue
             desc = {"type": s, "sample_count": b.p}
             if s.startswith("art"):
                 desc["table"] = cfg.table or (_multiclass_table(b.p) if s == "art_multiclass" else table.name)
@@ -133,6 +137,14 @@ def plan(cfg: StudyConfig):
                 note = f"{s} rounds p={b.p} to {actual}"
             cells.append((s, b, actual, note))
     return cells
+
+
+def _multiclass_fits(cfg, p):
+    from art_core.table import load_table
+    try:
+        return load_table(cfg.table or _multiclass_table(p)).classes == p
+    except ValueError:
+        return False
 
 
 def _multiclass_table(classes):
