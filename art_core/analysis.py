@@ -93,13 +93,7 @@ def _check_points(points, name: str = "points", unit: bool = False) -> np.ndarra
     pts = np.asarray(points, dtype=np.float64)
     if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 1:
         raise ValueError(f"{name} must have shape (N, 2) with N >= 1, got {pts.shape}")
-    if not np.all(np.isfinite(pts)):
-        raise ValueError(f"{name} must be finite")
-    if unit and (pts.min() < 0.0 or pts.max() >= 1.0):
-        raise ValueError(
-            f"{name} must lie in [0, 1)^2, got range [{pts.min():g}, {pts.max():g}]"
-        )
-    return pts
+    return _check_point_sets(pts, name, unit)[0]
 
 
 def _check_point_sets(point_sets, name: str = "point_sets", unit: bool = False) -> np.ndarray:

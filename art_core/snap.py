@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["nominate", "snap"]
+__all__ = ["nominate", "snap", "self_similar_points"]
 
 
 def nominate(points: np.ndarray, ratio: int) -> np.ndarray:
@@ -50,20 +50,28 @@ def snap(points: np.ndarray, children: np.ndarray, ratio: int):
     """
     points = np.asarray(points, dtype=np.float64)
     nominated = nominate(points, ratio)
-    M = len(points)
+    snapped = self_similar_points(nominated, children, ratio)
+    jitter = np.linalg.norm(snapped - points, axis=-1)
+    return snapped, nominated, jitter
+
+
+def self_similar_points(nominated, children, ratio: int) -> np.ndarray:
+    """The exact self-similar positions of given nominations (Eq. 7 as digit concatenation).
+
+    Summed over D digits, ``r^-D <= 2^-40``, then the centre of the level-D cell:
+    self-similar to 1e-12, and strictly inside the tile even where every
+    nominated digit is ``r-1`` (the infinite sum would be exactly 1).
+    """
+    nominated = np.asarray(nominated, dtype=np.int64)
+    M = len(nominated)
     h = children[np.arange(M), nominated]
     digits = np.stack([nominated % ratio, nominated // ratio], axis=-1).astype(np.float64)
-    # Eq. (7) summed over D digits, r^-D <= 2^-40, then the centre of the
-    # level-D cell: self-similar to 1e-12, and strictly inside the tile even
-    # where every nominated digit is r-1 (the infinite sum would be exactly 1).
     D = int(np.ceil(40 / np.log2(ratio)))
-    snapped = np.zeros((M, 2))
+    out = np.zeros((M, 2))
     cur = np.arange(M)
     scale = 1.0 / ratio
     for _ in range(D):
-        snapped += scale * digits[cur]
+        out += scale * digits[cur]
         cur = h[cur]
         scale /= ratio
-    snapped += 0.5 * ratio * scale
-    jitter = np.linalg.norm(snapped - points, axis=-1)
-    return snapped, nominated, jitter
+    return out + 0.5 * ratio * scale
