@@ -76,6 +76,13 @@ SHIPPED = {
     # slightly worse here (environment spacing 0.720 vs 0.736, seed 7), so it is off.
     "art64_4x4": dict(n=21, ratio=4, rho=6, seed=20260102, latinize_every=0, hinge=0.78,
                       polish_threshold=0, cycles=1, rank_net_weight=0.2),
+    # Multi-class (§4.1, Fig. 5): the paper's 44x44 IDs (n=15) on a 48x48 environment (rho=1:
+    # periodic_environment(15, 1) has length 48); the sampler's i x i windows are cut from this
+    # periodic environment, so every window is part of the optimized torus.  Union steps at full
+    # size (union_step=1) and 3 final passes: measured over 8x8 windows (c=4, seed 1) union min
+    # distance 0.35 vs 0.24 and union MSE 3.29e-5 vs 3.57e-5 with union_step=0.5, classes 0.49 vs 0.59.
+    "art_mc4_n15": dict(n=15, ratio=2, rho=1, seed=20260104, classes=4, union_step=1.0, final_passes=3),
+    "art_mc2_n15": dict(n=15, ratio=2, rho=1, seed=20260105, classes=2, union_step=1.0, final_passes=3),
 }
 
 
