@@ -50,6 +50,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .ids import ThueMorseIDs, periodic_environment
+from .snap import self_similar_points
 
 __all__ = ["Environment", "Optimizer", "latinize", "NominationRefiner", "snapped_points",
            "voronoi_cells", "polygon_centroids", "voronoi_ring", "largest_empty_circles",
@@ -404,22 +405,8 @@ class Optimizer:
 # snap-aware refinement (an extra optimizer, beyond the paper)
 # ---------------------------------------------------------------------------------------
 
-def snapped_points(nominated: np.ndarray, children: np.ndarray, ratio: int) -> np.ndarray:
-    """Self-similar points of given nominations: digit concatenation along the chain of
-    nominated children (§4.2, Eq. 7), exactly as :func:`art_core.snap.snap` computes them."""
-    nominated = np.asarray(nominated, dtype=np.int64)
-    M = len(nominated)
-    h = children[np.arange(M), nominated]
-    digits = np.stack([nominated % ratio, nominated // ratio], -1).astype(np.float64)
-    D = int(np.ceil(40 / np.log2(ratio)))
-    out = np.zeros((M, 2))
-    cur = np.arange(M)
-    scale = 1.0 / ratio
-    for _ in range(D):
-        out += scale * digits[cur]
-        cur = h[cur]
-        scale /= ratio
-    return out + 0.5 * ratio * scale
+#: Self-similar points of given nominations (§4.2, Eq. 7), as :func:`art_core.snap.snap` computes them.
+snapped_points = self_similar_points
 
 
 class NominationRefiner:

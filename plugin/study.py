@@ -28,7 +28,8 @@ from .exr import read_exr, write_exr
 MITSUBA_SAMPLERS = ("independent", "stratified", "multijitter", "orthogonal", "ldsampler")
 ART_SAMPLERS = ("art", "art_tiled", "art_multiclass")
 ALL_SAMPLERS = ART_SAMPLERS + MITSUBA_SAMPLERS
-DEFAULT_SAMPLERS = ("art", "art_tiled", "independent", "stratified", "multijitter", "orthogonal", "ldsampler")
+DEFAULT_SAMPLERS = ("art", "art_tiled", "art_multiclass", "independent", "stratified", "multijitter",
+                    "orthogonal", "ldsampler")
 # Installed: the scenes ship inside the package; in a checkout they sit beside plugin/.
 SCENES_DIR = next(d for d in (Path(__file__).resolve().parent / "scenes",
                               Path(__file__).resolve().parents[1] / "scenes", Path("scenes")) if d.is_dir() or
