@@ -322,11 +322,15 @@ def _p0(rows):
     return max(set(ps), key=ps.count) if ps else rows[0]["p"]
 
 
-def inset_box(ref, size):
-    """The size x size window with the most penumbra (largest mean gradient of the reference)."""
-    lum = ref.mean(-1)
-    g = np.hypot(*np.gradient(lum))
+def inset_box(ref, size, renders=()):
+    """The size x size window to show in the insets: where the given low-budget renders
+    err most (penumbrae are where shadow rays disagree), or, without renders, where the
+    reference has the largest mean gradient."""
     from scipy.ndimage import uniform_filter
+    if len(renders):
+        g = np.mean([np.mean((r - ref) ** 2, -1) for r in renders], 0)
+    else:
+        g = np.hypot(*np.gradient(ref.mean(-1)))
     score = uniform_filter(g, size=size, mode="constant")
     h = size // 2
     score[:h, :] = score[-h:, :] = 0
@@ -370,7 +374,8 @@ def fig9(rows, ref, images, path, size=None):
     samplers = list(dict.fromkeys(r["sampler"] for r in rows))
     mse = {(r["sampler"], r["p"], r["k"]): r["mse"] for r in rows}
     size = size or max(16, ref.shape[0] // 4)
-    y0, x0 = inset_box(ref, size)
+    k0 = budgets[0][1]
+    y0, x0 = inset_box(ref, size, [img for (s, b), img in images.items() if b == f"{p0}x{k0}"])
     ncol = len(samplers) + 1
     fig, axes = plt.subplots(len(budgets), ncol, figsize=(1.6 * ncol, 1.75 * len(budgets)), squeeze=False)
     for i, (p, k) in enumerate(budgets):
