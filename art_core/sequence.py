@@ -135,6 +135,24 @@ class DeviceTable:
             per_type[UInt] = DeviceTable(table, UInt)
         return per_type[UInt]
 
+    #: Largest prefix table (entries per coordinate) kept per device table.
+    PREFIX_LIMIT = 1 << 18
+
+    def prefix(self, count):
+        """The first ``count`` samples of every tile, precomputed with :func:`sample_np`
+        (``(px, py)`` arrays indexed ``tile * count + i``), or None above PREFIX_LIMIT."""
+        if self.table.size * count > self.PREFIX_LIMIT or self.classes > 1:
+            return None
+        cache = self.__dict__.setdefault("_prefix", {})
+        if count not in cache:
+            import drjit as dr
+            t, i = np.divmod(np.arange(self.table.size * count), count)
+            p = sample_np(self.table, t, i).astype(np.float32)
+            px, py = self.Float(p[:, 0]), self.Float(p[:, 1])
+            dr.make_opaque(px, py)
+            cache[count] = (px, py)
+        return cache[count]
+
     def point(self, tid, cls=0):
         import drjit as dr
         j = tid * self.classes + cls if self.classes > 1 else tid
@@ -209,6 +227,17 @@ def sample(table: Table, tile, index, symmetry=None, cls: int = 0, depth=None):
         s = dr.gather(UInt, dev.step, tid * (r * r) + (i & r2m))
         c = s & 0xFF
         return (i >> (2 * k), s >> 8, X * r + (c & (r - 1)), Y * r + (c >> k), scale * (1.0 / r))
+
+    pre = dev.prefix(r ** (2 * int(depth))) if depth is not None and cls == 0 else None
+    if pre is not None:
+        # Short sequences (a renderer's pixel samples): one lookup in the precomputed
+        # first r^(2*depth) samples of every tile instead of the descent.
+        j = UInt(tile) * (r ** (2 * int(depth))) + index
+        x, y = dr.gather(Float, pre[0], j), dr.gather(Float, pre[1], j)
+        if symmetry is not None:
+            x, y = apply_symmetry(x, y, UInt(symmetry))
+        one_minus = float(_ONE_MINUS)
+        return _array2f(Float)(dr.minimum(x, one_minus), dr.minimum(y, one_minus))
 
     zero = dr.zeros(UInt, dr.width(index))
     state = (index, UInt(tile), zero, UInt(zero), dr.full(Float, 1.0, dr.width(index)))
