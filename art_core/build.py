@@ -32,7 +32,8 @@ import time
 
 import numpy as np
 
-from .optimize import HEX_SPACING, Environment, NominationRefiner, Optimizer, latinize, snapped_points
+from .optimize import (HEX_SPACING, Environment, NominationRefiner, Optimizer, latinize, quadrant_strata,
+                       snapped_points, union_polish)
 from .rank import ORDERS, rank
 from .snap import snap
 from .table import Table
@@ -66,6 +67,15 @@ MULTICLASS_DEFAULTS = dict(
     union_steps=("lloyd", "fpo"),      # optimizer of the union pass (the class pass uses `steps`)
     union_step=0.5,                    # displacement factor of the union pass, in (0, 1]
     final_passes=2,                    # class + union passes of classes 1.. around the final class 0
+    # union polish (beyond the paper; optimize.union_polish): hinge-energy descent of classes 1..
+    # over the union (radius union_radius at the union's density, weight union_weight) and
+    # within each class (class_radius, weight 1 - union_weight), after the final passes
+    union_polish_iterations=0,         # 0: off
+    union_radius=0.9,
+    class_radius=0.65,
+    union_weight=0.75,
+    union_polish_step=0.3,
+    stratify=False,                    # one class per tile quadrant (optimize.quadrant_strata; C <= 4)
 )
 
 #: The shipped tables: name -> the arguments of :func:`build` (recorded seeds).
@@ -81,8 +91,16 @@ SHIPPED = {
     # periodic environment, so every window is part of the optimized torus.  Union steps at full
     # size (union_step=1) and 3 final passes: measured over 8x8 windows (c=4, seed 1) union min
     # distance 0.35 vs 0.24 and union MSE 3.29e-5 vs 3.57e-5 with union_step=0.5, classes 0.49 vs 0.59.
-    "art_mc4_n15": dict(n=15, ratio=2, rho=1, seed=20260104, classes=4, union_step=1.0, final_passes=3),
-    "art_mc2_n15": dict(n=15, ratio=2, rho=1, seed=20260105, classes=2, union_step=1.0, final_passes=3),
+    # Then the union polish with one class per tile quadrant (stratify): without it the union's
+    # closest pair on the environment was 0.029 (near-collisions between classes) and its
+    # min distance / half-plane MSE over i x i windows worse than tiled ART's; the quadrants
+    # stratify the union on the 2i x 2i grid like tiled ART's first four samples (measured, c=4,
+    # 128 windows: i=8 union min distance 0.669 vs tiled 0.639, MSE 2.57e-5 vs 2.75e-5, classes
+    # 0.58; unstratified polish reached the min distance but not the MSE).
+    "art_mc4_n15": dict(n=15, ratio=2, rho=1, seed=20260104, classes=4, union_step=1.0, final_passes=3,
+                        union_polish_iterations=200, stratify=True),
+    "art_mc2_n15": dict(n=15, ratio=2, rho=1, seed=20260105, classes=2, union_step=1.0, final_passes=3,
+                        union_polish_iterations=200, stratify=True),
 }
 
 
@@ -162,6 +180,18 @@ def build(name: str, n: int = 21, ratio: int = 2, rho: int = 6, seed: int = 0,
         fp = opt["final_passes"]
         _check("final_passes", fp, isinstance(fp, (int, np.integer)) and not isinstance(fp, bool) and fp >= 0,
                "an integer >= 0")
+        pi = opt["union_polish_iterations"]
+        _check("union_polish_iterations", pi, isinstance(pi, (int, np.integer)) and not isinstance(pi, bool)
+               and pi >= 0, "an integer >= 0")
+        for key in ("union_radius", "class_radius", "union_polish_step"):
+            v = opt[key]
+            _check(key, v, isinstance(v, (int, float, np.floating)) and not isinstance(v, bool) and v > 0,
+                   "a number > 0")
+        uw = opt["union_weight"]
+        _check("union_weight", uw, isinstance(uw, (int, float, np.floating)) and not isinstance(uw, bool)
+               and 0 <= uw <= 1, "a number in [0, 1]")
+        _check("stratify", opt["stratify"], isinstance(opt["stratify"], (bool, np.bool_))
+               and (not opt["stratify"] or classes <= 4), "a bool (True only for classes <= 4)")
     env = Environment(n, rho)                       # validates n
     children = env.ids.children_2d(ratio)           # validates ratio
     rng = np.random.default_rng(seed)
@@ -250,6 +280,12 @@ def build(name: str, n: int = 21, ratio: int = 2, rho: int = 6, seed: int = 0,
         for _ in range(opt["final_passes"]):
             points, _ = optimizer.sweep(points, rng, group="class", frozen=(0,))
             points, _ = union.sweep(points, rng, group="union", frozen=(0,), step_scale=union_step)
+        if opt["union_polish_iterations"]:
+            strata = quadrant_strata(points) if opt["stratify"] else None
+            points = union_polish(env, points, frozen=(0,), r_union=opt["union_radius"],
+                                  r_class=opt["class_radius"], union_weight=opt["union_weight"],
+                                  iterations=opt["union_polish_iterations"], step=opt["union_polish_step"],
+                                  strata=strata)
     seconds["refine"] = time.perf_counter() - t0
 
     # 3. ranking ---------------------------------------------------------------------------------

@@ -54,7 +54,7 @@ from .snap import self_similar_points
 
 __all__ = ["Environment", "Optimizer", "latinize", "NominationRefiner", "snapped_points",
            "voronoi_cells", "polygon_centroids", "voronoi_ring", "largest_empty_circles",
-           "STEPS", "HEX_SPACING"]
+           "STEPS", "HEX_SPACING", "quadrant_strata", "union_polish"]
 
 #: Optimization steps an :class:`Optimizer` may chain (applied in the given order per ID).
 STEPS = ("lloyd", "fpo")
@@ -677,3 +677,96 @@ class _Spacing:
         old = (np.maximum(0.0, self.th - self.dist[A]) ** 2).sum()
         new = (np.maximum(0.0, self.th - best) ** 2).sum()
         return self.deficit + float(new - old) / HEX_SPACING ** 2, self._dev(p_new)
+
+
+# ---------------------------------------------------------------------------------------
+# multi-class union polish (beyond the paper)
+# ---------------------------------------------------------------------------------------
+
+_QUADRANTS = np.array([[0.0, 0.0], [0.5, 0.0], [0.0, 0.5], [0.5, 0.5]])
+
+
+def quadrant_strata(points: np.ndarray) -> np.ndarray:
+    """Quadrants of the tile for the classes of a multi-class table (``C <= 4``).
+
+    ``points`` (M, C, 2).  Class 0 keeps the quadrant it lies in; with two classes class 1
+    gets the diagonally opposite quadrant (both axes stratified); with more, per ID, classes
+    ``1..C-1`` get distinct other quadrants, the assignment (of all ``4! / (5 - C)!`` candidates) that
+    moves the points least when each is clamped into its quadrant.  Returns the lower-left
+    corners (M, C, 2) of the assigned quadrants.  With one class per quadrant the union of
+    the classes is stratified on the ``2i x 2i`` grid of every ``i x i`` window, as the first
+    four samples of tiled (single-class, 2x2) ART are.
+    """
+    pts = np.asarray(points, dtype=np.float64)
+    M, C, _ = pts.shape
+    if not 1 <= C <= 4:
+        raise ValueError(f"quadrant strata need 1..4 classes, got {C}")
+    q0 = np.floor(np.clip(pts[:, 0], 0.0, np.nextafter(1.0, 0.0)) * 2).astype(np.int64) @ np.array([1, 2])
+    best = np.full(M, np.inf)
+    choice = np.zeros((M, C - 1), dtype=np.int64)
+    if C == 2:  # two classes: the diagonally opposite quadrant, stratifying both axes
+        choice[:, 0] = 3 - q0
+    for perm in (itertools.permutations(range(4), C - 1) if C > 2 else ()):
+        perm = np.asarray(perm, dtype=np.int64)
+        cost = np.zeros(M)
+        for k, q in enumerate(perm):
+            p = pts[:, k + 1]
+            cost += ((np.clip(p, _QUADRANTS[q], _QUADRANTS[q] + 0.5) - p) ** 2).sum(-1)
+        cost[np.any(perm[None, :] == q0[:, None], axis=1)] = np.inf
+        better = cost < best
+        best[better] = cost[better]
+        choice[better] = perm
+    lo = np.empty((M, C, 2))
+    lo[:, 0] = _QUADRANTS[q0]
+    lo[:, 1:] = _QUADRANTS[choice]
+    return lo
+
+
+def union_polish(env: Environment, points: np.ndarray, frozen=(0,), r_union: float = 0.9,
+                 r_class: float = 0.6, union_weight: float = 0.8, iterations: int = 200,
+                 step: float = 0.3, strata=None) -> np.ndarray:
+    """Max-min polish of a multi-class table over the union and within each class.
+
+    Gradient descent on the hinge (soft-disk) energy of the environment samples
+    ``w * sum_union max(0, r_u - d)^2 + (1 - w) * sum_same-class max(0, r_c - d)^2``,
+    radii normalized (1 = hexagonal packing): ``r_union`` at the union's density (cell units
+    ``r_union * HEX_SPACING / sqrt(C)``, the smaller between-class radius of Wei 2010's
+    distance matrix), ``r_class`` at one class's.  The force on an ID's point is averaged over
+    the cells holding it; classes in ``frozen`` (class 0, the snapped self-similar class) keep
+    their points.  Points stay in their tile, or with ``strata`` (lower-left corners (M, C, 2)
+    of half-size boxes, :func:`quadrant_strata`) in their stratum.  Deterministic.
+    """
+    pts = np.array(points, dtype=np.float64)
+    M, C, _ = pts.shape
+    if M != env.M:
+        raise ValueError(f"points must have shape ({env.M}, C, 2), got {pts.shape}")
+    NP = env.P * env.P
+    cell_xy = np.concatenate([env.cell_xy] * C)
+    site_unit = np.concatenate([env.cell_id * C + c for c in range(C)])
+    site_cls = np.repeat(np.arange(C), NP)
+    ru = float(r_union) * HEX_SPACING / math.sqrt(C)
+    rc = float(r_class) * HEX_SPACING
+    w = float(union_weight)
+    mult = np.bincount(site_unit, minlength=M * C).astype(np.float64)
+    free = ~np.isin(np.arange(M * C) % C, list(frozen))
+    flat = pts.reshape(-1, 2)
+    if strata is None:
+        lo, hi = np.zeros_like(flat), np.full_like(flat, 1.0 - 1e-9)
+    else:
+        lo = np.asarray(strata, dtype=np.float64).reshape(-1, 2)
+        hi = lo + 0.5 - 1e-9
+    flat[free] = np.clip(flat[free], lo[free], hi[free])
+    for _ in range(int(iterations)):
+        pos = np.mod(cell_xy + flat[site_unit], env.P)
+        pairs = cKDTree(pos, boxsize=env.P).query_pairs(max(ru, rc), output_type="ndarray")
+        i, j = pairs[:, 0], pairs[:, 1]
+        d = pos[i] - pos[j]
+        d -= env.P * np.round(d / env.P)
+        dist = np.sqrt((d ** 2).sum(-1))
+        f = w * np.maximum(0.0, ru - dist) + (1.0 - w) * (site_cls[i] == site_cls[j]) * np.maximum(0.0, rc - dist)
+        fu = (f / np.maximum(dist, 1e-12))[:, None] * d
+        F = np.stack([np.bincount(i, fu[:, a], len(pos)) - np.bincount(j, fu[:, a], len(pos))
+                      for a in range(2)], -1)
+        G = np.stack([np.bincount(site_unit, F[:, a], M * C) for a in range(2)], -1) / mult[:, None]
+        flat[free] = np.clip(flat[free] + step * G[free], lo[free], hi[free])
+    return pts

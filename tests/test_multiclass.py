@@ -104,6 +104,25 @@ def test_shipped_multiclass_table(name):
     assert (t.m, t.period) == (44, 48)
     fin = t.provenance["history"]["final"]
     assert min(fin["class_min_distance"]) > 0.3 and fin["min_distance"] >= 0.6
+    assert spec.get("stratify") and fin["union_min_distance"] > 0.3     # union polish: no near-collisions
+    q = np.floor(t.points * 2).astype(int) @ np.array([1, 2])           # one class per quadrant
+    assert all(len(set(row)) == t.classes for row in q)
+
+
+def test_union_polish_separates_classes_and_keeps_strata():
+    from art_core.optimize import quadrant_strata, union_polish
+    env, C = Environment(5, 1), 4
+    p = np.random.default_rng(3).random((env.M, C, 2))
+    lo = quadrant_strata(p)
+    assert np.array_equal(lo[:, 0], np.floor(p[:, 0] * 2) / 2)
+    assert all(len({tuple(x) for x in row}) == C for row in lo)
+    q = union_polish(env, p, strata=lo, iterations=50)
+    assert np.array_equal(q, union_polish(env, p, strata=lo, iterations=50))   # deterministic
+    assert np.array_equal(q[:, 0], p[:, 0])                                     # class 0 frozen
+    assert np.all((q >= lo) & (q < lo + 0.5))
+    assert _union_md(env, q) > 2 * _union_md(env, p)
+    two = quadrant_strata(p[:, :2])
+    assert np.allclose(two[:, 0] + two[:, 1], 0.5)                              # diagonal quadrants
 
 
 def test_study_lookup_finds_the_c4_table():
