@@ -396,14 +396,7 @@ def fig9(rows, ref, images, path, size=None):
                 ax.set_xlabel(f"MSE {mse.get((s, p, k), float('nan')):.2e}", fontsize=6)
             if i == 0:
                 ax.set_title(s, fontsize=7)
-    for ax in axes.ravel():
-        ax.set_xticks([])
-        ax.set_yticks([])
-    fig.suptitle(f"Soft shadows, p = {p0} pixel samples × k light samples (rows)", fontsize=8)
-    fig.tight_layout()
-    write_png(path, _figure_to_array(fig))
-    plt.close(fig)
-    return path
+    return _finish(fig, axes, f"Soft shadows, p = {p0} pixel samples × k light samples (rows)", path)
 
 
 def error_maps(rows, ref, images, path, k=None):
@@ -421,9 +414,16 @@ def error_maps(rows, ref, images, path, k=None):
     for ax, s, e in zip(axes[0], samplers, errs):
         ax.imshow(e, cmap="magma", vmin=0, vmax=vmax)
         ax.set_title(f"{s}\nRMSE {np.sqrt(np.mean(e ** 2)):.3g}", fontsize=7)
+    return _finish(fig, axes, f"|error| per pixel, {p0} × {k}, seed 1 (same colour scale)", path)
+
+
+def _finish(fig, axes, title, path):
+    """Image panels without ticks, a title, written as PNG through OpenImageIO."""
+    import matplotlib.pyplot as plt
+    for ax in axes.ravel():
         ax.set_xticks([])
         ax.set_yticks([])
-    fig.suptitle(f"|error| per pixel, {p0} × {k}, seed 1 (same colour scale)", fontsize=8)
+    fig.suptitle(title, fontsize=8)
     fig.tight_layout()
     write_png(path, _figure_to_array(fig))
     plt.close(fig)
