@@ -124,6 +124,8 @@ class Table:
             return [f"configuration: {e}"]
         m, r2 = ids.m, self.ratio * self.ratio
         M = m * m
+        if self.points.ndim != 3:
+            return [f"shape: points has shape {self.points.shape}, expected (M, classes, 2)"]
         shapes = {"points": (M, self.classes, 2), "children": (M, r2), "order": (M, r2)}
         for a, shp in shapes.items():
             if getattr(self, a).shape != shp:

@@ -57,8 +57,9 @@ class SamplerConfig:
         self.light_dimension_auto = light_dimension == -1
         self.light_dimension = (1 + (1 if spectral else 0) if self.light_dimension_auto
                                 else integer("light_dimension", light_dimension, 1))
-        spp_pass = integer("samples_per_pass", samples_per_pass, 0) or self.sample_count
-        self.samples_per_pass = spp_pass
+        # 0 = one pass of sample_count (Mitsuba's default), following set_sample_count
+        self.samples_per_pass_auto = integer("samples_per_pass", samples_per_pass, 0) == 0
+        self.samples_per_pass = samples_per_pass or self.sample_count
         self.check_sample_count(self.sample_count)
 
     def set_light_samples(self, k):
@@ -191,10 +192,11 @@ def make_class(mi, dr):
 
         # -- sample-count and seeding ------------------------------------------------
         def set_sample_count(self, spp):
-            self.cfg.check_sample_count(int(spp))
-            self.cfg.sample_count = int(spp)
-            if self.cfg.samples_per_pass > spp or spp % self.cfg.samples_per_pass:
-                self.cfg.samples_per_pass = int(spp)
+            spp = int(spp)
+            if self.cfg.samples_per_pass_auto:
+                self.cfg.samples_per_pass = spp  # mi.render(scene, spp=N): one pass of N
+            self.cfg.check_sample_count(spp)
+            self.cfg.sample_count = spp
             super().set_sample_count(spp)
 
         def seed(self, seed, wavefront_size=2**32 - 1):
@@ -232,7 +234,8 @@ def make_class(mi, dr):
             if self._pass * self.cfg.samples_per_pass >= self.cfg.sample_count:
                 raise RuntimeError(
                     f"art sampler: pass {self._pass} runs past sample_count={self.cfg.sample_count}; if the "
-                    f"integrator renders in passes, give the sampler the same 'samples_per_pass'")
+                    f"integrator renders in passes (its 'samples_per_pass', or Mitsuba's own split when "
+                    f"pixels x spp exceeds 2^32), give the sampler the same 'samples_per_pass'")
             dim = self.m_dimension
             self.m_dimension = dim + 1
             return dim

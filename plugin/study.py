@@ -112,6 +112,10 @@ def plan(cfg: StudyConfig):
         raise ValueError(f"unknown sampler(s) {unknown}; accepted: {', '.join(ALL_SAMPLERS)}")
     if cfg.res < 4 or cfg.seeds < 1:
         raise ValueError("res must be >= 4 and seeds >= 1")
+    if min(cfg.ref_spp, cfg.ref_light_samples, cfg.ref_passes) < 1 or cfg.ref_light_samples > 256:
+        raise ValueError("ref_spp and ref_passes must be >= 1 and ref_light_samples in [1, 256]")
+    if not cfg.samplers or not cfg.budgets:
+        raise ValueError(f"no samplers or no budgets given; samplers from: {', '.join(ALL_SAMPLERS)}")
     if mi.variant() != cfg.variant:
         mi.set_variant(cfg.variant)
     table = load_table(cfg.table)

@@ -347,3 +347,22 @@ def test_multiclass_rejects_mismatched_counts(mcpath):
     s = mi.load_dict({"type": "art_multiclass", "table": mcpath, "sample_count": 4})
     with pytest.raises(Exception, match="'sample_count' must be 4"):
         s.set_sample_count(8)
+
+
+def test_render_spp_override_keeps_one_pass_per_pixel(tpath):
+    """mi.render(scene, spp=N) sets the sample count: the sampler follows with one pass of N,
+    so each pixel still gets N samples of its own sequences (not two half-sets)."""
+    sc = shadow_scene({"type": "art", "sample_count": 4, "table": tpath})
+    for spp in (2, 6, 8):
+        img = mi.render(sc, spp=spp, seed=1).numpy()
+        s = sc.sensors()[0].sampler()
+        assert s.sample_count() == spp and s.cfg.samples_per_pass == spp
+        assert np.all(np.isfinite(img))
+    s = load(sample_count=4, table=tpath)
+    s.set_sample_count(8)
+    v = capture(s, 3 * 8, ["2d"])[0].reshape(3, 8, 2)
+    table = art_core.load_table(tpath)
+    assert all(find_sequence(table, v[p]) is not None for p in range(3))
+    fixed = load(sample_count=8, samples_per_pass=4, table=tpath)
+    with pytest.raises(Exception, match="multiple of 'samples_per_pass'"):
+        fixed.set_sample_count(6)
