@@ -234,10 +234,7 @@ def sample(table: Table, tile, index, symmetry=None, cls: int = 0, depth=None):
         # first r^(2*depth) samples of every tile instead of the descent.
         j = UInt(tile) * (r ** (2 * int(depth))) + index
         x, y = dr.gather(Float, pre[0], j), dr.gather(Float, pre[1], j)
-        if symmetry is not None:
-            x, y = apply_symmetry(x, y, UInt(symmetry))
-        one_minus = float(_ONE_MINUS)
-        return _array2f(Float)(dr.minimum(x, one_minus), dr.minimum(y, one_minus))
+        return finish_point(x, y, None if symmetry is None else UInt(symmetry))
 
     zero = dr.zeros(UInt, dr.width(index))
     state = (index, UInt(tile), zero, UInt(zero), dr.full(Float, 1.0, dr.width(index)))
@@ -253,10 +250,16 @@ def sample(table: Table, tile, index, symmetry=None, cls: int = 0, depth=None):
     # X*scale is exact (X < 2^16, scale a power of two); one rounding in the fma.
     x = dr.fma(px, scale, Float(X) * scale)
     y = dr.fma(py, scale, Float(Y) * scale)
+    return finish_point(x, y, None if symmetry is None else UInt(symmetry))
+
+
+def finish_point(x, y, symmetry=None):
+    """Apply an optional symmetry and clamp below 1 (float32): an ``Array2f`` of x's backend."""
+    import drjit as dr
     if symmetry is not None:
-        x, y = apply_symmetry(x, y, UInt(symmetry))
+        x, y = apply_symmetry(x, y, symmetry)
     one_minus = float(_ONE_MINUS)
-    return _array2f(Float)(dr.minimum(x, one_minus), dr.minimum(y, one_minus))
+    return _array2f(type(x))(dr.minimum(x, one_minus), dr.minimum(y, one_minus))
 
 
 # ---------------------------------------------------------------------------------

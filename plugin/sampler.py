@@ -19,8 +19,6 @@ SCRAMBLES = ("permute", "xor", "none")
 #: Table used when a sampler names none (set with ``mitsuba_art.set_default_table``).
 _DEFAULTS = {"table": None}
 
-_ONE_MINUS = 1.0 - 2.0**-24  # largest float32 below 1
-
 #: Extra per-pixel hash input for the window origin and symmetry of tiled modes.
 _WINDOW_KEY = 0x7A11ED5
 
@@ -98,7 +96,7 @@ class SamplerConfig:
 def make_class(mi, dr):
     """The ``ARTSampler`` class for the current Mitsuba variant."""
     from art_core.lattice import cell_ids
-    from art_core.sequence import DeviceTable, apply_symmetry, depth_for, sample
+    from art_core.sequence import DeviceTable, depth_for, finish_point, sample
 
     class ARTSampler(mi.Sampler):
         r"""
@@ -301,10 +299,8 @@ def make_class(mi, dr):
                 sx, sy = dev.point(wtile, dr.minimum(self.m_sample_index, table.classes - 1))
                 s = sample(table, tile, j, sym, depth=depth)
                 s = type(s)(dr.select(in_group, sx, s.x), dr.select(in_group, sy, s.y))
-            gx, gy = apply_symmetry((mi.Float(wx) + s.x) / i, (mi.Float(wy) + s.y) / i, w0 & 7)
-            one_minus = _ONE_MINUS
-            gx, gy = dr.minimum(gx, one_minus), dr.minimum(gy, one_minus)
-            return mi.Point2f(dr.select(in_group, gx, s.x), dr.select(in_group, gy, s.y))
+            g = finish_point((mi.Float(wx) + s.x) / i, (mi.Float(wy) + s.y) / i, w0 & 7)
+            return mi.Point2f(dr.select(in_group, g.x, s.x), dr.select(in_group, g.y, s.y))
 
         # -- copies ---------------------------------------------------------------
         def _copy(self, with_state):
