@@ -752,7 +752,7 @@ def _backend(backend):
         mod = backend
     if not hasattr(mod, "Float64") or not hasattr(mod, "UInt32"):
         raise ValueError(f"backend must be a Dr.Jit array module such as drjit.llvm, got {backend!r}")
-    from .sequence import _check_uint
+    from .device import _check_uint
     _check_uint(mod.UInt32(0), "backend")  # refuses a broken LLVM before any kernel compiles
     return dr, mod
 
@@ -814,7 +814,7 @@ def adaptive_sample(density, n, *, table=None, rect=None, tile_size=None, origin
         raise ValueError(f"expansion must be 'auto', 'full' or 'compact', got {expansion!r}")
     compact = expansion == "compact" or (expansion == "auto" and S.r2 > 4)
     dr, m = _backend(backend)
-    from .sequence import DeviceTable, _array2f
+    from .device import DeviceTable, _array2f
     Float, F32, UInt, Bool = m.Float64, m.Float32, m.UInt32, m.Bool
     t, g, dens = S.table, S.grid, S.density
     r, r2, k = S.r, S.r2, S.k

@@ -149,13 +149,19 @@ class ThueMorseIDs:
                 out[b] = self._index[v]
         return out
 
-    @functools.lru_cache(maxsize=None)
     def children(self, ratio: int) -> np.ndarray:
         """1D children, shape ``(m, ratio)``, for a subdivision ratio ``2^k``.
 
         Apply ``mu`` k times to the ID string (``n * ratio`` bits); the children
         are the n-bit windows ending at the last ``ratio`` positions (§3).
+        Computed once per instance and ratio (read-only array).
         """
+        cache = self.__dict__.setdefault("_children", {})
+        if ratio not in cache:
+            cache[ratio] = self._children_of(ratio)
+        return cache[ratio]
+
+    def _children_of(self, ratio: int) -> np.ndarray:
         k = _log2_ratio(ratio)
         out = np.empty((self.m, ratio), dtype=np.int64)
         for i in range(self.m):

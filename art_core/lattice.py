@@ -92,7 +92,7 @@ def _column_ids(n: int, X, UInt, lut):
 def cell_ids(table: Table, X, Y, periodic: bool = False):
     """Dr.Jit version of :func:`cell_ids_np` for ``UInt32`` arrays ``X, Y``."""
     import drjit as dr
-    from .sequence import DeviceTable, _check_uint
+    from .device import DeviceTable, _check_uint
     UInt = _check_uint(X, "X")
     dev = DeviceTable.get(table, UInt)
     Y = UInt(Y)
@@ -118,7 +118,9 @@ def lattice(table: Table, X, Y, periodic: bool = False, cls: int = 0):
 
     Returns an ``Array2f`` (lattice coordinates) of the backend of ``X``.
     """
-    from .sequence import DeviceTable, _array2f
+    from .device import DeviceTable, _array2f
+    if not 0 <= int(cls) < table.classes:
+        raise ValueError(f"cls must be in [0, {table.classes}) for table {table.name!r}, got {cls}")
     tid = cell_ids(table, X, Y, periodic)
     dev = DeviceTable.get(table, type(X))
     px, py = dev.point(tid, cls)

@@ -26,15 +26,14 @@ version (any backend, vectorized, no Python branching on array values);
 
 from __future__ import annotations
 
-import weakref
-
 import numpy as np
 
+from .device import DeviceTable, _array2f, _check_uint, apply_symmetry, check_range, finish_point  # noqa: F401
 from .table import Table, load_table
 
 __all__ = ["sample_np", "sample", "depth_for", "ART", "apply_symmetry_np"]
 
-_ONE_MINUS = np.nextafter(np.float32(1), np.float32(0))  # largest float32 below 1
+from .device import ONE_MINUS as _ONE_MINUS  # largest float32 below 1
 
 
 def _check_tile(table: Table, tile):
@@ -105,87 +104,6 @@ def sample_np(table: Table, tile, index, symmetry=None, cls: int = 0, depth: boo
 # Dr.Jit
 # ---------------------------------------------------------------------------------
 
-class DeviceTable:
-    """A table's arrays uploaded once for one Dr.Jit backend (UInt32/Float types)."""
-
-    _cache = weakref.WeakKeyDictionary()  # Table -> {UInt type: DeviceTable}
-
-    def __init__(self, table: Table, UInt):
-        import drjit as dr
-        Float = dr.float32_array_t(UInt)
-        self.table = table
-        self.UInt, self.Float = UInt, Float
-        self.r = table.ratio
-        self.k = self.r.bit_length() - 1
-        self.classes = table.classes
-        # One gather per level: step[t*r^2 + rank] = (child ID << 8) | child index.
-        rows = np.arange(table.size)[:, None]
-        step = (table.children[rows, table.order].astype(np.uint32) << 8) | table.order.astype(np.uint32)
-        self.step = UInt(step.ravel())
-        p32 = np.minimum(table.points.astype(np.float32), _ONE_MINUS)  # stay below 1 in float32
-        self.px = Float(p32[..., 0].ravel())
-        self.py = Float(p32[..., 1].ravel())
-        self.periodic_ids = UInt(table.periodic_ids.astype(np.uint32))
-        dr.make_opaque(self.step, self.px, self.py, self.periodic_ids)
-
-    @classmethod
-    def get(cls, table: Table, UInt):
-        per_type = cls._cache.setdefault(table, {})
-        if UInt not in per_type:
-            per_type[UInt] = DeviceTable(table, UInt)
-        return per_type[UInt]
-
-    #: Largest prefix table (entries per coordinate) kept per device table.
-    PREFIX_LIMIT = 1 << 18
-
-    def prefix(self, count):
-        """The first ``count`` samples of every tile, precomputed with :func:`sample_np`
-        (``(px, py)`` arrays indexed ``tile * count + i``), or None above PREFIX_LIMIT."""
-        if self.table.size * count > self.PREFIX_LIMIT or self.classes > 1:
-            return None
-        cache = self.__dict__.setdefault("_prefix", {})
-        if count not in cache:
-            import drjit as dr
-            t, i = np.divmod(np.arange(self.table.size * count), count)
-            p = sample_np(self.table, t, i).astype(np.float32)
-            px, py = self.Float(p[:, 0]), self.Float(p[:, 1])
-            dr.make_opaque(px, py)
-            cache[count] = (px, py)
-        return cache[count]
-
-    def point(self, tid, cls=0):
-        import drjit as dr
-        j = tid * self.classes + cls if self.classes > 1 else tid
-        return dr.gather(self.Float, self.px, j), dr.gather(self.Float, self.py, j)
-
-
-def _check_uint(x, name):
-    """The Dr.Jit UInt32 type of ``x`` (refusing a broken LLVM before any kernel compiles)."""
-    import drjit as dr
-    from ._llvm import require_working_llvm
-    UInt = type(x)
-    if not dr.is_array_v(UInt) or dr.type_v(UInt) != dr.VarType.UInt32 or dr.depth_v(UInt) != 1:
-        raise TypeError(f"{name} must be a Dr.Jit UInt32 array, got {UInt.__name__}")
-    if dr.backend_v(UInt) == dr.JitBackend.LLVM:
-        require_working_llvm()
-    return UInt
-
-
-def _array2f(Float):
-    import importlib
-    return importlib.import_module(Float.__module__).Array2f
-
-
-def apply_symmetry(x, y, symmetry):
-    """Dr.Jit version of :func:`apply_symmetry_np` (branch-free)."""
-    import drjit as dr
-    swap = (symmetry & 4) != 0
-    x, y = dr.select(swap, y, x), dr.select(swap, x, y)
-    x = dr.select((symmetry & 1) != 0, 1.0 - x, x)
-    y = dr.select((symmetry & 2) != 0, 1.0 - y, y)
-    return x, y
-
-
 def depth_for(table: Table, count: int) -> int:
     """Levels of Algorithm 2 needed for the indices ``0 .. count-1``."""
     r2, d = table.ratio ** 2, 0
@@ -194,7 +112,7 @@ def depth_for(table: Table, count: int) -> int:
     return d
 
 
-def sample(table: Table, tile, index, symmetry=None, cls: int = 0, depth=None):
+def sample(table: Table, tile, index, symmetry=None, cls: int = 0, depth=None, check: bool = True):
     """Dr.Jit Algorithm 2: sample ``index`` of tile ``tile`` (UInt32 arrays).
 
     Works in every Dr.Jit backend (``drjit.llvm``, ``drjit.cuda``, their ``ad``
@@ -208,15 +126,28 @@ def sample(table: Table, tile, index, symmetry=None, cls: int = 0, depth=None):
     children (rank 0), which leaves the point unchanged by self-similarity
     (§4.2) -- faster for the short sequences of a renderer.
 
+    With ``check`` (default) a tile past the table, a symmetry past 7 or a class
+    past the table's classes raises ``ValueError`` (one reduction over the
+    inputs); the renderer, whose indices are in range by construction, passes
+    ``check=False``.
+
     Returns an ``Array2f`` of the same backend, in [0, 1)^2.
 
-    >>> import drjit as dr
     >>> from drjit.llvm import UInt32
-    >>> t = random_table()                          # doctest: +SKIP
-    >>> sample(t, UInt32(0, 0), UInt32(0, 1))       # doctest: +SKIP
+    >>> from art_core import random_table
+    >>> t = random_table(5, 2, seed=1)
+    >>> p = sample(t, UInt32(0, 5), UInt32(0, 3))
+    >>> bool(abs(p.x[1] - sample_np(t, 5, 3)[0]) < 1e-6)
+    True
     """
     import drjit as dr
     UInt = _check_uint(tile, "tile")
+    if not 0 <= int(cls) < table.classes:
+        raise ValueError(f"cls must be in [0, {table.classes}) for table {table.name!r}, got {cls}")
+    if check:
+        check_range(UInt(tile), table.size, f"tile (table {table.name!r})")
+        if symmetry is not None:
+            check_range(UInt(symmetry), 8, "symmetry")
     dev = DeviceTable.get(table, UInt)
     Float = dev.Float
     r, k = dev.r, dev.k
@@ -251,15 +182,6 @@ def sample(table: Table, tile, index, symmetry=None, cls: int = 0, depth=None):
     x = dr.fma(px, scale, Float(X) * scale)
     y = dr.fma(py, scale, Float(Y) * scale)
     return finish_point(x, y, None if symmetry is None else UInt(symmetry))
-
-
-def finish_point(x, y, symmetry=None):
-    """Apply an optional symmetry and clamp below 1 (float32): an ``Array2f`` of x's backend."""
-    import drjit as dr
-    if symmetry is not None:
-        x, y = apply_symmetry(x, y, symmetry)
-    one_minus = float(_ONE_MINUS)
-    return _array2f(type(x))(dr.minimum(x, one_minus), dr.minimum(y, one_minus))
 
 
 # ---------------------------------------------------------------------------------

@@ -20,6 +20,7 @@ positions) concern class 0; further classes are level-0 points only.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import io
 import json
@@ -86,7 +87,7 @@ class Table:
     def period(self) -> int:
         return len(self.periodic_ids)
 
-    @property
+    @functools.cached_property
     def ids(self) -> ThueMorseIDs:
         return ThueMorseIDs(self.n)
 
@@ -219,12 +220,26 @@ def load_table(table=None, *, validate: bool = True) -> Table:
         table = DEFAULT_TABLE
     if not isinstance(table, (str, os.PathLike)):
         raise TableError(f"table must be a shipped name, a path or a Table, got {type(table).__name__}")
-    path = Path(table)
     shipped = TABLE_DIR / f"{table}.npz"
     if isinstance(table, str) and shipped.is_file():
-        path = shipped
-    elif not path.is_file():
+        # Shipped tables load once per process; their arrays are read-only.
+        if table not in _SHIPPED:
+            t = _read(shipped, validate=True)
+            for a in _ARRAYS:
+                getattr(t, a).setflags(write=False)
+            _SHIPPED[table] = t
+        return _SHIPPED[table]
+    path = Path(table)
+    if not path.is_file():
         raise TableError(f"table {str(table)!r} is neither a shipped table {tables()} nor a readable file")
+    return _read(path, validate)
+
+
+_SHIPPED = {}  # shipped name -> Table
+
+
+def _read(path: Path, validate: bool) -> Table:
+    """Read, checksum and (optionally) validate one table file; errors name the path."""
     try:
         with np.load(path, allow_pickle=False) as z:
             missing = [a for a in _ARRAYS + ("meta",) if a not in z.files]
@@ -246,7 +261,11 @@ def load_table(table=None, *, validate: bool = True) -> Table:
     if t.checksum() != meta.get("checksum"):
         raise TableError(f"table file {path}: checksum mismatch (stored {meta.get('checksum')}, "
                          f"content {t.checksum()}): the file is corrupt or was edited")
-    return t.validate() if validate else t
+    if validate:
+        probs = t.problems()
+        if probs:
+            raise TableError(f"table file {path} (table {t.name!r}) is invalid:\n  - " + "\n  - ".join(probs))
+    return t
 
 
 def tables() -> list:

@@ -18,9 +18,13 @@ supported (the sampler is vectorized): loading it there raises a clear error.
 import art_core  # noqa: F401  (configures DRJIT_LIBLLVM_PATH if still possible)
 from art_core._llvm import llvm_status, require_working_llvm
 
-from .sampler import MODES, SamplerConfig
+from .config import MODES, GroupConfig, LDConfig, SamplerConfig
 
-__all__ = ["set_default_table", "register", "check_variant", "check_scene", "load_file", "light_dimension", "llvm_status", "require_working_llvm", "MODES", "SamplerConfig"]
+__all__ = ["set_default_table", "register", "check_variant", "check_scene", "load_file", "light_dimension",
+           "llvm_status", "require_working_llvm", "MODES", "SamplerConfig", "LDConfig", "SAMPLERS"]
+
+#: The plugin names this package registers.
+SAMPLERS = ("art", "art_tiled", "art_multiclass", "ld_grouped")
 
 _classes = {}
 
@@ -30,7 +34,7 @@ def set_default_table(table=None):
     for every ``art`` sampler that names none, e.g. in scene files shared with
     Mitsuba's samplers.  Returns the previous setting."""
     from art_core.table import load_table
-    from .sampler import _DEFAULTS
+    from .config import _DEFAULTS
     if table is not None:
         load_table(table)  # fail now, not at scene load
     old, _DEFAULTS["table"] = _DEFAULTS["table"], table
@@ -60,18 +64,20 @@ def register(variant=None):
     if variant is None:
         return
 
-    def constructor(mode):
-        def construct(props):
-            check_variant(variant)
-            if variant not in _classes:
-                from .sampler import make_class
-                _classes[variant] = make_class(mi, dr)
-            return _classes[variant](props, mode=mode)
-        return construct
+    def classes():
+        check_variant(variant)
+        if variant not in _classes:
+            from .sampler import make_classes
+            _classes[variant] = make_classes(mi, dr)
+        return _classes[variant]
 
-    mi.register_sampler("art", constructor(None))
-    mi.register_sampler("art_tiled", constructor("tiled"))
-    mi.register_sampler("art_multiclass", constructor("multiclass"))
+    def art(mode):
+        return lambda props: classes()["art"](props, mode=mode)
+
+    mi.register_sampler("art", art(None))
+    mi.register_sampler("art_tiled", art("tiled"))
+    mi.register_sampler("art_multiclass", art("multiclass"))
+    mi.register_sampler("ld_grouped", lambda props: classes()["ld_grouped"](props))
 
 
 def _on_variant_change(old, new):
@@ -114,32 +120,32 @@ def check_scene(scene, sensor=0):
     sensor = scene.sensors()[sensor]
     s = sensor.sampler()
     cfg = getattr(s, "cfg", None)
-    if not isinstance(cfg, SamplerConfig):
+    if not isinstance(cfg, GroupConfig):
         return None
-    if cfg.mode == "progressive":
+    if not cfg.grouped:
         return s
     integ = scene.integrator()
     m = re.search(r"emitter_samples = (\d+)", str(integ))
     if cfg.light_samples == 0:
         if integ.class_name() != "DirectIntegrator" or not m:
-            raise ValueError(f"art sampler: 'light_samples' is auto, which needs a 'direct' integrator, "
-                             f"not {integ.class_name()}: set light_samples")
+            raise ValueError(f"{cfg.plugin} sampler: 'light_samples' is auto, which needs a 'direct' "
+                             f"integrator, not {integ.class_name()}: set light_samples")
         cfg.set_light_samples(int(m.group(1)))
     if cfg.light_dimension_auto:
         cfg.light_dimension = light_dimension(sensor)
     k = cfg.light_samples
     if integ.class_name() != "DirectIntegrator":
         if k > 1:
-            raise ValueError(f"art sampler: mode '{cfg.mode}' with light_samples={k} supplies the emitter "
+            raise ValueError(f"{cfg.plugin} sampler: mode '{cfg.mode}' with light_samples={k} supplies the emitter "
                              f"samples of the 'direct' integrator, not of {integ.class_name()}: use mode "
                              f"'progressive' (or light_samples=1)")
         return s
     if m and int(m.group(1)) != k:
-        raise ValueError(f"art sampler: 'light_samples' ({k}) must equal the direct integrator's "
+        raise ValueError(f"{cfg.plugin} sampler: 'light_samples' ({k}) must equal the direct integrator's "
                          f"emitter_samples ({m.group(1)})")
     expect = light_dimension(sensor)
     if cfg.light_dimension != expect:
-        raise ValueError(f"art sampler: 'light_dimension' is {cfg.light_dimension}, but this sensor draws "
+        raise ValueError(f"{cfg.plugin} sampler: 'light_dimension' is {cfg.light_dimension}, but this sensor draws "
                          f"{expect} dimension(s) before the emitter samples: set light_dimension={expect}")
     return s
 

@@ -21,7 +21,7 @@ def light_samples(sampler_desc: dict, p: int, k: int, pixels: int = 1, seed: int
     import mitsuba as mi
     import mitsuba_art  # noqa: F401
     desc = dict(sampler_desc, sample_count=p)
-    if desc["type"].startswith("art"):
+    if desc["type"].startswith("art") or desc["type"] == "ld_grouped":
         desc.setdefault("light_samples", k)
     s = mi.load_dict(desc)
     if s.sample_count() != p:

@@ -1,113 +1,194 @@
-"""The ``art`` sampler: ART sequences as a Mitsuba 3 sampler plugin.
+"""The ``art`` and ``ld_grouped`` samplers as Mitsuba 3 sampler plugins.
 
 Registered from Python (``mi.register_sampler``) for every JIT variant; see
-:func:`register`.  The class is created per variant because ``mi.Sampler`` is a
-different type in each.
+``mitsuba_art.register``.  The classes are created per variant because
+``mi.Sampler`` is a different type in each.
+
+Both samplers number the lanes of a wavefront ``pixel * samples_per_pass + j``
+and keep one hash per pixel, from which every dimension derives its own
+randomization.  Both treat ``light_samples`` consecutive 2D dimensions from
+``light_dimension`` -- the emitter samples of the ``direct`` integrator -- as one
+*light group* whose p x k points per pixel are drawn as one set.
 """
 
 from __future__ import annotations
 
-import math
+from art_core.device import ONE_MINUS
 
-import art_core
-from art_core.table import TableError, load_table, tables
+from .config import LDConfig, SamplerConfig
 
-MODES = ("progressive", "tiled", "multiclass")
-#: How the pixel sample index j maps to the sequence index of each dimension.
-SCRAMBLES = ("permute", "xor", "none")
-
-#: Table used when a sampler names none (set with ``mitsuba_art.set_default_table``).
-_DEFAULTS = {"table": None}
-
-#: Extra per-pixel hash input for the window origin and symmetry of tiled modes.
-_WINDOW_KEY = 0x7A11ED5
+#: Hash inputs that separate the per-pixel group keys from the per-dimension ones.
+_WINDOW_KEY, _GROUP_KEY, _SHIFT_KEY = 0x7A11ED5, 0x6E0C1A55, 0x51F7ED
 
 
-class SamplerConfig:
-    """The validated parameters of one ``art`` sampler (plain Python, no JIT state)."""
+def stratified_bits(index_range: int, ratio: int) -> int:
+    """Binary digits per axis that an index uniform over ``0 .. index_range-1`` fixes.
 
-    def __init__(self, sample_count, seed=0, table=None, mode="progressive", light_samples=1,
-                 light_dimension=-1, samples_per_pass=0, index_scramble="permute", spectral=False):
-        def integer(name, value, lo, hi=None):
-            if isinstance(value, bool) or not isinstance(value, int):
-                raise ValueError(f"art sampler: '{name}' must be an integer, got {value!r}")
-            if value < lo or (hi is not None and value > hi):
-                rng = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
-                raise ValueError(f"art sampler: '{name}' must be {rng}, got {value}")
-            return value
-
-        self.sample_count = integer("sample_count", sample_count, 1, 2**31)
-        self.seed = integer("seed", seed, 0, 2**32 - 1)
-        if mode not in MODES:
-            raise ValueError(f"art sampler: unknown 'mode' {mode!r}; accepted values: {', '.join(MODES)}")
-        self.mode = mode
-        if index_scramble not in SCRAMBLES:
-            raise ValueError(f"art sampler: unknown 'index_scramble' {index_scramble!r}; accepted values: "
-                             f"{', '.join(SCRAMBLES)}")
-        self.index_scramble = index_scramble
-        try:
-            self.table = load_table(table)
-        except TableError as e:
-            raise ValueError(f"art sampler: parameter 'table': {e} (shipped tables: {tables()})") from None
-        self.set_light_samples(integer("light_samples", light_samples, 0, 1 << 16))
-        # Pinhole sensor: dimension 0 is the film position; spectral variants draw a
-        # wavelength (1D) before the emitter samples (notes §3).
-        self.light_dimension_auto = light_dimension == -1
-        self.light_dimension = (1 + (1 if spectral else 0) if self.light_dimension_auto
-                                else integer("light_dimension", light_dimension, 1))
-        # 0 = one pass of sample_count (Mitsuba's default), following set_sample_count
-        self.samples_per_pass_auto = integer("samples_per_pass", samples_per_pass, 0) == 0
-        self.samples_per_pass = samples_per_pass or self.sample_count
-        self.check_sample_count(self.sample_count)
-
-    def set_light_samples(self, k):
-        """k light samples per pixel sample; 0 = 'auto', taken from the scene's
-        ``direct`` integrator by ``mitsuba_art.check_scene``/``load_file``."""
-        self.light_samples, self.window = k, math.isqrt(k)
-        if self.mode != "progressive" and self.window ** 2 != k:
-            raise ValueError(f"art sampler: mode '{self.mode}' needs a square 'light_samples' "
-                             f"(1, 4, 9, 16, 25, ...: an i x i window of tiles; 0 = auto), got {k}")
-
-    def check_sample_count(self, spp):
-        if self.mode == "multiclass" and spp != self.table.classes:
-            raise ValueError(
-                f"art sampler: mode 'multiclass' takes one pixel sample per class: 'sample_count' must be "
-                f"{self.table.classes} for table {self.table.name!r}, got {spp}")
-        if spp % self.samples_per_pass:
-            raise ValueError(f"art sampler: 'sample_count' ({spp}) must be a multiple of "
-                             f"'samples_per_pass' ({self.samples_per_pass})")
-
-    @classmethod
-    def from_properties(cls, props, spectral, mode=None):
-        """Parse Mitsuba properties; ``mode`` presets the mode (the ``art_tiled`` and
-        ``art_multiclass`` plugin names), whose light count then defaults to auto."""
-        known = {"sample_count": 4, "seed": 0, "table": _DEFAULTS["table"], "mode": mode or "progressive",
-                 "light_samples": 0 if mode else 1, "light_dimension": -1, "samples_per_pass": 0,
-                 "index_scramble": "permute"}
-        values = {k: (props.get(k) if k in props else d) for k, d in known.items()}
-        unknown = [k for k in props.keys() if k not in known and not k.startswith("_")]
-        if unknown:
-            raise ValueError(f"art sampler: unknown parameter(s) {unknown}; accepted: {sorted(known)}")
-        if mode and values["mode"] != mode:
-            raise ValueError(f"art sampler: plugin 'art_{mode}' has mode '{mode}', got mode={values['mode']!r}")
-        return cls(spectral=spectral, **values)
+    Every aligned block of ``r^(2L)`` indices of an ART sequence puts one point in
+    each level-``L`` sub-tile (Algorithm 2), so with ``r^(2L)`` dividing the range
+    the sub-tile of a sample is uniform; the digits below ``L * log2(r)`` are left
+    to the digital shift.  0 when the index is not random.
+    """
+    L, r2 = 0, ratio * ratio
+    while index_range > 0 and index_range % (r2 ** (L + 1)) == 0:
+        L += 1
+    return L * (ratio.bit_length() - 1)
 
 
-def make_class(mi, dr):
-    """The ``ARTSampler`` class for the current Mitsuba variant."""
+def make_classes(mi, dr):
+    """``{'art': ARTSampler, 'ld_grouped': LDGroupedSampler}`` for the current variant."""
+    from art_core.device import DeviceTable, apply_symmetry, digit_shift, finish_point
     from art_core.lattice import cell_ids
-    from art_core.sequence import DeviceTable, depth_for, finish_point, sample
+    from art_core.sequence import depth_for, sample
 
-    class ARTSampler(mi.Sampler):
+    from . import ld
+
+    class GroupedSampler(mi.Sampler):
+        """Seeding, passes, copies and the light-group bookkeeping of both samplers."""
+
+        def __init__(self, props, config):
+            super().__init__(props)
+            self.cfg = config
+            super().set_sample_count(self.cfg.sample_count)
+            self._pass = 0
+            self._seeded = False
+            self._trace = [0, None]  # trace-time dimension counter, kind of the last draw
+            self.m_pixel_seed = mi.UInt32(0)
+            self.m_lane_sample = mi.UInt32(0)
+            self.m_sample_index = mi.UInt32(0)
+            self.m_dimension = mi.UInt32(0)
+
+        # -- sample count and seeding --------------------------------------------
+        def set_sample_count(self, spp):
+            spp = int(spp)
+            if self.cfg.samples_per_pass_auto:
+                self.cfg.samples_per_pass = max(1, spp)  # mi.render(scene, spp=N): one pass of N
+            self.cfg.check_sample_count(spp)
+            self.cfg.sample_count = spp
+            super().set_sample_count(spp)
+
+        def seed(self, seed, wavefront_size=2**32 - 1):
+            W = int(wavefront_size)
+            spw = self.cfg.samples_per_pass  # lane = pixel * spw + sample within the pass
+            if W < 1:
+                raise ValueError(f"{self.cfg.plugin} sampler: seed(): 'wavefront_size' must be >= 1 (one lane per "
+                                 f"pixel sample of a pass), got {W}")
+            super().seed(seed, W)
+            lane = dr.arange(mi.UInt32, W)
+            base = mi.UInt32(self.cfg.seed) + mi.UInt32(seed)  # a JIT value: re-seeding reuses kernels
+            dr.make_opaque(base)
+            self.m_pixel_seed = mi.sample_tea_32(base, lane // spw)[0]
+            self.m_lane_sample = lane % spw
+            self._pass = 0
+            self.m_sample_index = mi.UInt32(self.m_lane_sample)
+            self.m_dimension = dr.opaque(mi.UInt32, 0)
+            self._trace = [0, None]
+            self._seeded = True
+            self._seed_group()
+
+        def _seed_group(self):
+            pass
+
+        # (Calling a base method through super() re-enters the Python override once
+        # via the trampoline; seed and set_sample_count are idempotent, advance and
+        # schedule_state do not call the base, whose counters these samplers never read.)
+        def advance(self):
+            self._pass += 1
+            self.m_sample_index = self.m_lane_sample + dr.opaque(mi.UInt32, self._pass * self.cfg.samples_per_pass)
+            self.m_dimension = dr.opaque(mi.UInt32, 0)
+            self._trace = [0, None]
+
+        def _state(self):
+            return ("m_pixel_seed", "m_lane_sample", "m_sample_index", "m_dimension")
+
+        def schedule_state(self):
+            dr.schedule(*(getattr(self, a) for a in self._state()))
+
+        def _next_dimension(self, kind):
+            cfg = self.cfg
+            if not self._seeded:
+                raise RuntimeError(f"{cfg.plugin} sampler: seed() must be called before drawing samples")
+            if self._pass * cfg.samples_per_pass >= cfg.sample_count:
+                raise RuntimeError(
+                    f"{cfg.plugin} sampler: pass {self._pass} runs past sample_count={cfg.sample_count}; if the "
+                    f"integrator renders in passes (its 'samples_per_pass', or Mitsuba's own split when "
+                    f"pixels x spp exceeds 2^32), give the sampler the same 'samples_per_pass'")
+            if cfg.grouped:
+                self._check_group(kind)
+            dim = self.m_dimension
+            self.m_dimension = dim + 1
+            return dim
+
+        def _check_group(self, kind):
+            """What the sampler can see of its integrator, checked while the kernel is
+            traced: the light group must be k consecutive 2D draws, as the ``direct``
+            integrator's emitter samples are.  A 1D draw inside the group means
+            another integrator (``path`` draws BSDF and Russian-roulette samples
+            between its emitter samples); a 2D draw right after the group's last,
+            with no 1D between, means more emitter samples than ``light_samples``."""
+            cfg = self.cfg
+            d, last = self._trace
+            self._trace = [d + 1, kind]
+            k, a = cfg.light_samples, cfg.light_dimension
+            if k == 0:
+                if kind == "2d":
+                    raise RuntimeError(
+                        f"{cfg.plugin} sampler: 'light_samples' is auto (0) and was never resolved: load the scene "
+                        f"with mitsuba_art.load_file() or call mitsuba_art.check_scene(scene), or set "
+                        f"light_samples to the direct integrator's emitter_samples")
+                return
+            if kind == "1d" and a <= d < a + k and k > 1:
+                raise RuntimeError(
+                    f"{cfg.plugin} sampler (mode '{cfg.mode}'): dimension {d} inside the light group "
+                    f"[{a}, {a + k}) was drawn as a 1D sample: the group supplies the {k} emitter samples of "
+                    f"the 'direct' integrator and cannot serve another integrator (e.g. 'path'); use "
+                    f"sampler 'art' (progressive) or light_samples=1")
+            if kind == "2d" and d == a + k and last == "2d":
+                raise RuntimeError(
+                    f"{cfg.plugin} sampler (mode '{cfg.mode}'): the integrator draws more consecutive 2D "
+                    f"samples than light_samples={k} from dimension {a}: set light_samples to the 'direct' "
+                    f"integrator's emitter_samples, and light_dimension to the sensor's dimension count "
+                    f"(mitsuba_art.load_file does both)")
+
+        # -- copies ----------------------------------------------------------------
+        def _copy(self, with_state):
+            other = type(self)(config=self.cfg.copy())
+            if with_state and self._seeded:
+                mi.Sampler.seed(other, 0, self.wavefront_size())
+                for a in self._state():
+                    v = getattr(self, a)
+                    setattr(other, a, type(v)(v))
+                other._pass, other._seeded, other._trace = self._pass, True, list(self._trace)
+            return other
+
+        def clone(self):
+            return self._copy(True)
+
+        def fork(self):
+            return self._copy(False)
+
+        def __repr__(self):
+            return self.to_string()
+
+        def _index(self, key):
+            """Pixel sample j as a uniformly random permutation index of 0..N-1 per
+            ``key`` (Kensler's permutation followed by a random rotation, which makes
+            every j land on every index with probability 1/N)."""
+            N = self.cfg.sample_count
+            perm = mi.permute_kensler(self.m_sample_index, N, key)
+            rot = dr.mul_hi(mi.sample_tea_32(key, mi.UInt32(_SHIFT_KEY))[0], mi.UInt32(N))
+            return dr.select(perm + rot >= N, perm + rot - N, perm + rot)
+
+    class ARTSampler(GroupedSampler):
         r"""
         .. _sampler-art:
 
         ART sampler (:monosp:`art`, :monosp:`art_tiled`, :monosp:`art_multiclass`)
         ----------------------------------------------------------------------------
 
-        The names ``art_tiled`` and ``art_multiclass`` preset ``mode``, so that one
-        scene file with ``<sampler type="$sampler">`` serves Mitsuba's samplers and
-        every ART mode.
+        ART sequences (Ahmed et al. 2017) as a Mitsuba sampler.  The names
+        ``art_tiled`` and ``art_multiclass`` preset ``mode``, so that one scene file
+        with ``<sampler type="$sampler">`` serves Mitsuba's samplers and every ART mode.
 
         .. pluginparameters::
 
@@ -120,20 +201,18 @@ def make_class(mi, dr):
          * - table
            - |string|
            - A shipped table name (``art_core.tables()``, the default first) or the
-             path of an ART table file.
+             path of an ART table file.  Mode ``multiclass`` without one takes the
+             shipped multi-class table whose class count is ``sample_count``.
          * - mode
            - |string|
            - ``progressive`` (default): every (pixel, dimension) is its own ART
-             sequence -- a random tile and symmetry from a hash of the seed -- and
-             pixel sample *j* is sample *j* of it.
+             sequence -- a random tile and symmetry from a hash of the seed.
              ``tiled`` (paper §5.1, Fig. 5d): the ``light_samples`` = *k* = *i*²
              emitter samples of pixel sample *j* come from an *i* × *i* window of
-             the ART lattice (random per pixel), sample *j* of each tile,
-             scaled into the unit square: each pixel sample gets one point per tile
-             and the pixel's *p·k* shadow samples are one blue-noise set.
-             ``multiclass`` (Fig. 5e): as ``tiled`` with a multi-class table, pixel
-             sample *j* taking class *j*'s point in each tile; ``sample_count``
-             must equal the table's class count.
+             the ART lattice (random per pixel), the same sample of each tile:
+             each pixel sample gets one point per tile and the pixel's *p·k*
+             shadow samples are one blue-noise set.  ``multiclass`` (Fig. 5e): as
+             ``tiled`` with a multi-class table, pixel sample *j* taking class *j*.
          * - light_samples
            - |int|
            - *k*, the ``emitter_samples`` of the ``direct`` integrator; a square in
@@ -142,28 +221,42 @@ def make_class(mi, dr):
              auto for ``art_tiled`` and ``art_multiclass``).
          * - light_dimension
            - |int|
-           - Index of the first dimension of the light group (default: 1 in RGB
-             variants, 2 in spectral ones, for a pinhole sensor; a thin-lens sensor
-             adds one).  Dimensions outside the group behave as in progressive mode.
+           - Index of the first dimension of the light group, 1..4 (default: 1 in
+             RGB variants, 2 in spectral ones, for a pinhole sensor; a thin-lens
+             sensor adds one).  Dimensions outside the group are progressive.
          * - index_scramble
            - |string|
-           - How pixel sample *j* picks its sample in each dimension's sequence:
-             ``permute`` (default) a random permutation of 0..``sample_count``-1
-             per (pixel, dimension) -- the padding Mitsuba's samplers use, so that
-             dimensions pair up independently while each keeps its whole ART set;
-             ``xor`` a random digital shift; ``none`` sample *j* itself (then every
-             prefix of a pixel's samples is progressive, but dimensions correlate).
-             The light group of the tiled modes shares one permutation, so every
-             pixel sample still takes the same sample of every window tile.
+           - How pixel sample *j* picks its sample in a sequence: ``permute``
+             (default) a uniformly random permutation of 0..``sample_count``-1 per
+             (pixel, dimension), so that dimensions pair up independently while
+             each keeps its whole ART set; ``xor`` a random digital shift of *j*;
+             ``none`` *j* itself.  The light group shares one permutation, so every
+             pixel sample takes the same sample of every window tile.
+         * - randomize
+           - |string|
+           - ``digits`` (default): a random digital shift (XOR) of the binary
+             digits below the level that the sample index stratifies, shared by a
+             whole sequence or light group -- every sample is uniformly distributed
+             (unbiased estimates) and every stratum at or above that level keeps
+             its one point per sub-tile.  ``none``: the table's points as they are
+             (a finite set: biased; for point-set studies).
          * - samples_per_pass
            - |int|
            - Must equal the integrator's ``samples_per_pass`` when that (deprecated)
              option splits the render into passes (default: ``sample_count``).
              Mitsuba does not tell Python samplers its pass size.
 
-        1D requests (``next_1d``) get a base-2 radical inverse of the sample index
-        with a random digital scramble per (pixel, dimension): every power-of-two
-        prefix of a pixel's samples is stratified.
+        **Why every sample is uniform.**  With ``permute``, pixel sample *j* reads
+        index π(*j*), uniform over 0..*N*-1; the *N* first samples of a tile hold
+        ``N / r^(2L)`` points in each level-*L* sub-tile (Algorithm 2), so the
+        sub-tile of a sample is uniform; the digital shift of the digits below
+        level *L* with a uniform key is a uniform bijection of each sub-tile onto
+        itself, so the position within it is uniform too.  In the light group the
+        window cell is uniform (a random cyclic shift per pixel of which dimension
+        takes which cell) and the same argument holds within the cell.  1D
+        requests (``next_1d``) get a base-2 radical inverse of π(*j*) with a
+        uniform 32-bit digital shift: uniform, and stratified for every
+        power-of-two block.
 
         .. tabs::
             .. code-tab:: xml
@@ -177,107 +270,57 @@ def make_class(mi, dr):
 
         def __init__(self, props=None, config=None, mode=None):
             props = mi.Properties() if props is None else props
-            super().__init__(props)
-            self.cfg = config or SamplerConfig.from_properties(props, mi.is_spectral, mode)
-            super().set_sample_count(self.cfg.sample_count)
-            self._pass = 0
-            self._seeded = False
-            self.m_pixel_seed = mi.UInt32(0)
+            super().__init__(props, config or SamplerConfig.from_properties(props, mi.is_spectral, mode))
             self.m_window = mi.Vector2u(0)
-            self.m_lane_sample = mi.UInt32(0)
-            self.m_sample_index = mi.UInt32(0)
-            self.m_dimension = mi.UInt32(0)
+            self.m_group = mi.Vector2u(0)
 
-        # -- sample-count and seeding ------------------------------------------------
-        def set_sample_count(self, spp):
-            spp = int(spp)
-            if self.cfg.samples_per_pass_auto:
-                self.cfg.samples_per_pass = spp  # mi.render(scene, spp=N): one pass of N
-            self.cfg.check_sample_count(spp)
-            self.cfg.sample_count = spp
-            super().set_sample_count(spp)
+        def _state(self):
+            return super()._state() + ("m_window", "m_group")
 
-        def seed(self, seed, wavefront_size=2**32 - 1):
-            super().seed(seed, wavefront_size)
-            W = self.wavefront_size()
-            spw = self.cfg.samples_per_pass  # lane = pixel * spw + sample within the pass
-            lane = dr.arange(mi.UInt32, W)
-            base = mi.UInt32(self.cfg.seed) + mi.UInt32(seed)
-            dr.make_opaque(base)
-            # One hash per pixel; per-dimension hashes derive from it.
-            self.m_pixel_seed = mi.sample_tea_32(base, lane // spw)[0]
-            # Tiled modes: per-pixel window origin, cell shift and symmetry.
+        def _seed_group(self):
+            # Tiled modes: per-pixel window origin, cell shift and symmetry, index key and digit shift.
             self.m_window = mi.Vector2u(mi.sample_tea_32(self.m_pixel_seed, mi.UInt32(_WINDOW_KEY)))
-            self.m_lane_sample = lane % spw
-            self._pass = 0
-            self.m_sample_index = mi.UInt32(self.m_lane_sample)
-            self.m_dimension = dr.opaque(mi.UInt32, 0)
-            self._seeded = True
+            self.m_group = mi.Vector2u(mi.sample_tea_32(self.m_pixel_seed, mi.UInt32(_GROUP_KEY)))
 
-        # (Calling a base method through super() re-enters the Python override once
-        # via the trampoline; seed and set_sample_count are idempotent, advance and
-        # schedule_state do not call the base, whose counters this sampler never reads.)
-        def advance(self):
-            self._pass += 1
-            self.m_sample_index = self.m_lane_sample + dr.opaque(mi.UInt32, self._pass * self.cfg.samples_per_pass)
-            self.m_dimension = dr.opaque(mi.UInt32, 0)
+        def _index_range(self):
+            c = self.cfg
+            return {"permute": c.sample_count, "xor": _pow2(c.sample_count), "none": 0}[c.index_scramble]
 
-        def schedule_state(self):
-            dr.schedule(self.m_pixel_seed, self.m_window, self.m_lane_sample, self.m_sample_index,
-                        self.m_dimension)
-
-        def _next_dimension(self):
-            if not self._seeded:
-                raise RuntimeError("art sampler: seed() must be called before drawing samples")
-            if self._pass * self.cfg.samples_per_pass >= self.cfg.sample_count:
-                raise RuntimeError(
-                    f"art sampler: pass {self._pass} runs past sample_count={self.cfg.sample_count}; if the "
-                    f"integrator renders in passes (its 'samples_per_pass', or Mitsuba's own split when "
-                    f"pixels x spp exceeds 2^32), give the sampler the same 'samples_per_pass'")
-            dim = self.m_dimension
-            self.m_dimension = dim + 1
-            return dim
-
-        # -- samples --------------------------------------------------------------
-        def _index(self, key):
-            """Sequence index of pixel sample j in one dimension (or light group).
-
-            ``permute``: a random permutation of 0..sample_count-1 per key (Kensler),
-            the padding Mitsuba's own samplers use, so that dimensions pair up
-            independently while each keeps its whole set of samples; ``xor``: a
-            random digital shift of j (keeps aligned blocks of r^(2L) samples
-            stratified); ``none``: j itself.
-            """
-            j = self.m_sample_index
+        def _scrambled_index(self, key):
             mode = self.cfg.index_scramble
             if mode == "permute":
-                return mi.permute_kensler(j, self.cfg.sample_count, key)
+                return self._index(key)
             if mode == "xor":
-                return j ^ (key & (_pow2(self.cfg.sample_count) - 1))
-            return j
+                return self.m_sample_index ^ (key & (_pow2(self.cfg.sample_count) - 1))
+            return self.m_sample_index
+
+        def _shift_keys(self, key, bits):
+            """The digital-shift keys of one sequence (both axes), masked to the digits
+            below ``bits``; zero when randomization is off."""
+            if self.cfg.randomize == "none":
+                return mi.UInt32(0), mi.UInt32(0)
+            kx, ky = mi.sample_tea_32(key, mi.UInt32(_SHIFT_KEY))
+            mask = (0xFFFFFFFF >> bits) if bits < 32 else 0
+            return kx & mask, ky & mask
 
         def next_1d(self, active=True):
-            dim = self._next_dimension()
+            dim = self._next_dimension("1d")
             h0, h1 = mi.sample_tea_32(self.m_pixel_seed, dim ^ 0x5BD1E995)
-            return mi.radical_inverse_2(self._index(h1), h0)
+            return mi.radical_inverse_2(self._scrambled_index(h1), h0)
 
         def next_2d(self, active=True):
-            dim = self._next_dimension()
-            cfg = self.cfg
-            table = cfg.table
-            h0, h1 = mi.sample_tea_32(self.m_pixel_seed, dim)
-            tile = h0 % table.size
-            sym = h1 & 7
+            dim = self._next_dimension("2d")
+            cfg, table = self.cfg, self.cfg.table
+            bits = stratified_bits(self._index_range(), table.ratio)
             depth = depth_for(table, _pow2(cfg.sample_count))  # unrolled levels: all indices used
-            j = self._index(h1 >> 3)
+            h0, h1 = mi.sample_tea_32(self.m_pixel_seed, dim)
+            tile, sym = h0 % table.size, h1 & 7
+            j = self._scrambled_index(h1 >> 3)
+            kx, ky = self._shift_keys(h0 ^ h1, bits)
             if cfg.mode == "progressive":
-                p = sample(table, tile, j, sym, depth=depth)
-                return mi.Point2f(p.x, p.y)
+                p = sample(table, tile, j, sym, depth=depth, check=False)
+                return mi.Point2f(digit_shift(p.x, 0, kx), digit_shift(p.y, 0, ky))
             # Light group: emitter sample q of the window, cell (q mod i, q div i).
-            if cfg.light_samples == 0:
-                raise RuntimeError("art sampler: 'light_samples' is auto (0) and was never resolved: load the "
-                                   "scene with mitsuba_art.load_file() or call mitsuba_art.check_scene(scene), "
-                                   "or set light_samples to the direct integrator's emitter_samples")
             i = cfg.window
             q = dim - cfg.light_dimension          # wraps to a huge value below the group
             in_group = q < cfg.light_samples
@@ -289,56 +332,126 @@ def make_class(mi, dr):
             # The window is cut from the periodic environment: for i <= 2*rho+1 its
             # columns and rows are factors of T, i.e. a window of the aperiodic lattice.
             wtile = cell_ids(table, (w0 >> 8) + wx, (w1 >> 8) + wy, periodic=True)
-            # One index map for the whole group: pixel sample j takes the same sample of every tile.
-            j = dr.select(in_group, self._index(w0 ^ w1), j)
+            # One index map and one digital shift for the whole group: pixel sample j
+            # takes the same sample of every tile, and the group moves as one set.
+            g0, g1 = self.m_group.x, self.m_group.y
+            jg = self._scrambled_index(g0)
+            gbits = bits if cfg.mode == "tiled" else 0  # multiclass: one point per class and tile
+            gx, gy = self._shift_keys(g1, gbits)
             if cfg.mode == "tiled":
-                s = sample(table, dr.select(in_group, wtile, tile), j,
-                           dr.select(in_group, 0, sym), depth=depth)
+                s = sample(table, dr.select(in_group, wtile, tile), dr.select(in_group, jg, j),
+                           dr.select(in_group, 0, sym), depth=depth, check=False)
             else:  # multiclass: class j's point of the window tile, level 0
-                dev = DeviceTable.get(table, mi.UInt32)
-                sx, sy = dev.point(wtile, dr.minimum(self.m_sample_index, table.classes - 1))
-                s = sample(table, tile, j, sym, depth=depth)
+                sx, sy = DeviceTable.get(table, mi.UInt32).point(
+                    wtile, dr.minimum(self.m_sample_index, table.classes - 1))
+                s = sample(table, tile, j, sym, depth=depth, check=False)
                 s = type(s)(dr.select(in_group, sx, s.x), dr.select(in_group, sy, s.y))
-            g = finish_point((mi.Float(wx) + s.x) / i, (mi.Float(wy) + s.y) / i, w0 & 7)
-            return mi.Point2f(dr.select(in_group, g.x, s.x), dr.select(in_group, g.y, s.y))
-
-        # -- copies ---------------------------------------------------------------
-        def _copy(self, with_state):
-            other = ARTSampler(config=_copy_config(self.cfg))
-            if with_state and self._seeded:
-                mi.Sampler.seed(other, 0, self.wavefront_size())
-                other.m_pixel_seed = mi.UInt32(self.m_pixel_seed)
-                other.m_window = mi.Vector2u(self.m_window)
-                other.m_lane_sample = mi.UInt32(self.m_lane_sample)
-                other.m_sample_index = mi.UInt32(self.m_sample_index)
-                other.m_dimension = mi.UInt32(self.m_dimension)
-                other._pass, other._seeded = self._pass, True
-            return other
-
-        def clone(self):
-            return self._copy(True)
-
-        def fork(self):
-            return self._copy(False)
+            sx = digit_shift(s.x, 0, dr.select(in_group, gx, kx))
+            sy = digit_shift(s.y, 0, dr.select(in_group, gy, ky))
+            # The window's symmetry (w0 & 7) on the cell and on the point within it,
+            # then the point clamped into its cell (rounding must not cross the edge).
+            sym_w = w0 & 7
+            cx, cy = apply_symmetry(mi.Float(wx), mi.Float(wy), sym_w, extent=float(i - 1))
+            lx, ly = apply_symmetry(sx, sy, sym_w)
+            gx_, gy_ = _in_cell(cx, lx, i), _in_cell(cy, ly, i)
+            return mi.Point2f(dr.select(in_group, gx_, sx), dr.select(in_group, gy_, sy))
 
         def to_string(self):
             c = self.cfg
             return (f"ARTSampler[\n  sample_count = {c.sample_count},\n  mode = {c.mode},\n"
                     f"  table = {c.table!r},\n  light_samples = {c.light_samples},\n"
-                    f"  light_dimension = {c.light_dimension},\n  seed = {c.seed}\n]")
+                    f"  light_dimension = {c.light_dimension},\n  randomize = {c.randomize},\n"
+                    f"  seed = {c.seed}\n]")
 
-        def __repr__(self):
-            return self.to_string()
+    def _in_cell(c, local, i):
+        """``(c + local) / i`` for cell ``c`` of ``i``, kept below the cell's upper edge."""
+        g = (c + dr.minimum(local, float(ONE_MINUS))) / i
+        upper = (c + 1.0) / i
+        below = dr.reinterpret_array(mi.Float, dr.reinterpret_array(mi.UInt32, upper) - 1)
+        return dr.minimum(dr.minimum(g, below), float(ONE_MINUS))
 
-    return ARTSampler
+    class LDGroupedSampler(GroupedSampler):
+        r"""
+        .. _sampler-ld_grouped:
+
+        Grouped low-discrepancy sampler (:monosp:`ld_grouped`)
+        -------------------------------------------------------
+
+        The low-discrepancy yardstick for *p* × *k* shadow samples (the (0,2)-sequence
+        sampler with 2D sample arrays that the ART paper's §5.1 compares against):
+        per pixel one Owen-scrambled (0,2)-sequence -- the first two Sobol
+        dimensions with hash-based nested uniform scrambling (Burley 2020) -- of
+        *p·k* points for the light group; pixel sample *j* takes points
+        *j·k* … *j·k+k−1* in the *k* light dimensions, so each pixel sample's *k*
+        points and the pixel's whole set are (0, m, 2)-nets for power-of-two
+        counts.  Every other dimension is its own scrambled (0,2)-sequence with
+        the pixel samples permuted (as ``ldsampler``).  Every sample is uniform
+        (Owen scrambling, or a uniform digital shift with ``scramble=xor``).
+
+        .. pluginparameters::
+
+         * - sample_count
+           - |int|
+           - Pixel samples per pixel (default: 4).
+         * - seed
+           - |int|
+           - Seed offset (default: 0).
+         * - light_samples
+           - |int|
+           - *k* (default: 0 = auto, from the ``direct`` integrator by
+             ``mitsuba_art.load_file``/``check_scene``).
+         * - light_dimension
+           - |int|
+           - First dimension of the light group, 1..4 (default: auto as for ``art``).
+         * - scramble
+           - |string|
+           - ``owen`` (default): nested uniform scrambling; ``xor``: a random
+             digital shift per pixel (the plain grouped (0,2) sampler).
+         * - samples_per_pass
+           - |int|
+           - As for ``art``.
+        """
+
+        def __init__(self, props=None, config=None):
+            props = mi.Properties() if props is None else props
+            super().__init__(props, config or LDConfig.from_properties(props, mi.is_spectral))
+
+        def _point(self, n, seed_x, seed_y, nbits):
+            if self.cfg.scramble == "owen":
+                bx, by = ld.owen(ld.sobol_bits(n, 0), seed_x), ld.owen(ld.sobol_bits(n, 1, nbits), seed_y)
+            else:
+                bx, by = ld.sobol_bits(n, 0) ^ seed_x, ld.sobol_bits(n, 1, nbits) ^ seed_y
+            return ld.to_unit(bx, mi.Float), ld.to_unit(by, mi.Float)
+
+        def next_1d(self, active=True):
+            dim = self._next_dimension("1d")
+            h0, h1 = mi.sample_tea_32(self.m_pixel_seed, dim ^ 0x5BD1E995)
+            b = ld.sobol_bits(self._index(h1), 0)
+            return ld.to_unit(ld.owen(b, h0) if self.cfg.scramble == "owen" else b ^ h0, mi.Float)
+
+        def next_2d(self, active=True):
+            dim = self._next_dimension("2d")
+            cfg = self.cfg
+            h0, h1 = mi.sample_tea_32(self.m_pixel_seed, dim)
+            k = max(1, cfg.light_samples)
+            q = dim - cfg.light_dimension
+            in_group = q < cfg.light_samples
+            g0, g1 = mi.sample_tea_32(self.m_pixel_seed, mi.UInt32(_GROUP_KEY))
+            # In the group: point j*k + q of the pixel's sequence; elsewhere: point pi(j).
+            n = dr.select(in_group, self.m_sample_index * k + dr.select(in_group, q, 0), self._index(h1))
+            nbits = max(1, (cfg.sample_count * k - 1).bit_length())
+            x, y = self._point(n, dr.select(in_group, g0, h0), dr.select(in_group, g1, h1 ^ 0x9E3779B9), nbits)
+            return mi.Point2f(x, y)
+
+        def to_string(self):
+            c = self.cfg
+            return (f"LDGroupedSampler[\n  sample_count = {c.sample_count},\n  scramble = {c.scramble},\n"
+                    f"  light_samples = {c.light_samples},\n  light_dimension = {c.light_dimension},\n"
+                    f"  seed = {c.seed}\n]")
+
+    return {"art": ARTSampler, "ld_grouped": LDGroupedSampler}
 
 
 def _pow2(n):
     """Smallest power of two >= n."""
     return 1 << max(0, int(n) - 1).bit_length()
-
-
-def _copy_config(cfg):
-    new = SamplerConfig.__new__(SamplerConfig)
-    new.__dict__.update(cfg.__dict__)
-    return new

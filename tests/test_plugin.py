@@ -83,17 +83,20 @@ def test_load_from_xml_and_dict(tpath):
     (dict(mode="sobol"), "unknown 'mode' 'sobol'; accepted values: progressive, tiled, multiclass"),
     (dict(mode="tiled", light_samples=8), "needs a square 'light_samples'"),
     (dict(mode="tiled", light_samples=-1), "'light_samples' must be in [0, 65536]"),
-    (dict(light_dimension=0), "'light_dimension' must be >= 1"),
+    (dict(light_dimension=0), "'light_dimension' must be in [1, 4]"),
+    (dict(light_dimension=100), "'light_dimension' must be in [1, 4]"),
+    (dict(randomize="cp"), "unknown 'randomize' 'cp'; accepted values: digits, none"),
+    (dict(seed=2.7), "'seed' must be an integer"),
     (dict(table="no_such_table"), "parameter 'table'"),
     (dict(sample_count=0), "'sample_count' must be in"),
     (dict(samples_per_pass=3, sample_count=4), "multiple of 'samples_per_pass'"),
-    (dict(mode="multiclass", sample_count=3), "'sample_count' must be 1"),
+    (dict(mode="multiclass", sample_count=3), "mode 'multiclass' needs a multi-class table"),
     (dict(colour="red"), "unknown parameter(s) ['colour']"),
     (dict(index_scramble="owen"), "unknown 'index_scramble' 'owen'; accepted values: permute, xor, none"),
 ])
 def test_bad_values_raise_at_load_time(tpath, params, message):
     params = {"table": tpath, **params}
-    with pytest.raises(Exception) as e:
+    with pytest.raises(RuntimeError) as e:  # Mitsuba's loader wraps the plugin's ValueError
         load(**params)
     assert message in str(e.value), str(e.value)
 
@@ -122,7 +125,7 @@ def test_progressive_pixels_get_prefixes_of_art_sequences(tpath, scramble):
     with index_scramble='none', as a set otherwise (the pairing across dimensions is permuted)."""
     table = art_core.load_table(tpath)
     spp, pixels = 8, 6
-    s = load(sample_count=spp, table=tpath, index_scramble=scramble)
+    s = load(sample_count=spp, table=tpath, index_scramble=scramble, randomize="none")
     dims = capture(s, pixels * spp, ["2d", "2d", "1d", "2d"])
     found, in_order = set(), 0
     for d in (0, 1, 3):
@@ -160,6 +163,7 @@ def test_passes_continue_the_sequence(tpath):
     spp, pixels = 8, 5
     one = capture(load(sample_count=spp, table=tpath), pixels * spp, ["2d", "2d"])
     s = load(sample_count=spp, samples_per_pass=2, table=tpath)
+    assert s.cfg.randomize == "digits"  # passes continue the randomized sequence too
     s.seed(0, pixels * 2)
     passes = []
     for k in range(4):
@@ -178,8 +182,8 @@ def test_passes_continue_the_sequence(tpath):
 def test_tiled_light_group_is_window_times_sequences(tpath, k):
     table = art_core.load_table(tpath)
     i, p, pixels = int(np.sqrt(k)), 4, 3
-    s = load(sample_count=p, table=tpath, mode="tiled", light_samples=k)
-    dims = capture(s, pixels * p, ["2d"] * (1 + k + 1))
+    s = load(sample_count=p, table=tpath, mode="tiled", light_samples=k, randomize="none")
+    dims = capture(s, pixels * p, ["2d"] * (1 + k) + ["1d", "2d"])
     light = np.stack(dims[1:1 + k], axis=1).reshape(pixels, p, k, 2)  # pixel, pixel sample, q
     for px in range(pixels):
         cells = np.floor(light[px] * i).astype(int)
@@ -322,7 +326,7 @@ def test_multiclass_light_group_is_window_times_classes(mcpath):
     from mitsuba_art.capture import light_samples
     table = art_core.load_table(mcpath)
     k, p, pixels = 9, 4, 3
-    pts = light_samples({"type": "art_multiclass", "table": mcpath}, p, k, pixels=pixels)
+    pts = light_samples({"type": "art_multiclass", "table": mcpath, "randomize": "none"}, p, k, pixels=pixels)
     i = 3
     sym_pts = {s: np.stack(apply_symmetry_np(table.points[..., 0], table.points[..., 1], s), -1)
                for s in range(8)}  # (M, C, 2) per symmetry
@@ -358,7 +362,7 @@ def test_render_spp_override_keeps_one_pass_per_pixel(tpath):
         s = sc.sensors()[0].sampler()
         assert s.sample_count() == spp and s.cfg.samples_per_pass == spp
         assert np.all(np.isfinite(img))
-    s = load(sample_count=4, table=tpath)
+    s = load(sample_count=4, table=tpath, randomize="none")
     s.set_sample_count(8)
     v = capture(s, 3 * 8, ["2d"])[0].reshape(3, 8, 2)
     table = art_core.load_table(tpath)

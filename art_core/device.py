@@ -1,0 +1,177 @@
+"""Dr.Jit building blocks shared by sequences, lattices, adaptive sampling and the plugin.
+
+* :class:`DeviceTable` -- a table's arrays uploaded once per Dr.Jit backend, freed
+  when the table is;
+* :func:`apply_symmetry` / :func:`finish_point` -- the 8 symmetries of the square and
+  the clamp below 1;
+* :func:`digit_shift` -- a random digital shift of the binary digits of a coordinate
+  below a given level, the randomization that makes a sample uniform while keeping
+  every dyadic stratum at and above that level (see :func:`digit_shift_np`).
+
+Every function takes its array types from its arguments, so one code path serves
+``drjit.llvm``, ``drjit.cuda`` and their ``ad`` variants.
+"""
+
+from __future__ import annotations
+
+import weakref
+
+import numpy as np
+
+__all__ = ["DeviceTable", "apply_symmetry", "finish_point", "digit_shift", "digit_shift_np", "ONE_MINUS"]
+
+ONE_MINUS = np.nextafter(np.float32(1), np.float32(0))  # largest float32 below 1
+
+
+class DeviceTable:
+    """A table's arrays uploaded once for one Dr.Jit backend (UInt32/Float types).
+
+    Cached per (table, backend type) without holding the table: when the last
+    reference to a :class:`~art_core.table.Table` goes, its device copies go too.
+    """
+
+    _cache = weakref.WeakKeyDictionary()  # Table -> {UInt type: DeviceTable}
+
+    #: Largest prefix table (entries per coordinate) kept per device table.
+    PREFIX_LIMIT = 1 << 18
+
+    def __init__(self, table, UInt):
+        import drjit as dr
+        Float = dr.float32_array_t(UInt)
+        self._table = weakref.ref(table)
+        self.UInt, self.Float = UInt, Float
+        self.size, self.r = table.size, table.ratio
+        self.k = self.r.bit_length() - 1
+        self.classes = table.classes
+        # One gather per level: step[t*r^2 + rank] = (child ID << 8) | child index.
+        rows = np.arange(table.size)[:, None]
+        step = (table.children[rows, table.order].astype(np.uint32) << 8) | table.order.astype(np.uint32)
+        self.step = UInt(step.ravel())
+        p32 = np.minimum(table.points.astype(np.float32), ONE_MINUS)  # stay below 1 in float32
+        self.px = Float(p32[..., 0].ravel())
+        self.py = Float(p32[..., 1].ravel())
+        self.periodic_ids = UInt(table.periodic_ids.astype(np.uint32))
+        dr.make_opaque(self.step, self.px, self.py, self.periodic_ids)
+        self._prefix = {}
+
+    @classmethod
+    def get(cls, table, UInt):
+        per_type = cls._cache.setdefault(table, {})
+        if UInt not in per_type:
+            per_type[UInt] = DeviceTable(table, UInt)
+        return per_type[UInt]
+
+    def prefix(self, count):
+        """The first ``count`` samples of every tile, precomputed with
+        :func:`~art_core.sequence.sample_np` (``(px, py)`` arrays indexed
+        ``tile * count + i``), or None above :attr:`PREFIX_LIMIT`."""
+        if self.size * count > self.PREFIX_LIMIT or self.classes > 1:
+            return None
+        if count not in self._prefix:
+            import drjit as dr
+            from .sequence import sample_np
+            t, i = np.divmod(np.arange(self.size * count), count)
+            p = sample_np(self._table(), t, i).astype(np.float32)
+            px, py = self.Float(p[:, 0]), self.Float(p[:, 1])
+            dr.make_opaque(px, py)
+            self._prefix[count] = (px, py)
+        return self._prefix[count]
+
+    def point(self, tid, cls=0):
+        """Class ``cls`` point of 2D IDs ``tid`` (``cls``: a Python int, checked, or a
+        UInt array that the caller keeps below the table's classes)."""
+        import drjit as dr
+        if isinstance(cls, (int, np.integer)) and not 0 <= int(cls) < self.classes:
+            raise ValueError(f"cls must be in [0, {self.classes}) for this table, got {cls}")
+        j = tid * self.classes + cls if self.classes > 1 else tid
+        return dr.gather(self.Float, self.px, j), dr.gather(self.Float, self.py, j)
+
+
+def _check_uint(x, name):
+    """The Dr.Jit UInt32 type of ``x`` (refusing a broken LLVM before any kernel compiles)."""
+    import drjit as dr
+    from ._llvm import require_working_llvm
+    UInt = type(x)
+    if not dr.is_array_v(UInt) or dr.type_v(UInt) != dr.VarType.UInt32 or dr.depth_v(UInt) != 1:
+        raise TypeError(f"{name} must be a Dr.Jit UInt32 array, got {UInt.__name__}")
+    if dr.backend_v(UInt) == dr.JitBackend.LLVM:
+        require_working_llvm()
+    return UInt
+
+
+def check_range(x, bound: int, name: str):
+    """Raise ``ValueError`` if a UInt array holds a value >= ``bound``.
+
+    Evaluates ``x`` (one reduction), so public entry points call it on their
+    inputs and the renderer, whose indices are in range by construction, skips
+    it.  Inside a symbolic scope (a recorded loop) nothing can be read: no check.
+    """
+    import drjit as dr
+    if dr.flag(dr.JitFlag.SymbolicScope) or dr.width(x) == 0:
+        return
+    hi = int(dr.max(x)[0])
+    if hi >= bound:
+        raise ValueError(f"{name} must be in [0, {bound}), got {hi}")
+
+
+def _array2f(Float):
+    import importlib
+    return importlib.import_module(Float.__module__).Array2f
+
+
+def apply_symmetry(x, y, symmetry, extent=1.0):
+    """Dr.Jit version of :func:`art_core.sequence.apply_symmetry_np` (branch-free).
+
+    ``extent`` is the far edge: 1.0 for coordinates in the unit square, ``i - 1``
+    for the integer cells ``0 .. i-1`` of an ``i x i`` window.
+    """
+    import drjit as dr
+    swap = (symmetry & 4) != 0
+    x, y = dr.select(swap, y, x), dr.select(swap, x, y)
+    x = dr.select((symmetry & 1) != 0, extent - x, x)
+    y = dr.select((symmetry & 2) != 0, extent - y, y)
+    return x, y
+
+
+def finish_point(x, y, symmetry=None):
+    """Apply an optional symmetry and clamp below 1 (float32): an ``Array2f`` of x's backend."""
+    import drjit as dr
+    if symmetry is not None:
+        x, y = apply_symmetry(x, y, symmetry)
+    one_minus = float(ONE_MINUS)
+    return _array2f(type(x))(dr.minimum(x, one_minus), dr.minimum(y, one_minus))
+
+
+def _shift_mask(bits: int) -> int:
+    if not 0 <= int(bits) <= 32:
+        raise ValueError(f"bits must be in [0, 32], got {bits}")
+    return (0xFFFFFFFF >> int(bits)) if bits < 32 else 0
+
+
+def digit_shift_np(x, bits: int, key) -> np.ndarray:
+    """Random digital shift of the binary digits of ``x`` below the first ``bits``.
+
+    ``x`` in [0, 1) is read as a 32-bit fixed-point number ``X``; ``X xor (key &
+    mask)``, with ``mask`` the low ``32 - bits`` bits, is converted back to float32
+    (and clamped below 1).  For a uniformly random ``key`` the result is uniform
+    over the dyadic interval of length ``2^-bits`` that holds ``x``: the first
+    ``bits`` digits -- which stratum of ``2^bits`` the sample is in -- are kept,
+    the rest become uniform.  A shared ``key`` maps every dyadic stratum at or
+    above that level onto itself, so stratification and (0, m, 2)-nets survive.
+
+    >>> float(digit_shift_np(0.75, 1, 0))
+    0.75
+    >>> 0.5 <= float(digit_shift_np(0.75, 1, 0xFFFFFFFF)) < 1.0
+    True
+    """
+    X = np.floor(np.asarray(x, dtype=np.float64) * 2.0**32).astype(np.uint64)
+    X ^= np.asarray(key, dtype=np.uint64) & np.uint64(_shift_mask(bits))
+    return np.minimum(X.astype(np.float32) * np.float32(2.0**-32), ONE_MINUS)
+
+
+def digit_shift(x, bits: int, key):
+    """Dr.Jit version of :func:`digit_shift_np` (``x`` Float, ``key`` UInt32 of one backend)."""
+    import drjit as dr
+    UInt = dr.uint32_array_t(type(x))
+    X = UInt(x * 4294967296.0) ^ (key & _shift_mask(bits))
+    return dr.minimum(type(x)(X) * (2.0**-32), float(ONE_MINUS))

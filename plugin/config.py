@@ -1,0 +1,175 @@
+"""Validated parameters of the plugin's samplers (plain Python, no JIT state)."""
+
+from __future__ import annotations
+
+import math
+
+from art_core.table import TableError, load_table, tables
+from art_core.validate import integer
+
+MODES = ("progressive", "tiled", "multiclass")
+#: How pixel sample j maps to the sequence index of each dimension.
+SCRAMBLES = ("permute", "xor", "none")
+#: How an ART sample is made uniform over the sampler's randomization.
+RANDOMIZE = ("digits", "none")
+#: Scrambling of the ``ld_grouped`` (0,2)-sequences.
+LD_SCRAMBLES = ("owen", "xor")
+#: Film position, aperture, time, wavelength: at most four dimensions precede the
+#: emitter samples of a Mitsuba sensor.
+MAX_LIGHT_DIMENSION = 4
+
+#: Table used when an ``art`` sampler names none (``mitsuba_art.set_default_table``).
+_DEFAULTS = {"table": None}
+
+
+def multiclass_table(classes: int) -> str:
+    """The shipped multi-class table with ``classes`` classes (``ValueError`` listing
+    the multi-class tables when none has that many)."""
+    mc = {}
+    for name in tables():
+        t = load_table(name)
+        if t.classes > 1:
+            mc.setdefault(t.classes, name)
+    if classes not in mc:
+        listing = ", ".join(f"{n} ({c} classes)" for c, n in sorted(mc.items()))
+        raise ValueError(f"art sampler: mode 'multiclass' takes one pixel sample per class, and no shipped "
+                         f"multi-class table has {classes} classes: set 'sample_count' to the class count "
+                         f"of one of {listing}, or give a multi-class 'table' file")
+    return mc[classes]
+
+
+class GroupConfig:
+    """Parameters every sampler of this package shares: counts, seed, the light group
+    (``light_samples`` consecutive 2D dimensions from ``light_dimension``) and passes."""
+
+    plugin = "art"
+    grouped = True
+
+    def __init__(self, sample_count, seed=0, light_samples=1, light_dimension=-1, samples_per_pass=0,
+                 spectral=False):
+        who = f"{self.plugin} sampler"
+        self.sample_count = integer("sample_count", sample_count, 1, 2**31, who=who)
+        self.seed = integer("seed", seed, 0, 2**32 - 1, who=who)
+        self.light_dimension_auto = light_dimension == -1
+        # Pinhole sensor: dimension 0 is the film position; spectral variants draw a
+        # wavelength (1D) before the emitter samples.
+        self.light_dimension = (1 + int(bool(spectral)) if self.light_dimension_auto else
+                                integer("light_dimension", light_dimension, 1, MAX_LIGHT_DIMENSION, who=who,
+                                        why="at most film, aperture, time and wavelength precede the "
+                                            "emitter samples; -1 = auto"))
+        # 0 = one pass of sample_count (Mitsuba's default), following set_sample_count
+        self.samples_per_pass_auto = integer("samples_per_pass", samples_per_pass, 0, who=who) == 0
+        self.samples_per_pass = samples_per_pass or self.sample_count
+        self.set_light_samples(integer("light_samples", light_samples, 0, 1 << 16, who=who))
+
+    def set_light_samples(self, k):
+        """k light samples per pixel sample; 0 = 'auto', taken from the scene's
+        ``direct`` integrator by ``mitsuba_art.check_scene``/``load_file``."""
+        self.light_samples, self.window = k, math.isqrt(k)
+
+    def check_sample_count(self, spp):
+        if spp < 1:
+            raise ValueError(f"{self.plugin} sampler: 'sample_count' must be >= 1, got {spp}")
+        if spp % self.samples_per_pass:
+            raise ValueError(f"{self.plugin} sampler: 'sample_count' ({spp}) must be a multiple of "
+                             f"'samples_per_pass' ({self.samples_per_pass})")
+
+    def copy(self):
+        new = type(self).__new__(type(self))
+        new.__dict__.update(self.__dict__)
+        return new
+
+    @classmethod
+    def parse(cls, props, known, fixed=None):
+        """Values of the ``known`` parameters (name -> default) from Mitsuba properties."""
+        values = {k: (props.get(k) if k in props else d) for k, d in known.items()}
+        unknown = [k for k in props.keys() if k not in known and not k.startswith("_")]
+        if unknown:
+            raise ValueError(f"{cls.plugin} sampler: unknown parameter(s) {unknown}; accepted: {sorted(known)}")
+        return values
+
+
+class SamplerConfig(GroupConfig):
+    """The validated parameters of one ``art`` sampler."""
+
+    def __init__(self, sample_count, seed=0, table=None, mode="progressive", light_samples=1,
+                 light_dimension=-1, samples_per_pass=0, index_scramble="permute", randomize="digits",
+                 spectral=False):
+        if mode not in MODES:
+            raise ValueError(f"art sampler: unknown 'mode' {mode!r}; accepted values: {', '.join(MODES)}")
+        self.mode = mode
+        self.grouped = mode != "progressive"
+        for name, value, accepted in (("index_scramble", index_scramble, SCRAMBLES),
+                                      ("randomize", randomize, RANDOMIZE)):
+            if value not in accepted:
+                raise ValueError(f"art sampler: unknown '{name}' {value!r}; accepted values: {', '.join(accepted)}")
+        self.index_scramble, self.randomize = index_scramble, randomize
+        super().__init__(sample_count, seed, light_samples, light_dimension, samples_per_pass, spectral)
+        # mode 'multiclass' without a table: the shipped one whose classes match sample_count
+        self.table_auto = mode == "multiclass" and table is None
+        if self.table_auto:
+            table = multiclass_table(self.sample_count)
+        try:
+            self.table = load_table(table)
+        except TableError as e:
+            raise ValueError(f"art sampler: parameter 'table': {e} (shipped tables: {tables()})") from None
+        if mode == "multiclass" and self.table.classes < 2:
+            raise ValueError(f"art sampler: mode 'multiclass' needs a multi-class table; {self.table.name!r} has "
+                             f"one class (shipped multi-class tables: "
+                             f"{[n for n in tables() if load_table(n).classes > 1]})")
+        self.check_sample_count(self.sample_count)
+
+    def set_light_samples(self, k):
+        super().set_light_samples(k)
+        if self.mode != "progressive" and self.window ** 2 != k:
+            raise ValueError(f"art sampler: mode '{self.mode}' needs a square 'light_samples' "
+                             f"(1, 4, 9, 16, 25, ...: an i x i window of tiles; 0 = auto), got {k}")
+
+    def check_sample_count(self, spp):
+        if self.mode == "multiclass" and spp != self.table.classes:
+            if self.table_auto:
+                self.table = load_table(multiclass_table(spp))
+            else:
+                raise ValueError(
+                    f"art sampler: mode 'multiclass' takes one pixel sample per class: 'sample_count' must be "
+                    f"{self.table.classes} for table {self.table.name!r}, got {spp}")
+        super().check_sample_count(spp)
+
+    @classmethod
+    def from_properties(cls, props, spectral, mode=None):
+        """Parse Mitsuba properties; ``mode`` presets the mode (the ``art_tiled`` and
+        ``art_multiclass`` plugin names), whose light count then defaults to auto."""
+        known = {"sample_count": 4, "seed": 0, "table": _DEFAULTS["table"], "mode": mode or "progressive",
+                 "light_samples": 0 if mode else 1, "light_dimension": -1, "samples_per_pass": 0,
+                 "index_scramble": "permute", "randomize": "digits"}
+        if mode == "multiclass" and "table" not in props:
+            known["table"] = None  # the multi-class table matching sample_count
+        values = cls.parse(props, known)
+        if mode and values["mode"] != mode:
+            raise ValueError(f"art sampler: plugin 'art_{mode}' has mode '{mode}', got mode={values['mode']!r}")
+        return cls(spectral=spectral, **values)
+
+
+class LDConfig(GroupConfig):
+    """The validated parameters of one ``ld_grouped`` sampler."""
+
+    plugin = "ld_grouped"
+    mode = "grouped"
+
+    def __init__(self, sample_count, seed=0, light_samples=0, light_dimension=-1, samples_per_pass=0,
+                 scramble="owen", spectral=False):
+        if scramble not in LD_SCRAMBLES:
+            raise ValueError(f"ld_grouped sampler: unknown 'scramble' {scramble!r}; accepted values: "
+                             f"{', '.join(LD_SCRAMBLES)}")
+        self.scramble = scramble
+        super().__init__(sample_count, seed, light_samples, light_dimension, samples_per_pass, spectral)
+        self.check_sample_count(self.sample_count)
+        if self.sample_count * max(1, self.light_samples) > 2**24:
+            raise ValueError(f"ld_grouped sampler: sample_count x light_samples must be <= 2^24, got "
+                             f"{self.sample_count} x {self.light_samples}")
+
+    @classmethod
+    def from_properties(cls, props, spectral):
+        known = {"sample_count": 4, "seed": 0, "light_samples": 0, "light_dimension": -1,
+                 "samples_per_pass": 0, "scramble": "owen"}
+        return cls(spectral=spectral, **cls.parse(props, known))

@@ -1,0 +1,88 @@
+"""Scrambled (0,2)-sequences: the first two Sobol dimensions with Owen scrambling.
+
+Owen's nested uniform scrambling in the hash-based form of Burley (2020,
+"Practical Hash-based Owen Scrambling", JCGT 9(4)): reverse the bits, apply the
+Laine-Karras permutation keyed by a seed, reverse back.  Every point of a
+scrambled sequence is uniform in [0,1)^2 and every prefix of ``2^m`` points is a
+(0, m, 2)-net.  NumPy references (``*_np``) and Dr.Jit versions (taking their
+array type from the argument) compute identical bits.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["sobol_bits_np", "owen_np", "sobol_bits", "owen", "laine_karras", "to_unit"]
+
+_LK = (0x6C50B47C, 0xB82F1E52, 0xC7AFE638, 0x8D22F6E6)
+_M32 = 0xFFFFFFFF
+
+
+def _direction_numbers():
+    v, out = 1 << 31, []
+    for _ in range(32):
+        out.append(v)
+        v ^= v >> 1
+    return out
+
+
+_V1 = _direction_numbers()  # second Sobol dimension (first: the identity, bits reversed)
+
+
+def _brev_np(x):
+    x = np.asarray(x, dtype=np.uint64) & _M32
+    out = np.zeros_like(x)
+    for b in range(32):
+        out |= ((x >> np.uint64(b)) & np.uint64(1)) << np.uint64(31 - b)
+    return out
+
+
+def sobol_bits_np(index, dim: int) -> np.ndarray:
+    """32-bit fixed-point coordinates of points ``index`` of Sobol dimension 0 or 1."""
+    i = np.asarray(index, dtype=np.uint64)
+    if dim == 0:
+        return _brev_np(i)
+    y = np.zeros_like(i)
+    for b in range(32):
+        y ^= np.where((i >> np.uint64(b)) & np.uint64(1), np.uint64(_V1[b]), np.uint64(0))
+    return y
+
+
+def owen_np(bits, seed) -> np.ndarray:
+    """Nested uniform scramble (Burley's hash) of 32-bit fixed-point ``bits``."""
+    x = _brev_np(bits)
+    x = (x + np.asarray(seed, dtype=np.uint64)) & _M32
+    for c in _LK:
+        x ^= (x * np.uint64(c)) & _M32
+    return _brev_np(x)
+
+
+def sobol_bits(index, dim: int, nbits: int = 32):
+    """Dr.Jit :func:`sobol_bits_np` for ``index < 2^nbits`` (UInt32 array)."""
+    import drjit as dr
+    if dim == 0:
+        return dr.brev(index)
+    UInt = type(index)
+    y = dr.zeros(UInt, dr.width(index))
+    for b in range(nbits):
+        y ^= dr.select(((index >> b) & 1) != 0, UInt(_V1[b]), UInt(0))
+    return y
+
+
+def laine_karras(x, seed):
+    """The Laine-Karras permutation: an Owen scramble of the bit-reversed value."""
+    x = x + seed
+    for c in _LK:
+        x ^= x * c
+    return x
+
+
+def owen(bits, seed):
+    """Dr.Jit :func:`owen_np`."""
+    import drjit as dr
+    return dr.brev(laine_karras(dr.brev(bits), seed))
+
+
+def to_unit(bits, Float):
+    """32-bit fixed point -> float32 in [0, 1) (the top 24 bits, exactly)."""
+    return Float(bits >> 8) * (2.0**-24)
