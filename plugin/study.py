@@ -9,6 +9,14 @@ Fig. 9 inset figure.  ``python scripts/compare.py --help`` is the CLI.
 The reference is the mean of ``ref_passes`` renders with the ``independent``
 sampler; its own noise (the variance of that mean, estimated from its two
 halves) is reported and subtracted from every MSE (``mse_corrected``).
+
+Bias and variance apart: over ``R`` seeds with mean image ``M``,
+``variance`` is the per-pixel sample variance of one render (averaged over
+pixels and channels) and ``bias2 = mean((M - ref)^2) - variance / R - noise``,
+an unbiased estimate of the squared bias, with its standard error over pixels
+(``bias2_stderr``).  ``mse_penumbra`` is the MSE over the pixels where the
+light is partly visible (from a visibility render: the fraction of shadow rays
+that reach the light, between 2 % and 98 %).
 """
 
 from __future__ import annotations
@@ -27,9 +35,10 @@ from .exr import read_exr, write_exr
 
 MITSUBA_SAMPLERS = ("independent", "stratified", "multijitter", "orthogonal", "ldsampler")
 ART_SAMPLERS = ("art", "art_tiled", "art_multiclass")
-ALL_SAMPLERS = ART_SAMPLERS + MITSUBA_SAMPLERS
-DEFAULT_SAMPLERS = ("art", "art_tiled", "art_multiclass", "independent", "stratified", "multijitter",
-                    "orthogonal", "ldsampler")
+YARDSTICKS = ("ld_grouped",)
+ALL_SAMPLERS = ART_SAMPLERS + YARDSTICKS + MITSUBA_SAMPLERS
+DEFAULT_SAMPLERS = ("art", "art_tiled", "art_multiclass", "ld_grouped", "independent", "multijitter",
+                    "ldsampler")
 # Installed: the scenes ship inside the package; in a checkout they sit beside plugin/.
 SCENES_DIR = next(d for d in (Path(__file__).resolve().parent / "scenes",
                               Path(__file__).resolve().parents[1] / "scenes", Path("scenes")) if d.is_dir() or
@@ -73,13 +82,18 @@ def default_budgets(p=4, ks=(1, 4, 16, 64)):
     return series + [Budget(p * k, 1) for k in ks if k > 1]
 
 
+def scenes():
+    """The shipped soft-shadow scenes, by name."""
+    return sorted(str(p) for p in SCENES_DIR.glob("*.xml"))
+
+
 @dataclasses.dataclass
 class StudyConfig:
     scene: str = str(SCENES_DIR / "bars.xml")
     samplers: tuple = DEFAULT_SAMPLERS
-    budgets: tuple = tuple(default_budgets())
+    budgets: tuple = tuple(parse_budgets("4x1,4x4,4x16,16x1,64x1"))
     res: int = 128
-    seeds: int = 4
+    seeds: int = 16
     out: str = "results/softshadow"
     cache: str = "results/references"
     ref_spp: int = 256
@@ -88,6 +102,9 @@ class StudyConfig:
     variant: str = "llvm_ad_rgb"
     table: str | None = None
     progress: bool = True
+    figures: bool = True
+    figure_res: int = 512
+    visibility_spp: int = 64
 
 
 # ---------------------------------------------------------------------------------
@@ -110,8 +127,8 @@ def plan(cfg: StudyConfig):
     unknown = [s for s in cfg.samplers if s not in ALL_SAMPLERS]
     if unknown:
         raise ValueError(f"unknown sampler(s) {unknown}; accepted: {', '.join(ALL_SAMPLERS)}")
-    if cfg.res < 4 or cfg.seeds < 1:
-        raise ValueError("res must be >= 4 and seeds >= 1")
+    if cfg.res < 4 or cfg.seeds < 2:
+        raise ValueError("res must be >= 4 and seeds >= 2 (bias and variance need two renders)")
     if min(cfg.ref_spp, cfg.ref_light_samples, cfg.ref_passes) < 1 or cfg.ref_light_samples > 256:
         raise ValueError("ref_spp and ref_passes must be >= 1 and ref_light_samples in [1, 256]")
     if not cfg.samplers or not cfg.budgets:
@@ -183,78 +200,177 @@ def render(scene, seed):
     return np.array(img, dtype=np.float32), time.perf_counter() - t
 
 
-def reference(cfg: StudyConfig, progress=None):
-    """The cached reference image of ``cfg.scene`` and its metadata (rendered if the
-    cache has no file whose parameters match)."""
-    meta = {"scene": str(Path(cfg.scene).resolve()), "scene_sha256": _sha(cfg.scene), "res": cfg.res,
-            "sampler": "independent", "spp": cfg.ref_spp, "light_samples": cfg.ref_light_samples,
-            "passes": cfg.ref_passes, "variant": cfg.variant}
+def _cache_path(cfg, kind, meta):
     key = hashlib.sha256(json.dumps(meta, sort_keys=True).encode()).hexdigest()[:16]
-    path = Path(cfg.cache) / f"{Path(cfg.scene).stem}_{cfg.res}_{key}.exr"
+    return Path(cfg.cache) / f"{Path(cfg.scene).stem}_{kind}_{cfg.res}_{key}.exr"
+
+
+def _cached(path, meta):
     if path.is_file():
         img, stored = read_exr(path)
         if {k: stored.get(k) for k in meta} == meta:
-            return img, stored, path, True
+            return img, stored
+    return None
+
+
+def _scene_meta(cfg, res=None):
+    import mitsuba as mi
+    return {"scene": str(Path(cfg.scene).resolve()), "scene_sha256": _sha(cfg.scene), "res": res or cfg.res,
+            "variant": cfg.variant, "mitsuba": mi.__version__}
+
+
+REFERENCE_SEED = 1_000_003  # reference pass i renders with seed REFERENCE_SEED + i
+
+
+def reference(cfg: StudyConfig, progress=None):
+    """The cached reference image of ``cfg.scene`` and its metadata (rendered if the
+    cache has no file whose parameters match)."""
+    meta = dict(_scene_meta(cfg), sampler="independent", spp=cfg.ref_spp, light_samples=cfg.ref_light_samples,
+                passes=cfg.ref_passes)
+    path = _cache_path(cfg, "reference", meta)
+    hit = _cached(path, meta)
+    if hit is not None:
+        return hit[0], hit[1], path, True
     scene = _load(cfg, "independent", cfg.ref_spp, cfg.ref_light_samples)
     halves = [[], []]
     it = range(cfg.ref_passes)
     if progress:
         it = progress(it, desc=f"reference {Path(cfg.scene).stem} ({cfg.ref_passes} passes)", leave=False)
     for i in it:
-        img, _ = render(scene, seed=1_000_003 + i)
+        img, _ = render(scene, seed=REFERENCE_SEED + i)
         halves[i % 2].append(img)
-    a, b = np.mean(halves[0], 0), np.mean(halves[1], 0) if halves[1] else np.mean(halves[0], 0)
     img = np.mean(halves[0] + halves[1], 0)
-    # Var of the mean of all passes ~ E[(a-b)^2] / 4 for two equal halves.
-    noise = float(np.mean((a - b) ** 2) / 4) if halves[1] else float("nan")
-    stored = dict(meta, noise_mse=noise, samples_per_pixel=cfg.ref_spp * cfg.ref_light_samples * cfg.ref_passes)
+    if halves[1]:
+        # two equal halves: Var(mean of all) = E[(a - b)^2] / 4
+        a, b = np.mean(halves[0], 0), np.mean(halves[1], 0)
+        noise = float(np.mean((a - b) ** 2) / 4)
+    else:
+        noise = float("nan")
+    stored = dict(meta, noise_mse=noise, samples_per_pixel=cfg.ref_spp * cfg.ref_light_samples * cfg.ref_passes,
+                  seeds=[REFERENCE_SEED + i for i in range(cfg.ref_passes)])
     write_exr(path, img, stored)
     return img, stored, path, False
+
+
+def _visibility_integrator():
+    """``art_visibility``: per pixel sample, the fraction of ``emitter_samples`` shadow
+    rays from the first hit that reach the light (R) and the fraction of emitter
+    samples that face it (G), so that a pixel's partial visibility is R / G."""
+    import drjit as dr
+    import mitsuba as mi
+
+    class Visibility(mi.SamplingIntegrator):
+        def __init__(self, props):
+            super().__init__(props)
+            self.k = props.get("emitter_samples", 16)
+
+        def sample(self, scene, sampler, ray, medium=None, active=True):
+            si = scene.ray_intersect(ray, active)
+            valid = si.is_valid()
+            seen, facing = mi.Float(0), mi.Float(0)
+            for _ in range(self.k):
+                ds, w = scene.sample_emitter_direction(si, sampler.next_2d(), False, valid)
+                lit = valid & (ds.pdf > 0) & (dr.max(w) > 0)
+                blocked = scene.ray_test(si.spawn_ray_to(ds.p), lit)
+                seen += dr.select(lit & ~blocked, 1.0, 0.0)
+                facing += dr.select(lit, 1.0, 0.0)
+            return mi.Color3f(seen / self.k, facing / self.k, 0.0), valid, []
+
+    mi.register_integrator("art_visibility", lambda props: Visibility(props))
+
+
+def visibility(cfg: StudyConfig, progress=None):
+    """The cached visibility image of ``cfg.scene`` (R: shadow rays that reach the light,
+    G: emitter samples facing the point) and the penumbra mask ``0.02 < R/G < 0.98``."""
+    import mitsuba as mi
+    meta = dict(_scene_meta(cfg), kind="visibility", spp=cfg.visibility_spp, light_samples=16)
+    path = _cache_path(cfg, "visibility", meta)
+    hit = _cached(path, meta)
+    if hit is None:
+        _visibility_integrator()
+        scene = _load(cfg, "independent", cfg.visibility_spp, 16)
+        integ = mi.load_dict({"type": "art_visibility", "emitter_samples": 16})
+        img = np.array(mi.render(scene, integrator=integ, seed=7), dtype=np.float32)
+        write_exr(path, img, meta)
+    else:
+        img = hit[0]
+    v = img[..., 0] / np.maximum(img[..., 1], 1e-9)
+    return (img[..., 1] > 0) & (v > 0.02) & (v < 0.98)
 
 
 def _sha(path):
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
+def error_stats(images, ref, ref_noise, mask=None):
+    """MSE, bias and variance of ``R`` renders (``(R, H, W, 3)``) against ``ref``.
+
+    Returns a dict: ``mse`` (mean over renders and pixels of the squared error) and
+    its standard error over the renders; ``variance`` (per-pixel sample variance of
+    one render, mean over pixels); ``bias2 = mean((M - ref)^2) - variance/R - noise``
+    (M: the mean image), an unbiased estimate of the squared bias, with its standard
+    error over pixels; ``mse_penumbra`` over ``mask`` (NaN without one).
+    """
+    imgs = np.asarray(images, dtype=np.float64)
+    R = imgs.shape[0]
+    if R < 2:
+        raise ValueError("bias and variance need at least two renders")
+    ref = np.asarray(ref, dtype=np.float64)
+    sq = (imgs - ref) ** 2
+    per_render = sq.mean(axis=(1, 2, 3))
+    var_pix = imgs.var(axis=0, ddof=1)
+    d = (imgs.mean(axis=0) - ref) ** 2 - var_pix / R
+    out = {"mse": float(per_render.mean()), "mse_stderr": float(per_render.std(ddof=1) / math.sqrt(R)),
+           "variance": float(var_pix.mean()), "bias2": float(d.mean() - ref_noise),
+           "bias2_stderr": float(d.std(ddof=1) / math.sqrt(d.size)),
+           "mse_corrected": float(per_render.mean() - ref_noise)}
+    if mask is not None and mask.any():
+        out["mse_penumbra"] = float(sq[:, mask].mean())
+    else:
+        out["mse_penumbra"] = float("nan")
+    return out
+
+
 def run(cfg: StudyConfig):
-    """Run the study; returns ``(rows, outputs)``: one dict per cell and the files written."""
-    import mitsuba as mi
+    """Run the study on one scene; returns ``(rows, outputs)``: one dict per cell and the files written."""
     cells = plan(cfg)  # raises before rendering
     from tqdm.auto import tqdm
     progress = tqdm if cfg.progress else None
     ref, ref_meta, ref_path, reused = reference(cfg, progress)
+    mask = visibility(cfg, progress)
+    noise = ref_meta.get("noise_mse", 0.0)
+    noise = 0.0 if not np.isfinite(noise) else noise
     out = Path(cfg.out)
     (out / "renders").mkdir(parents=True, exist_ok=True)
     rows, first_images = [], {}
-    bar = tqdm(total=len(cells) * cfg.seeds, desc="renders", disable=not cfg.progress)
+    bar = tqdm(total=len(cells) * cfg.seeds, desc=f"renders {Path(cfg.scene).stem}", disable=not cfg.progress)
     for sampler, b, actual, note in cells:
         table = cfg.table or (_multiclass_table(b.p) if sampler == "art_multiclass" else None)
         scene = _load(cfg, sampler, b.p, b.k, table)
-        errs, times = [], []
+        images, times = [], []
         for r in range(cfg.seeds):
             img, dt = render(scene, seed=r + 1)
-            errs.append(float(np.mean((img - ref) ** 2)))
+            images.append(img)
             times.append(dt)
-            if r == 0:
-                first_images[(sampler, str(b))] = img
-                write_exr(out / "renders" / f"{sampler}_{b}.exr", img,
-                          {"sampler": sampler, "p": actual, "k": b.k, "seed": 1, "scene": cfg.scene})
             bar.update()
-        e = np.array(errs)
+        first_images[(sampler, str(b))] = images[0]
+        write_exr(out / "renders" / f"{sampler}_{b}.exr", images[0],
+                  {"sampler": sampler, "p": actual, "k": b.k, "seed": 1, "scene": cfg.scene})
         warm = times[1:] if len(times) > 1 else times
         rows.append({
             "scene": Path(cfg.scene).stem, "sampler": sampler, "p": actual, "k": b.k,
             "shadow_samples": actual * b.k, "budget": str(b), "seeds": cfg.seeds,
-            "mse": float(e.mean()), "mse_stderr": float(e.std(ddof=1) / np.sqrt(len(e))) if len(e) > 1 else float("nan"),
-            "mse_corrected": float(e.mean() - ref_meta.get("noise_mse", 0.0)),
-            "rel_mse": float(np.mean([np.mean((first_images[(sampler, str(b))] - ref) ** 2 / (ref ** 2 + 1e-2))])),
+            **error_stats(images, ref, noise, mask), "penumbra_fraction": float(mask.mean()),
+            "rel_mse": float(np.mean((images[0] - ref) ** 2 / (ref ** 2 + 1e-2))),
             "time_first_s": times[0], "time_warm_s": float(np.median(warm)), "note": note})
     bar.close()
-    # relative to independent at the same budget
-    base = {(r["budget"]): r["mse"] for r in rows if r["sampler"] == "independent"}
-    for r in rows:
-        r["mse_vs_independent"] = r["mse"] / base[r["budget"]] if r["budget"] in base else float("nan")
+    for base in ("independent", "ld_grouped"):
+        ref_mse = {r["budget"]: r["mse"] for r in rows if r["sampler"] == base}
+        for r in rows:
+            r[f"mse_vs_{base}"] = r["mse"] / ref_mse[r["budget"]] if r["budget"] in ref_mse else float("nan")
     outputs = write_outputs(cfg, rows, ref, ref_meta, ref_path, reused, first_images)
+    if cfg.figures:
+        outputs.update(figures(cfg, rows, progress))
     return rows, outputs
 
 
@@ -263,25 +379,35 @@ def run(cfg: StudyConfig):
 # ---------------------------------------------------------------------------------
 
 COLUMNS = ("scene", "sampler", "p", "k", "shadow_samples", "budget", "seeds", "mse", "mse_stderr",
-           "mse_corrected", "mse_vs_independent", "rel_mse", "time_first_s", "time_warm_s", "note")
+           "mse_corrected", "bias2", "bias2_stderr", "variance", "mse_penumbra", "penumbra_fraction",
+           "mse_vs_independent", "mse_vs_ld_grouped", "rel_mse", "time_first_s", "time_warm_s", "note")
 
 
 def markdown(rows, ref_meta):
+    """Per scene: MSE ± standard error (ratio to ``independent``), then bias², variance
+    and penumbra MSE of every cell."""
     budgets = list(dict.fromkeys(r["budget"] for r in rows))
     samplers = list(dict.fromkeys(r["sampler"] for r in rows))
     cell = {(r["sampler"], r["budget"]): r for r in rows}
-    head = "| sampler | " + " | ".join(f"{b} ({_total(b)} spp)" for b in budgets) + " |"
-    lines = [head, "|" + "---|" * (len(budgets) + 1)]
-    for s in samplers:
-        vals = []
-        for b in budgets:
-            r = cell.get((s, b))
-            vals.append("" if r is None else f"{r['mse']:.3g} ± {r['mse_stderr']:.1g} ({r['mse_vs_independent']:.2f}×)")
-        lines.append(f"| {s} | " + " | ".join(vals) + " |")
+
+    def grid(fmt):
+        head = "| sampler | " + " | ".join(f"{b} ({_total(b)} spp)" for b in budgets) + " |"
+        lines = [head, "|" + "---|" * (len(budgets) + 1)]
+        for s in samplers:
+            vals = ["" if cell.get((s, b)) is None else fmt(cell[(s, b)]) for b in budgets]
+            lines.append(f"| {s} | " + " | ".join(vals) + " |")
+        return lines
+
+    lines = ["MSE ± standard error (ratio to `independent`, to `ld_grouped`):", ""]
+    lines += grid(lambda r: f"{r['mse']:.3g} ± {r['mse_stderr']:.1g} ({r['mse_vs_independent']:.2f}×, "
+                            f"{r['mse_vs_ld_grouped']:.2f}×)")
+    lines += ["", "bias² ± standard error / variance of one render / MSE over the penumbra pixels:", ""]
+    lines += grid(lambda r: f"{r['bias2']:.1e} ± {r['bias2_stderr']:.0e} / {r['variance']:.2e} / "
+                            f"{r['mse_penumbra']:.2e}")
     notes = sorted({r["note"] for r in rows if r["note"]})
-    foot = [f"MSE ± standard error over {rows[0]['seeds']} seeds (ratio to `independent` at the same budget); "
-            f"reference: {ref_meta['samples_per_pixel']} samples/pixel, its own noise "
-            f"{ref_meta['noise_mse']:.2g} (already inside these MSEs)."]
+    foot = [f"{rows[0]['seeds']} seeds per cell; reference: {ref_meta['samples_per_pixel']} samples/pixel, "
+            f"its own noise {ref_meta['noise_mse']:.2g} (subtracted in bias²); penumbra: "
+            f"{100 * rows[0]['penumbra_fraction']:.1f} % of the pixels."]
     foot += [f"Note: {n}." for n in notes]
     return "\n".join(lines + [""] + foot) + "\n"
 
@@ -308,6 +434,13 @@ def plot_mse(rows, path, title):
             x, y, e = map(np.array, zip(*pts))
             ax.errorbar(x, y, yerr=np.nan_to_num(e), fmt=style, ms=3.5, lw=1.2, color=cmap(i % 10),
                         label=label, alpha=0.9 if style == "-o" else 0.55, capsize=2)
+            # where bias dominates: bias² above half the MSE, drawn as a ring
+            biased = [(r["shadow_samples"], r["mse"]) for r in rows if r["sampler"] == s and series(r)
+                      and r["bias2"] > 0.5 * r["mse"] and r["bias2"] > 3 * r["bias2_stderr"]]
+            if biased:
+                bx, by = zip(*biased)
+                ax.scatter(bx, by, s=80, facecolors="none", edgecolors="k", lw=1.0, zorder=5,
+                           label="bias² > MSE/2" if i == 0 and style == "-o" else None)
     ax.set_xscale("log", base=2)
     ax.set_yscale("log")
     ax.set_xlabel("shadow samples per pixel (p · k)")
@@ -459,14 +592,149 @@ def write_outputs(cfg, rows, ref, ref_meta, ref_path, reused, images):
     return files
 
 
+def _mosaic(tiles, ncol, gap=2):
+    """Equal-sized (h, w, 3) images in rows of ``ncol``, separated by ``gap`` black pixels."""
+    h, w = tiles[0].shape[:2]
+    nrow = -(-len(tiles) // ncol)
+    out = np.zeros((nrow * (h + gap) - gap, ncol * (w + gap) - gap, 3), dtype=np.float32)
+    for n, t in enumerate(tiles):
+        r, c = divmod(n, ncol)
+        out[r * (h + gap):r * (h + gap) + h, c * (w + gap):c * (w + gap) + w] = t
+    return out
+
+
+def figures(cfg: StudyConfig, rows, progress=None):
+    """Fig. 9 at ``figure_res`` (insets of a quarter of the image, at least 96², where the
+    lowest-budget renders err most -- the penumbrae) and the |error| maps, from renders
+    with the study's first seed and its p x k budgets; a PNG and an EXR of each."""
+    out = Path(cfg.out)
+    res = cfg.figure_res
+    fcfg = dataclasses.replace(cfg, res=res)
+    p0 = _p0(rows)
+    cells = [(r["sampler"], r["p"], r["k"]) for r in rows if r["p"] == p0]
+    ref_scene = _load(fcfg, "independent", 64, 16)
+    it = range(2)
+    ref = np.mean([render(ref_scene, seed=REFERENCE_SEED + i)[0] for i in it], 0)
+    images = {}
+    it = progress(cells, desc=f"figures {Path(cfg.scene).stem} ({res}²)", leave=False) if progress else cells
+    (out / f"renders_{res}").mkdir(parents=True, exist_ok=True)
+    for sampler, p, k in it:
+        table = cfg.table or (_multiclass_table(p) if sampler == "art_multiclass" else None)
+        img, _ = render(_load(fcfg, sampler, p, k, table), seed=1)
+        images[(sampler, f"{p}x{k}")] = img
+        write_exr(out / f"renders_{res}" / f"{sampler}_{p}x{k}.exr", img,
+                  {"sampler": sampler, "p": p, "k": k, "seed": 1, "scene": cfg.scene, "res": res})
+    write_exr(out / f"renders_{res}" / "reference.exr", ref,
+              {"sampler": "independent", "spp": 64 * 16 * 2, "scene": cfg.scene, "res": res})
+    size = max(96, res // 4)
+    stem = Path(cfg.scene).stem
+    files = {"fig9_hires": fig9(rows, ref, images, out / f"fig9_{stem}_{res}.png", size=size),
+             "error_maps_hires": error_maps(rows, ref, images, out / f"error_maps_{stem}_{res}.png")}
+    # the same panels as linear HDR data
+    ks = sorted({k for _, _, k in cells})
+    y0, x0 = inset_box(ref, size, [img for (s, b), img in images.items() if b == f"{p0}x{ks[0]}"])
+    samplers = list(dict.fromkeys(s for s, _, _ in cells))
+    crop = (slice(y0, y0 + size), slice(x0, x0 + size))
+    tiles = []
+    for k in ks:
+        tiles.append(ref[crop])
+        tiles += [images.get((s, f"{p0}x{k}"), np.zeros_like(ref))[crop] for s in samplers]
+    write_exr(files["fig9_hires"].with_suffix(".exr"), _mosaic(tiles, len(samplers) + 1),
+              {"rows": [f"{p0}x{k}" for k in ks], "columns": ["reference"] + samplers, "inset": [int(y0), int(x0), int(size)]})
+    k = 16 if 16 in ks else ks[-1]
+    errs = [np.abs(images[(s, f"{p0}x{k}")] - ref) for s in samplers if (s, f"{p0}x{k}") in images]
+    write_exr(files["error_maps_hires"].with_suffix(".exr"), _mosaic(errs, len(errs)),
+              {"budget": f"{p0}x{k}", "columns": samplers})
+    return files
+
+
+# ---------------------------------------------------------------------------------
+# all scenes
+# ---------------------------------------------------------------------------------
+
+SUMMARY_COLUMNS = ("sampler", "budget", "scenes", "gmean_mse_vs_independent", "gmean_mse_vs_ld_grouped",
+                   "bias2_share", "max_bias2_z")
+
+
+def summarize(rows):
+    """Per (sampler, budget) over scenes: geometric means of the MSE ratios to
+    ``independent`` and to ``ld_grouped``, the mean share of bias² in the MSE, and the
+    largest bias² in standard errors (``max_bias2_z``: values below about 3 are noise)."""
+    out = []
+    keys = list(dict.fromkeys((r["sampler"], r["budget"]) for r in rows))
+    for s, b in keys:
+        rs = [r for r in rows if r["sampler"] == s and r["budget"] == b]
+
+        def gmean(key):
+            v = [r[key] for r in rs if np.isfinite(r[key]) and r[key] > 0]
+            return float(np.exp(np.mean(np.log(v)))) if len(v) == len(rs) else float("nan")
+        out.append({"sampler": s, "budget": b, "scenes": len(rs),
+                    "gmean_mse_vs_independent": gmean("mse_vs_independent"),
+                    "gmean_mse_vs_ld_grouped": gmean("mse_vs_ld_grouped"),
+                    "bias2_share": float(np.mean([max(r["bias2"], 0.0) / r["mse"] for r in rs])),
+                    "max_bias2_z": float(max(r["bias2"] / max(r["bias2_stderr"], 1e-30) for r in rs))})
+    return out
+
+
+def summary_markdown(summary, scene_names):
+    budgets = list(dict.fromkeys(r["budget"] for r in summary))
+    samplers = list(dict.fromkeys(r["sampler"] for r in summary))
+    cell = {(r["sampler"], r["budget"]): r for r in summary}
+    lines = [f"Geometric mean over {len(scene_names)} scenes ({', '.join(scene_names)}) of the MSE ratio to "
+             f"`independent` / to `ld_grouped`, and the share of bias² in the MSE:", "",
+             "| sampler | " + " | ".join(f"{b} ({_total(b)} spp)" for b in budgets) + " |",
+             "|" + "---|" * (len(budgets) + 1)]
+    for s in samplers:
+        vals = []
+        for b in budgets:
+            r = cell.get((s, b))
+            vals.append("" if r is None else f"{r['gmean_mse_vs_independent']:.2f} / "
+                        f"{r['gmean_mse_vs_ld_grouped']:.2f} / {100 * r['bias2_share']:.1f} %")
+        lines.append(f"| {s} | " + " | ".join(vals) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def run_all(cfg: StudyConfig, scene_paths=None):
+    """The study on every scene (default: all shipped ones), each in ``out/<scene>/``,
+    and the summary over scenes (``summary.csv``, ``summary.md``).  Returns
+    ``(rows of every scene, summary rows, files)``."""
+    scene_paths = list(scene_paths or scenes())
+    for sc in scene_paths:  # validate every scene before rendering any
+        plan(dataclasses.replace(cfg, scene=sc))
+    all_rows, per_scene = [], {}
+    for sc in scene_paths:
+        stem = Path(sc).stem
+        rows, files = run(dataclasses.replace(cfg, scene=sc, out=str(Path(cfg.out) / stem)))
+        all_rows += rows
+        per_scene[stem] = files
+    summary = summarize(all_rows)
+    out = Path(cfg.out)
+    with open(out / "summary.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=SUMMARY_COLUMNS)
+        w.writeheader()
+        w.writerows(summary)
+    with open(out / "results_all.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=COLUMNS)
+        w.writeheader()
+        for r in all_rows:
+            w.writerow({c: r.get(c) for c in COLUMNS})
+    md = summary_markdown(summary, list(per_scene))
+    md += "\n" + "\n".join(f"### {stem}\n\n" + Path(f["md"]).read_text() for stem, f in per_scene.items())
+    (out / "summary.md").write_text(md)
+    files = {"summary_csv": out / "summary.csv", "summary_md": out / "summary.md",
+             "results_all": out / "results_all.csv", "scenes": per_scene}
+    return all_rows, summary, files
+
+
 def update_readme(readme, md, plot, image_dir="docs"):
     """Replace the README section between ``<!-- study:begin -->`` and ``<!-- study:end -->``
     with the study's table and plot (the plot copied to ``docs/``)."""
     import shutil
     readme = Path(readme)
     img = readme.parent / image_dir / "softshadow_mse.png"
-    img.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(plot, img)
+    if plot is not None:
+        img.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(plot, img)
     text = readme.read_text()
     begin, end = "<!-- study:begin -->", "<!-- study:end -->"
     if begin not in text or end not in text:

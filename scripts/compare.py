@@ -1,12 +1,15 @@
 #!/usr/bin/env python3
 """Soft-shadow variance comparison: ART against Mitsuba's samplers (the main command).
 
-    python scripts/compare.py                         # default study: bars.xml, 128², 4 seeds
+    python scripts/compare.py                         # default study: every scene, 128², 16 seeds
     python scripts/compare.py --scene scenes/slanted.xml --samplers art,art_tiled,ldsampler \\
         --budgets 4x1,4x4,4x16 --res 64 --seeds 2 --out results/quick
 
-Writes results.csv/.json/.md, mse_vs_samples.png, fig9_insets.png, error_maps.png,
-reference.exr and renders/*.exr to --out; references are cached in --cache.
+Per scene (in --out/<scene>/ when all scenes run): results.csv/.json/.md (mse, bias2, variance,
+mse_penumbra, ratios to independent and ld_grouped), mse_vs_samples.png, fig9_insets.png,
+error_maps.png, reference.exr, renders/*.exr, and the Fig. 9 / error-map figures at
+--figure-res (PNG + EXR).  Over all scenes: summary.csv/.md and results_all.csv.
+References and visibility masks are cached in --cache.
 """
 import argparse
 import sys
@@ -17,7 +20,7 @@ def main(argv=None):
     from mitsuba_art import study
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     d = study.StudyConfig()
-    ap.add_argument("--scene", default=d.scene, help="scene XML (default: scenes/bars.xml)")
+    ap.add_argument("--scene", default="all", help="scene XML, or 'all' (default): every shipped scene")
     ap.add_argument("--samplers", default=",".join(d.samplers),
                     help=f"comma-separated, from {', '.join(study.ALL_SAMPLERS)}")
     ap.add_argument("--budgets", default=",".join(map(str, d.budgets)),
@@ -32,24 +35,33 @@ def main(argv=None):
     ap.add_argument("--ref-passes", type=int, default=d.ref_passes)
     ap.add_argument("--table", default=None, help="ART table name or file (default: the shipped default)")
     ap.add_argument("--variant", default=d.variant)
+    ap.add_argument("--no-figures", action="store_true", help="skip the high-resolution Fig. 9 renders")
+    ap.add_argument("--figure-res", type=int, default=d.figure_res)
     ap.add_argument("--readme", default=None, help="also put the table and plot into this README "
                                                    "(between <!-- study:begin --> and <!-- study:end -->)")
     a = ap.parse_args(argv)
     try:
-        cfg = study.StudyConfig(scene=a.scene, samplers=tuple(s.strip() for s in a.samplers.split(",") if s.strip()),
+        cfg = study.StudyConfig(scene=d.scene if a.scene == "all" else a.scene, samplers=tuple(s.strip() for s in a.samplers.split(",") if s.strip()),
                                 budgets=tuple(study.parse_budgets(a.budgets)), res=a.res, seeds=a.seeds,
                                 out=a.out, cache=a.cache, ref_spp=a.ref_spp, ref_light_samples=a.ref_light_samples,
-                                ref_passes=a.ref_passes, variant=a.variant, table=a.table)
-        rows, files = study.run(cfg)
+                                ref_passes=a.ref_passes, variant=a.variant, table=a.table,
+                                figures=not a.no_figures, figure_res=a.figure_res)
+        if a.scene == "all":
+            rows, summary, files = study.run_all(cfg)
+            md = Path(files["summary_md"]).read_text()
+            plot = next(iter(files["scenes"].values()))["plot"]
+        else:
+            rows, files = study.run(cfg)
+            md, plot = Path(files["md"]).read_text(), files["plot"]
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    md = Path(files["md"]).read_text()
     print(md)
     for k, v in files.items():
-        print(f"{k:11s} {v}")
+        if k != "scenes":
+            print(f"{k:14s} {v}")
     if a.readme:
-        study.update_readme(a.readme, md, files["plot"])
+        study.update_readme(a.readme, md, plot)
         print(f"updated {a.readme}")
     return 0
 
