@@ -25,9 +25,9 @@ from . import _llvm
 _llvm.configure_environment()  # no-op when the start-up hook already ran or drjit is loaded
 
 from .ids import ThueMorseIDs, periodic_environment, thue_morse  # noqa: E402
-from .table import Table, TableError, load_table, random_table, tables  # noqa: E402
-from .sequence import ART, sample, sample_np  # noqa: E402
 from .lattice import lattice, lattice_np  # noqa: E402
+from .sequence import ART, sample, sample_np  # noqa: E402
+from .table import Table, TableError, load_table, random_table, tables  # noqa: E402
 
 __version__ = "0.1.0"
 

@@ -696,7 +696,7 @@ def adaptive_sample_np(density, n, *, table=None, rect=None, tile_size=None, ori
              np.zeros(g.count, np.int64), np.arange(g.count, dtype=np.int64))
     out = {"x": [], "y": [], "index": [], "tile": [], "value": []}
     total = visited = max_active = 0
-    L = 0
+    L, parent = 0, None
     while True:
         # level L: decide every sub-tile of `state` (the level-0 tiles, then the viable
         # children of the active level-(L-1) sub-tiles), in chunks of parents to bound memory
@@ -743,6 +743,7 @@ _dev_density = weakref.WeakKeyDictionary()  # Density -> {module name: {...}}
 
 def _backend(backend):
     import importlib
+
     import drjit as dr
     if isinstance(backend, str):
         if backend not in ("llvm", "cuda", "llvm_ad", "cuda_ad"):
@@ -1074,6 +1075,7 @@ def benchmark_adaptive(table=None, n: int = 1 << 22, repeats: int = 3, backend="
     >>> fig = benchmark_adaptive(n=1 << 18, repeats=1, peak_n=0)   # doctest: +SKIP
     """
     import time
+
     import drjit as dr
     table = load_table(table)
     smooth = Density(lambda x, y: 0.05 + x * x + 0.5 * y)

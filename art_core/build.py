@@ -32,8 +32,16 @@ import time
 
 import numpy as np
 
-from .optimize import (HEX_SPACING, Environment, NominationRefiner, Optimizer, latinize, quadrant_strata,
-                       snapped_points, union_polish)
+from .optimize import (
+    HEX_SPACING,
+    Environment,
+    NominationRefiner,
+    Optimizer,
+    latinize,
+    quadrant_strata,
+    snapped_points,
+    union_polish,
+)
 from .rank import ORDERS, rank
 from .snap import snap
 from .table import Table
@@ -255,7 +263,7 @@ def build(name: str, n: int = 21, ratio: int = 2, rho: int = 6, seed: int = 0,
     # basin hopping: feed the table back through optimization and snapping (§6.2), keep the best
     best = (env.min_distance(snapped_points(nom, children, ratio)), nom)
     hist["cycles"] = []
-    for cyc in bar(range(opt["cycles"]), desc=f"{name}: cycles", unit="cycle"):
+    for _ in bar(range(opt["cycles"]), desc=f"{name}: cycles", unit="cycle"):
         p = points.copy()
         p[:, 0] = snapped_points(best[1], children, ratio)
         # class 0 alone (for one class, 'class' and 'union' are the same pass)

@@ -69,6 +69,7 @@ class DeviceTable:
             return None
         if count not in self._prefix:
             import drjit as dr
+
             from .sequence import sample_np
             t, i = np.divmod(np.arange(self.size * count), count)
             p = sample_np(self._table(), t, i).astype(np.float32)
@@ -90,6 +91,7 @@ class DeviceTable:
 def _check_uint(x, name):
     """The Dr.Jit UInt32 type of ``x`` (refusing a broken LLVM before any kernel compiles)."""
     import drjit as dr
+
     from ._llvm import require_working_llvm
     UInt = type(x)
     if not dr.is_array_v(UInt) or dr.type_v(UInt) != dr.VarType.UInt32 or dr.depth_v(UInt) != 1:
@@ -152,8 +154,9 @@ def digit_shift_np(x, bits: int, key) -> np.ndarray:
     """Random digital shift of the binary digits of ``x`` below the first ``bits``.
 
     ``x`` in [0, 1) is read as a 32-bit fixed-point number ``X``; ``X xor (key &
-    mask)``, with ``mask`` the low ``32 - bits`` bits, is converted back to float32
-    (and clamped below 1).  For a uniformly random ``key`` the result is uniform
+    mask)``, with ``mask`` the low ``32 - bits`` bits, is truncated to its top 24
+    bits and converted back to float32 exactly (rounding could carry a point
+    across a dyadic boundary; truncation never does).  For a uniformly random ``key`` the result is uniform
     over the dyadic interval of length ``2^-bits`` that holds ``x``: the first
     ``bits`` digits -- which stratum of ``2^bits`` the sample is in -- are kept,
     the rest become uniform.  A shared ``key`` maps every dyadic stratum at or
@@ -166,7 +169,7 @@ def digit_shift_np(x, bits: int, key) -> np.ndarray:
     """
     X = np.floor(np.asarray(x, dtype=np.float64) * 2.0**32).astype(np.uint64)
     X ^= np.asarray(key, dtype=np.uint64) & np.uint64(_shift_mask(bits))
-    return np.minimum(X.astype(np.float32) * np.float32(2.0**-32), ONE_MINUS)
+    return (X >> np.uint64(8)).astype(np.float32) * np.float32(2.0**-24)
 
 
 def digit_shift(x, bits: int, key):
@@ -174,4 +177,4 @@ def digit_shift(x, bits: int, key):
     import drjit as dr
     UInt = dr.uint32_array_t(type(x))
     X = UInt(x * 4294967296.0) ^ (key & _shift_mask(bits))
-    return dr.minimum(type(x)(X) * (2.0**-32), float(ONE_MINUS))
+    return type(x)(X >> 8) * (2.0**-24)

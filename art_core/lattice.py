@@ -92,6 +92,7 @@ def _column_ids(n: int, X, UInt, lut):
 def cell_ids(table: Table, X, Y, periodic: bool = False):
     """Dr.Jit version of :func:`cell_ids_np` for ``UInt32`` arrays ``X, Y``."""
     import drjit as dr
+
     from .device import DeviceTable, _check_uint
     UInt = _check_uint(X, "X")
     dev = DeviceTable.get(table, UInt)

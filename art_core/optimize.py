@@ -496,9 +496,10 @@ class NominationRefiner:
                 nxt = nxt[nxt != t]
                 if not len(nxt):
                     break
-                moved.extend(nxt.tolist()); gen.extend([g] * len(nxt))
+                moved.extend(nxt.tolist())
+                gen.extend([g] * len(nxt))
                 frontier = nxt
-            moved = np.asarray(moved); gen = np.asarray(gen)
+            moved, gen = np.asarray(moved), np.asarray(gen)
             uniq, first = np.unique(moved, return_index=True)
             moved, gen = moved[first], gen[first]
             sites, owner = env.cells_of(moved)

@@ -28,8 +28,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .device import DeviceTable, _array2f, _check_uint, apply_symmetry, check_range, finish_point  # noqa: F401
+from .device import (DeviceTable, _array2f, _check_uint, apply_symmetry, check_range,  # noqa: F401
+                     digit_shift_np, finish_point)
 from .table import Table, load_table
+from .validate import integer
 
 __all__ = ["sample_np", "sample", "depth_for", "ART", "apply_symmetry_np"]
 
@@ -194,7 +196,12 @@ class ART:
     The seed draws one top-level tile and one of the 8 symmetries of the
     square; ``random(n)`` returns the next ``n`` samples of that tile's
     sequence.  Every prefix of ``r^(2m)`` samples is stratified over the
-    level-``m`` sub-tiles, and every prefix is blue noise.
+    level-``m`` sub-tiles, and every prefix is blue noise.  With ``scramble``
+    (default, as in ``scipy.stats.qmc``) a random digital shift of all binary
+    digits (:func:`~art_core.device.digit_shift_np`) makes every sample uniform
+    over the seed while mapping every dyadic stratum onto another one, so the
+    stratification of every prefix is kept; ``scramble=False`` gives the
+    table's own points (a finite set).
 
     Parameters
     ----------
@@ -207,6 +214,8 @@ class ART:
         Use this top-level tile instead of a random one.
     symmetry : int in 0..7, optional
         Use this symmetry instead of a random one (0 = identity).
+    scramble : bool
+        Random digital shift (default True).
 
     Examples
     --------
@@ -215,37 +224,55 @@ class ART:
     >>> x = engine.random(16)
     >>> x.shape
     (16, 2)
-    >>> engine.reset(); bool((engine.random(4) == x[:4]).all())
+    >>> _ = engine.reset()
+    >>> bool((engine.random(4) == x[:4]).all())
     True
     """
 
     d = 2
 
-    def __init__(self, table=None, seed=None, *, tile=None, symmetry=None):
+    #: Samples computed per block by :meth:`random` (bounds its temporaries).
+    CHUNK = 1 << 20
+
+    def __init__(self, table=None, seed=None, *, tile=None, symmetry=None, scramble: bool = True):
         self.table = load_table(table)
         rng = np.random.default_rng(seed)
         t = int(rng.integers(self.table.size))
         s = int(rng.integers(8))
+        self.scramble = bool(scramble)
+        self._key = rng.integers(0, 2**32, size=2, dtype=np.uint64) if self.scramble else None
         if tile is not None:
-            if not 0 <= int(tile) < self.table.size:
-                raise ValueError(f"tile must be in [0, {self.table.size}), got {tile}")
-            t = int(tile)
+            t = integer("tile", tile, 0, self.table.size - 1, who="ART")
         if symmetry is not None:
-            if int(symmetry) not in range(8):
-                raise ValueError(f"symmetry must be in 0..7, got {symmetry}")
-            s = int(symmetry)
+            s = integer("symmetry", symmetry, 0, 7, who="ART")
         self.tile, self.symmetry = t, s
         self.num_generated = 0
 
+    def __repr__(self):
+        return (f"ART(table={self.table.name!r}, tile={self.tile}, symmetry={self.symmetry}, "
+                f"num_generated={self.num_generated})")
+
     def random(self, n: int = 1) -> np.ndarray:
-        """The next ``n`` samples, shape ``(n, 2)``, float64."""
-        if not isinstance(n, (int, np.integer)) or n < 0:
-            raise ValueError(f"n must be a non-negative integer, got {n!r}")
+        """The next ``n`` samples, shape ``(n, 2)``, float64.
+
+        Computed in blocks of :attr:`CHUNK` samples: the output (16 bytes per
+        sample) plus a few tens of MiB of temporaries; about 0.1 s per 10^6
+        samples on one core.
+        """
+        n = integer("n", n, 0, who="ART.random")
         if self.num_generated + n > 2**32:
-            raise ValueError("an ART sequence has 2^32 samples; this request runs past the end")
-        i = np.arange(self.num_generated, self.num_generated + n)
+            raise ValueError(f"ART.random: an ART sequence has 2^32 samples; {self.num_generated} were drawn, "
+                             f"so at most {2**32 - self.num_generated} remain, not {n}")
+        out = np.empty((n, 2))
+        for lo in range(0, n, self.CHUNK):
+            hi = min(n, lo + self.CHUNK)
+            i = np.arange(self.num_generated + lo, self.num_generated + hi)
+            p = sample_np(self.table, self.tile, i, self.symmetry)
+            if self.scramble:
+                p = np.stack([digit_shift_np(p[:, a], 0, self._key[a]) for a in (0, 1)], -1)
+            out[lo:hi] = p
         self.num_generated += n
-        return sample_np(self.table, self.tile, i, self.symmetry).reshape(n, 2)
+        return out
 
     def reset(self) -> "ART":
         """Back to the first sample of the same sequence."""
@@ -253,8 +280,7 @@ class ART:
         return self
 
     def fast_forward(self, n: int) -> "ART":
-        """Skip ``n`` samples."""
-        if not isinstance(n, (int, np.integer)) or n < 0:
-            raise ValueError(f"n must be a non-negative integer, got {n!r}")
-        self.num_generated += int(n)
+        """Skip ``n`` samples (the sequence ends at 2^32)."""
+        n = integer("n", n, 0, 2**32 - self.num_generated, who="ART.fast_forward")
+        self.num_generated += n
         return self

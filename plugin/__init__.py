@@ -34,6 +34,7 @@ def set_default_table(table=None):
     for every ``art`` sampler that names none, e.g. in scene files shared with
     Mitsuba's samplers.  Returns the previous setting."""
     from art_core.table import load_table
+
     from .config import _DEFAULTS
     if table is not None:
         load_table(table)  # fail now, not at scene load
@@ -150,9 +151,42 @@ def check_scene(scene, sensor=0):
     return s
 
 
+def integrator_samples_per_pass(path, **params):
+    """The ``samples_per_pass`` of the scene file's integrator (``$name`` resolved from
+    ``params`` and the file's ``<default>`` elements), or None when it has none.
+
+    Mitsuba gives a sampler its pass size through the non-virtual
+    ``set_samples_per_wavefront``, which a Python sampler can neither override nor
+    read, and integrators do not report the option: only the scene file tells.
+    """
+    import xml.etree.ElementTree as ET
+    root = ET.parse(str(path)).getroot()
+    defaults = {d.get("name"): d.get("value") for d in root.iter("default")}
+    defaults.update({k: str(v) for k, v in params.items()})
+    for integ in root.iter("integrator"):
+        for e in integ:
+            if e.get("name") == "samples_per_pass":
+                v = e.get("value", "")
+                v = defaults.get(v[1:], v) if v.startswith("$") else v
+                return int(v)
+    return None
+
+
 def load_file(path, **params):
-    """``mi.load_file`` followed by :func:`check_scene` (resolving automatic values)."""
+    """``mi.load_file`` followed by :func:`check_scene` (resolving automatic values), and
+    the sampler's pass size fitted to the integrator's ``samples_per_pass`` if the
+    file sets one (an explicit, different sampler value raises ``ValueError``)."""
     import mitsuba as mi
     scene = mi.load_file(str(path), **{k: str(v) for k, v in params.items()})
-    check_scene(scene)
+    s = check_scene(scene)
+    spp_pass = integrator_samples_per_pass(path, **params)
+    cfg = getattr(s, "cfg", None)
+    if spp_pass is not None and isinstance(cfg, GroupConfig):
+        if cfg.samples_per_pass_auto:
+            cfg.samples_per_pass = spp_pass
+            cfg.samples_per_pass_auto = False
+            cfg.check_sample_count(cfg.sample_count)
+        elif cfg.samples_per_pass != spp_pass:
+            raise ValueError(f"{cfg.plugin} sampler: 'samples_per_pass' ({cfg.samples_per_pass}) must equal the "
+                             f"integrator's samples_per_pass ({spp_pass}) in {path}")
     return scene

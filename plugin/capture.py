@@ -19,6 +19,7 @@ def light_samples(sampler_desc: dict, p: int, k: int, pixels: int = 1, seed: int
     (``light_dimension``, default 1: the film position) are drawn and dropped.
     """
     import mitsuba as mi
+
     import mitsuba_art  # noqa: F401
     desc = dict(sampler_desc, sample_count=p)
     if desc["type"].startswith("art") or desc["type"] == "ld_grouped":

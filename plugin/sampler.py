@@ -37,7 +37,7 @@ def stratified_bits(index_range: int, ratio: int) -> int:
 
 def make_classes(mi, dr):
     """``{'art': ARTSampler, 'ld_grouped': LDGroupedSampler}`` for the current variant."""
-    from art_core.device import DeviceTable, apply_symmetry, digit_shift, finish_point
+    from art_core.device import DeviceTable, apply_symmetry, digit_shift
     from art_core.lattice import cell_ids
     from art_core.sequence import depth_for, sample
 

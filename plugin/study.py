@@ -118,6 +118,7 @@ def plan(cfg: StudyConfig):
     budget, before anything is rendered.
     """
     import mitsuba as mi
+
     import mitsuba_art  # noqa: F401  (registers art)
     from art_core.table import load_table
     scene = Path(cfg.scene)
@@ -640,7 +641,8 @@ def figures(cfg: StudyConfig, rows, progress=None):
         tiles.append(ref[crop])
         tiles += [images.get((s, f"{p0}x{k}"), np.zeros_like(ref))[crop] for s in samplers]
     write_exr(files["fig9_hires"].with_suffix(".exr"), _mosaic(tiles, len(samplers) + 1),
-              {"rows": [f"{p0}x{k}" for k in ks], "columns": ["reference"] + samplers, "inset": [int(y0), int(x0), int(size)]})
+              {"rows": [f"{p0}x{k}" for k in ks], "columns": ["reference"] + samplers,
+               "inset": [int(y0), int(x0), int(size)]})
     k = 16 if 16 in ks else ks[-1]
     errs = [np.abs(images[(s, f"{p0}x{k}")] - ref) for s in samplers if (s, f"{p0}x{k}") in images]
     write_exr(files["error_maps_hires"].with_suffix(".exr"), _mosaic(errs, len(errs)),

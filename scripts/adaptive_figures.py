@@ -171,8 +171,9 @@ def _rect_patch(r):
 
 def ramp_density(tables, n, out, reps=8):
     """Measured x-density of randomized adaptive sets against the ramp's target."""
-    from art_core.adaptive import Density, importance_sample
     from tqdm.auto import tqdm
+
+    from art_core.adaptive import Density, importance_sample
     d = Density(lambda x, y: x * x)
     bins = 32
     e = np.linspace(0, 1, bins + 1)
@@ -209,6 +210,7 @@ def main(argv=None):
     ap.add_argument("--out", default="results/adaptive")
     a = ap.parse_args(argv)
     from tqdm.auto import tqdm
+
     from art_core.adaptive import adaptive_sample, adaptive_sample_np
     sample = adaptive_sample if a.method == "drjit" else adaptive_sample_np
     out = Path(a.out)

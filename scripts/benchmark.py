@@ -10,7 +10,6 @@ mapping figure names to numbers; the same object is written to ``--out``.
 """
 import argparse
 import json
-import os
 import sys
 import time
 from pathlib import Path
@@ -50,8 +49,9 @@ def main(argv=None):
 
     import drjit as dr
     import mitsuba as mi
-    import mitsuba_art
+
     import art_core
+    import mitsuba_art
     from art_core.lattice import lattice
     from art_core.sequence import sample
 

@@ -41,7 +41,8 @@ def main(argv=None):
                                                    "(between <!-- study:begin --> and <!-- study:end -->)")
     a = ap.parse_args(argv)
     try:
-        cfg = study.StudyConfig(scene=d.scene if a.scene == "all" else a.scene, samplers=tuple(s.strip() for s in a.samplers.split(",") if s.strip()),
+        samplers = tuple(s.strip() for s in a.samplers.split(",") if s.strip())
+        cfg = study.StudyConfig(scene=d.scene if a.scene == "all" else a.scene, samplers=samplers,
                                 budgets=tuple(study.parse_budgets(a.budgets)), res=a.res, seeds=a.seeds,
                                 out=a.out, cache=a.cache, ref_spp=a.ref_spp, ref_light_samples=a.ref_light_samples,
                                 ref_passes=a.ref_passes, variant=a.variant, table=a.table,

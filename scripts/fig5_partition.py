@@ -13,8 +13,6 @@ import argparse
 import json
 from pathlib import Path
 
-import numpy as np
-
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -28,6 +26,7 @@ def main(argv=None):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import mitsuba as mi
+
     import mitsuba_art  # noqa: F401
     from art_core.analysis import normalized_min_distance as nmd
     from art_core.table import tables
@@ -67,7 +66,7 @@ def main(argv=None):
     fig.tight_layout()
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    from mitsuba_art.study import write_png, _figure_to_array
+    from mitsuba_art.study import _figure_to_array, write_png
     write_png(out, _figure_to_array(fig))
     out.with_suffix(".json").write_text(json.dumps(stats, indent=2))
     for name, s in stats.items():

@@ -25,7 +25,7 @@ def main(argv=None):
     a = ap.parse_args(argv)
 
     import art_core
-    from art_core.analysis import normalized_min_distance, periodogram, radial_average
+    from art_core.analysis import normalized_min_distance
     from art_core.lattice import environment_points
     from art_core.plots import plot_pointset_analysis
 

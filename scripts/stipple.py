@@ -97,6 +97,7 @@ def main(argv=None):
     a = ap.parse_args(argv)
 
     from tqdm.auto import tqdm
+
     from art_core import load_table, random_table, tables
     from art_core.adaptive import Density, adaptive_sample, adaptive_sample_np, synthetic_image
 

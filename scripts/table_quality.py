@@ -135,7 +135,8 @@ def markdown(name, table, rows, env, checks):
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--table", action="append", help="shipped table name or .npz path (repeatable; default: all shipped)")
+    ap.add_argument("--table", action="append",
+                    help="shipped table name or .npz path (repeatable; default: all shipped)")
     ap.add_argument("--N", type=int, nargs="+", default=list(NS), help="sequence lengths")
     ap.add_argument("--tiles", type=int, default=128, help="random tiles per N (>= 64)")
     ap.add_argument("--functions", type=int, default=256, help="half-planes per evaluation")
@@ -160,7 +161,8 @@ def main(argv=None) -> int:
             from art_core.optimize import Environment
             u = np.load(side)[:, 0]
             e = Environment(table.n, table.provenance.get("parameters", {}).get("rho", 6))
-            env["last build iteration before its snap"] = analysis.normalized_min_distance(e.unit_points(u), toroidal=True)
+            env["last build iteration before its snap"] = analysis.normalized_min_distance(
+                e.unit_points(u), toroidal=True)
         env["after snapping (table)"] = analysis.normalized_min_distance(after, toroidal=True)
         checks = bars(rows, env["after snapping (table)"])
         md.append(markdown(table.name, table, rows, env, checks))

@@ -38,7 +38,6 @@ def small_table(request, table2, table4):
 @pytest.fixture(scope="session")
 def llvm():
     """drjit.llvm with a working LLVM (the installed start-up hook provides it)."""
-    import drjit as dr
     import drjit.llvm
     art_core._llvm.require_working_llvm()
     return drjit.llvm

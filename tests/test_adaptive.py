@@ -3,9 +3,18 @@ localized subdivision, importance sampling, image densities and bad input."""
 import numpy as np
 import pytest
 
-from art_core.adaptive import (Density, adaptive_sample, adaptive_sample_np, benchmark_adaptive,
-                               importance_sample, max_depth, read_density_image, synthetic_image)
+from art_core.adaptive import (
+    Density,
+    adaptive_sample,
+    adaptive_sample_np,
+    benchmark_adaptive,
+    importance_sample,
+    max_depth,
+    read_density_image,
+    synthetic_image,
+)
 from art_core.sequence import sample_np
+
 
 def ramp(x, y):
     """Quadratic ramp (Fig. 6); works on NumPy and Dr.Jit arrays."""

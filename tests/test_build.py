@@ -6,9 +6,17 @@ from scipy.spatial import cKDTree
 from art_core import analysis, load_table, random_table, tables
 from art_core.build import SHIPPED, build, build_table
 from art_core.lattice import environment_points
-from art_core.optimize import (Environment, NominationRefiner, Optimizer, largest_empty_circles,
-                               latinize, polygon_centroids, snapped_points, voronoi_cells,
-                               voronoi_ring)
+from art_core.optimize import (
+    Environment,
+    NominationRefiner,
+    Optimizer,
+    largest_empty_circles,
+    latinize,
+    polygon_centroids,
+    snapped_points,
+    voronoi_cells,
+    voronoi_ring,
+)
 from art_core.rank import level1_environment, rank
 from art_core.snap import nominate, snap
 from art_core.table import TABLE_DIR

@@ -7,6 +7,7 @@ from art_core.sequence import apply_symmetry_np, sample_np
 
 mi = pytest.importorskip("mitsuba")
 import drjit as dr  # noqa: E402
+
 import mitsuba_art  # noqa: E402,F401
 
 
@@ -169,7 +170,8 @@ def test_passes_continue_the_sequence(tpath):
     for k in range(4):
         if k:
             s.advance()
-        a, b = s.next_2d(), s.next_2d()
+        s.next_2d()
+        b = s.next_2d()
         passes.append(np.stack([b.x.numpy(), b.y.numpy()], -1).reshape(pixels, 2, 2))
     got = np.concatenate(passes, axis=1)
     np.testing.assert_array_equal(got, one[1].reshape(pixels, spp, 2))

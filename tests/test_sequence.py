@@ -106,7 +106,7 @@ def test_drjit_rejects_non_uint_arrays(table2, llvm):
 # ---- the qmc-style engine -----------------------------------------------------------
 
 def test_engine_is_one_progressive_sequence(table2):
-    e = ART(table2, seed=4)
+    e = ART(table2, seed=4, scramble=False)
     a = e.random(10)
     b = e.random(6)
     full = sample_np(table2, e.tile, np.arange(16), e.symmetry)
@@ -116,6 +116,20 @@ def test_engine_is_one_progressive_sequence(table2):
     np.testing.assert_array_equal(e.random(2), full[3:5])
 
 
+def test_scrambled_engine_keeps_strata_and_is_uniform(table2):
+    """The digital shift moves every point within its own relabelled dyadic strata: the
+    first 4^m points of a scrambled sequence still fill the 2^m x 2^m sub-tiles, and one
+    sample over many seeds is uniform (mean 1/2, second moment 1/3, edge bands filled)."""
+    for seed in range(5):
+        x = ART(table2, seed=seed).random(64)
+        for m in (1, 2, 3):
+            cells = {tuple(c) for c in np.floor(x[:4 ** m] * 2 ** m).astype(int)}
+            assert len(cells) == 4 ** m
+    first = np.array([ART(table2, seed=s).random(3)[2] for s in range(4000)])
+    assert abs(first.mean() - 0.5) < 0.015 and abs((first ** 2).mean() - 1 / 3) < 0.015
+    assert 0.02 < np.mean(first[:, 0] < 0.05) < 0.08
+
+
 def test_engine_seed_determinism(table2):
     assert np.array_equal(ART(table2, seed=1).random(32), ART(table2, seed=1).random(32))
     seqs = {ART(table2, seed=s).random(4).tobytes() for s in range(20)}
@@ -123,15 +137,23 @@ def test_engine_seed_determinism(table2):
 
 
 def test_engine_arguments(table2):
-    e = ART(table2, tile=5, symmetry=0)
+    e = ART(table2, tile=5, symmetry=0, scramble=False)
     assert (e.tile, e.symmetry) == (5, 0)
     np.testing.assert_array_equal(e.random(1)[0], np.minimum(table2.points[5, 0], ONE_MINUS))
-    with pytest.raises(ValueError, match="tile must be in"):
+    with pytest.raises(ValueError, match=r"'tile' must be in \[0, 143\]"):
         ART(table2, tile=table2.size)
-    with pytest.raises(ValueError, match="symmetry must be in 0..7"):
+    with pytest.raises(ValueError, match=r"'tile' must be an integer, got 2.7"):
+        ART(table2, tile=2.7)
+    with pytest.raises(ValueError, match=r"'symmetry' must be in \[0, 7\]"):
         ART(table2, symmetry=8)
-    with pytest.raises(ValueError, match="n must be a non-negative integer"):
+    with pytest.raises(ValueError, match="'symmetry' must be an integer, got 2.7"):
+        ART(table2, symmetry=2.7)
+    with pytest.raises(ValueError, match="'n' must be >= 0"):
         e.random(-1)
+    with pytest.raises(ValueError, match="'n' must be an integer, got True"):
+        e.random(True)
+    with pytest.raises(ValueError, match=r"'n' must be in \[0, 4294967295\]"):
+        e.fast_forward(2**40)
     with pytest.raises(art_core.TableError, match="neither a shipped table"):
         ART("nope")
 

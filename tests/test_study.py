@@ -1,6 +1,5 @@
 """The soft-shadow study end to end on a tiny configuration; the reference cache; EXR I/O."""
 import csv
-import json
 
 import numpy as np
 import pytest

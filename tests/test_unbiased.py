@@ -1,0 +1,183 @@
+"""Every sample is uniform over the sampler's randomization, in every mode; the group
+structure survives the randomization; the LD yardstick is what it says."""
+import numpy as np
+import pytest
+
+import art_core
+
+mi = pytest.importorskip("mitsuba")
+import mitsuba_art  # noqa: E402,F401
+from mitsuba_art import ld  # noqa: E402
+from mitsuba_art.capture import light_samples  # noqa: E402
+from mitsuba_art.sampler import stratified_bits  # noqa: E402
+
+
+@pytest.fixture(scope="module", autouse=True)
+def variant():
+    mi.set_variant("llvm_ad_rgb")
+
+
+def moments_ok(x, n_eff):
+    """Mean 1/2, second moment 1/3, and the edge bands [0, .03) and [.97, 1) each with
+    3 % of the samples, to within 5 standard errors of ``n_eff`` independent samples."""
+    se = lambda var: 5 * np.sqrt(var / n_eff)
+    checks = {"mean": (x.mean(), 0.5, se(1 / 12)), "x2": ((x ** 2).mean(), 1 / 3, se(4 / 45)),
+              "low band": ((x < 0.03).mean(), 0.03, se(0.03 * 0.97)),
+              "high band": ((x >= 0.97).mean(), 0.03, se(0.03 * 0.97))}
+    bad = {k: v for k, v in checks.items() if abs(v[0] - v[1]) > v[2]}
+    assert not bad, bad
+
+
+# Pixels are independent draws of the randomization; within a pixel the samples are
+# stratified (not independent), so the effective count is the number of pixels.
+@pytest.mark.parametrize("desc,p,k", [
+    ({"type": "art"}, 4, 1), ({"type": "art"}, 16, 1), ({"type": "art", "index_scramble": "xor"}, 8, 1),
+    ({"type": "art", "index_scramble": "none"}, 4, 1), ({"type": "art_tiled"}, 4, 16),
+    ({"type": "art_tiled"}, 16, 4), ({"type": "art_multiclass"}, 4, 4), ({"type": "art_multiclass"}, 2, 9),
+    ({"type": "ld_grouped"}, 4, 16), ({"type": "ld_grouped", "scramble": "xor"}, 4, 4)])
+def test_one_sample_is_uniform_including_the_edge_bands(desc, p, k):
+    """Each light dimension and pixel sample on its own: uniform over pixels and seeds
+    (in the tiled modes one dimension is stratified within a pixel, so uniformity is a
+    property across pixels, which is what an unbiased estimate needs)."""
+    pixels = 1 << 13
+    pts = light_samples(desc, p, k, pixels=pixels, seed=3)          # (pixels, p, k, 2)
+    for j in {0, p - 1}:
+        for q in {0, k - 1}:
+            for axis in (0, 1):
+                moments_ok(pts[:, j, q, axis], pixels)
+
+
+def test_the_unrandomized_table_is_biased_and_the_test_sees_it():
+    """The test above fails on the raw table points (a finite set that keeps away from
+    tile edges), so it can tell an unbiased sampler from a biased one."""
+    pts = light_samples({"type": "art", "randomize": "none"}, 4, 1, pixels=1 << 13, seed=3)
+    with pytest.raises(AssertionError):
+        for axis in (0, 1):
+            moments_ok(pts[:, 0, 0, axis], 1 << 13)
+
+
+def test_1d_samples_are_uniform():
+    s = mi.load_dict({"type": "art", "sample_count": 4})
+    s.seed(5, 4 << 13)
+    s.next_2d()
+    x = s.next_1d().numpy().reshape(-1, 4)
+    moments_ok(x[:, 0], len(x))
+    t = mi.load_dict({"type": "ld_grouped", "sample_count": 4, "light_samples": 1})
+    t.seed(5, 4 << 13)
+    t.next_2d()
+    moments_ok(t.next_1d().numpy().reshape(-1, 4)[:, 1], 1 << 13)
+
+
+def test_enumerated_uniformity_of_the_digital_shift():
+    """Exhaustively over the randomization that matters: with the index uniform over a
+    block of 4^L and every digit below L shifted, the sub-tile of a sample is uniform
+    and, within it, each of the 2^b finer cells is equally likely (b digits enumerated)."""
+    t = art_core.random_table(5, 2, seed=4)
+    L, b = 2, 3
+    bits = stratified_bits(4 ** L, 2)
+    assert bits == L
+    pts = art_core.sample_np(t, 7, np.arange(4 ** L))             # one tile, all indices of the block
+    keys = np.arange(2 ** b, dtype=np.uint64) << np.uint64(32 - L - b)   # the b digits below L
+    for axis in (0, 1):
+        x = np.stack([art_core.device.digit_shift_np(pts[:, axis], bits, kk) for kk in keys])
+        cells = np.floor(x * 2 ** (L + b)).astype(int).ravel()
+        counts = np.bincount(cells, minlength=2 ** (L + b))
+        assert (counts == counts[0]).all()                          # every fine cell equally often
+    assert stratified_bits(12, 2) == 1 and stratified_bits(8, 2) == 1 and stratified_bits(0, 2) == 0
+    assert stratified_bits(256, 4) == 4 and stratified_bits(100, 2) == 1
+
+
+@pytest.mark.parametrize("table_seed", [0, 1, 3, 4, 6, 11])
+@pytest.mark.parametrize("randomize", ["digits", "none"])
+def test_tiled_group_same_index_every_tile_and_points_in_cells(tmp_path, table_seed, randomize):
+    """Tiled mode, several table seeds: every point lies inside its window cell, each
+    pixel sample has one point per cell, and pixel sample j takes the *same* sequence
+    index in every window tile (one index map and one shift for the whole group)."""
+    path = tmp_path / "t.npz"
+    table = art_core.random_table(5, 2, seed=table_seed).save(path) and art_core.load_table(path)
+    k, p, pixels, i = 9, 4, 64, 3
+    pts = light_samples({"type": "art_tiled", "table": str(path), "randomize": randomize}, p, k, pixels=pixels)
+    cells = np.floor(pts * i).astype(int)
+    for px in range(pixels):
+        for j in range(p):
+            assert len({tuple(c) for c in cells[px, j]}) == k
+    local = pts * i - cells                                         # (pixels, p, k, 2) in [0,1)
+    assert local.min() >= 0 and local.max() < 1
+    if randomize == "none":
+        # identify the index of every point in its tile's sequence (up to the window symmetry)
+        from art_core.sequence import sample_np
+        ref = np.stack([sample_np(table, t, np.arange(p), s) for t in range(table.size) for s in range(8)])
+        for px in range(8):
+            # several tiles share their first children (the same set of p points in
+            # another order): keep every index map a tile explains, then ask for one
+            # map that explains every tile of the window
+            common = None
+            for q in range(k):
+                err = np.abs(ref[:, None, :, :] - local[px, :, q][None, :, None, :]).max(-1)  # (T*8, p, p)
+                fits = np.nonzero(err.min(-1).max(-1) < 1e-5)[0]
+                assert len(fits), (px, q)
+                maps = {tuple(np.argmin(err[f], axis=1)) for f in fits}
+                common = maps if common is None else common & maps
+            assert common, f"pixel {px}: no index map shared by every window tile"
+
+
+def test_tiled_digit_shift_is_shared_by_the_group():
+    """With the digital shift, the p points of every window tile still fill the tile's
+    level-1 quadrants (p = 4: one per quadrant), in every tile of the window."""
+    pts = light_samples({"type": "art_tiled"}, 4, 16, pixels=32)
+    local = pts * 4 - np.floor(pts * 4)
+    quad = np.floor(local * 2).astype(int)                          # (pixels, p, k, 2)
+    for px in range(32):
+        for q in range(16):
+            assert len({tuple(c) for c in quad[px, :, q]}) == 4
+
+
+def test_progressive_prefix_keeps_its_strata_after_the_shift():
+    """Progressive art, 16 spp: a pixel's 16 samples of one dimension fill the 4 x 4 strata."""
+    s = mi.load_dict({"type": "art", "sample_count": 16})
+    s.seed(2, 16 * 50)
+    for _ in range(3):
+        p = s.next_2d()
+        v = np.stack([p.x.numpy(), p.y.numpy()], -1).reshape(50, 16, 2)
+        for px in range(50):
+            assert len({tuple(c) for c in np.floor(v[px] * 4).astype(int)}) == 16
+
+
+# ---- ld_grouped -------------------------------------------------------------------------
+
+def test_owen_reference_matches_drjit_and_is_a_net():
+    import drjit as dr
+    n = np.arange(256, dtype=np.uint64)
+    for dim in (0, 1):
+        for seed in (0, 12345, 0xDEADBEEF):
+            a = ld.owen_np(ld.sobol_bits_np(n, dim), seed)
+            b = ld.owen(ld.sobol_bits(mi.UInt32(n.astype(np.uint32)), dim, 8), mi.UInt32(seed))
+            assert np.array_equal(a.astype(np.uint32), np.asarray(b))
+    x = ld.owen_np(ld.sobol_bits_np(n, 0), 7) / 2.0**32
+    y = ld.owen_np(ld.sobol_bits_np(n, 1), 99) / 2.0**32
+    for a in range(9):                                              # every 2^-a x 2^-(8-a) box once
+        boxes = {(int(u * 2 ** a), int(v * 2 ** (8 - a))) for u, v in zip(x, y)}
+        assert len(boxes) == 256
+    assert dr.width(mi.UInt32(n.astype(np.uint32))) == 256
+
+
+def test_ld_grouped_pixel_samples_take_consecutive_points():
+    """Pixel sample j's k points are points j*k .. j*k+k-1 of one (0,2)-sequence: each
+    block of k = 4 is a (0,2,2)-net, the pixel's p*k = 16 points a (0,4,2)-net."""
+    pts = light_samples({"type": "ld_grouped"}, 4, 4, pixels=20)    # (pixels, p, k, 2)
+    for px in range(20):
+        allp = pts[px].reshape(-1, 2)
+        for a in range(5):
+            assert len({(int(u * 2 ** a), int(v * 2 ** (4 - a))) for u, v in allp}) == 16
+        for j in range(4):
+            assert len({(int(u * 2), int(v * 2)) for u, v in pts[px, j]}) == 4
+
+
+def test_ld_grouped_loads_and_validates():
+    s = mi.load_string('<sampler type="ld_grouped" version="3.0.0"><integer name="sample_count" value="8"/>'
+                       '<integer name="light_samples" value="4"/><string name="scramble" value="xor"/></sampler>')
+    assert s.sample_count() == 8 and s.cfg.scramble == "xor" and "LDGroupedSampler" in str(s)
+    with pytest.raises(RuntimeError, match="unknown 'scramble' 'sobol'; accepted values: owen, xor"):
+        mi.load_dict({"type": "ld_grouped", "scramble": "sobol"})
+    with pytest.raises(RuntimeError, match=r"'light_dimension' must be in \[1, 4\]"):
+        mi.load_dict({"type": "ld_grouped", "light_dimension": 9})
