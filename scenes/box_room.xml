@@ -17,9 +17,9 @@
     </integrator>
 
     <sensor type="perspective">
-        <float name="fov" value="45"/>
+        <float name="fov" value="40"/>
         <transform name="to_world">
-            <lookat origin="0, 1.2, 3.9" target="0, 0.9, 0" up="0, 1, 0"/>
+            <lookat origin="0, 1.2, 3.9" target="0, 0.7, 0" up="0, 1, 0"/>
         </transform>
         <sampler type="$sampler">
             <integer name="sample_count" value="$spp"/>
@@ -77,7 +77,7 @@
         <ref id="box"/>
     </shape>
 
-    <!-- the ceiling light -->
+    <!-- the ceiling light (out of view: the comparison is about its soft shadows) -->
     <shape type="rectangle">
         <transform name="to_world"><scale x="0.5" y="0.35"/><rotate x="1" angle="90"/><translate y="2.39" z="-0.2"/></transform>
         <emitter type="area">

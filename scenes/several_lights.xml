@@ -2,7 +2,7 @@
      brightness over a floor with occluders.  Stresses emitter selection: the direct
      integrator picks an emitter with the light sample and reuses its rescaled part for
      the position on that emitter, so strata of the light group are split between
-     three lights with overlapping penumbrae.
+     three lights with overlapping penumbrae.  The emitters are out of view.
      One file serves every sampler:
        mi.load_file('scenes/several_lights.xml', sampler='ldsampler', spp=4, light_samples=16, res=256)
      ART: sampler='art' (progressive), 'art_tiled' or 'art_multiclass' (use mitsuba_art.load_file). -->
@@ -68,7 +68,7 @@
         <emitter type="area"><rgb name="radiance" value="6, 6, 5.5"/></emitter>
     </shape>
     <shape type="sphere">
-        <point name="center" x="1.3" y="1.8" z="0.6"/>
+        <point name="center" x="1.2" y="3.0" z="2.2"/>
         <float name="radius" value="0.12"/>
         <emitter type="area"><rgb name="radiance" value="40, 36, 30"/></emitter>
     </shape>
