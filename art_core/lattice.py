@@ -84,7 +84,8 @@ def _column_ids(n: int, X, UInt, lut):
     import drjit as dr
     v = dr.zeros(UInt, dr.width(X))
     for j in range(n):  # window T[X..X+n-1], most significant bit first
-        v = (v << 1) | (dr.popcnt(X + j) & 1)
+        w = X + j                               # wraps past 2^32 - 1, where T[2^32 + a] = 1 - T[a]
+        v = (v << 1) | ((dr.popcnt(w) + dr.select(w < X, 1, 0)) & 1)
     h = _hashes[n]
     return dr.gather(UInt, lut, v % h.Q)
 

@@ -280,9 +280,15 @@ def _visibility_integrator():
     mi.register_integrator("art_visibility", lambda props: Visibility(props))
 
 
+def penumbra_mask(vis):
+    """Pixels whose light is partly visible: ``0.02 < R/G < 0.98`` of a visibility image."""
+    v = vis[..., 0] / np.maximum(vis[..., 1], 1e-9)
+    return (vis[..., 1] > 0) & (v > 0.02) & (v < 0.98)
+
+
 def visibility(cfg: StudyConfig, progress=None):
     """The cached visibility image of ``cfg.scene`` (R: shadow rays that reach the light,
-    G: emitter samples facing the point) and the penumbra mask ``0.02 < R/G < 0.98``."""
+    G: emitter samples facing the point) and the penumbra mask (:func:`penumbra_mask`)."""
     import mitsuba as mi
     meta = dict(_scene_meta(cfg), kind="visibility", spp=cfg.visibility_spp, light_samples=16)
     path = _cache_path(cfg, "visibility", meta)
@@ -295,8 +301,9 @@ def visibility(cfg: StudyConfig, progress=None):
         write_exr(path, img, meta)
     else:
         img = hit[0]
-    v = img[..., 0] / np.maximum(img[..., 1], 1e-9)
-    return (img[..., 1] > 0) & (v > 0.02) & (v < 0.98)
+    Path(cfg.out).mkdir(parents=True, exist_ok=True)
+    write_exr(Path(cfg.out) / "visibility.exr", img, meta)
+    return penumbra_mask(img)
 
 
 def _sha(path):
@@ -355,8 +362,14 @@ def run(cfg: StudyConfig):
             times.append(dt)
             bar.update()
         first_images[(sampler, str(b))] = images[0]
-        write_exr(out / "renders" / f"{sampler}_{b}.exr", images[0],
-                  {"sampler": sampler, "p": actual, "k": b.k, "seed": 1, "scene": cfg.scene})
+        meta = {"sampler": sampler, "p": actual, "k": b.k, "scene": cfg.scene}
+        write_exr(out / "renders" / f"{sampler}_{b}.exr", images[0], dict(meta, seed=1))
+        # the mean and the per-pixel sample variance over the seeds: every number of the
+        # row can be recomputed from these, the reference and the visibility image
+        stack = np.asarray(images, dtype=np.float64)
+        seeds = list(range(1, cfg.seeds + 1))
+        write_exr(out / "renders" / f"{sampler}_{b}_mean.exr", stack.mean(0), dict(meta, seeds=seeds))
+        write_exr(out / "renders" / f"{sampler}_{b}_var.exr", stack.var(0, ddof=1), dict(meta, seeds=seeds))
         warm = times[1:] if len(times) > 1 else times
         rows.append({
             "scene": Path(cfg.scene).stem, "sampler": sampler, "p": actual, "k": b.k,

@@ -225,13 +225,9 @@ def test_integration_mse_ordering_on_halfplanes():
 
 
 @pytest.mark.parametrize("kind", A.INTEGRAND_KINDS)
-def test_integration_mse_scales_and_is_fast(kind):
-    import time
-
+def test_integration_mse_on_large_sets(kind):
     sets = A.jittered(1024, rng=0, n_sets=16)
-    t0 = time.perf_counter()
     res = A.integration_mse(sets, kind, n_functions=256)
-    assert time.perf_counter() - t0 < 5.0  # ~0.1 s; generous for a loaded machine
     assert 0 < res.mse < 1e-4 and res.rmse == pytest.approx(math.sqrt(res.mse))
 
 

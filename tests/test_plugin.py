@@ -105,14 +105,14 @@ def test_bad_values_raise_at_load_time(tpath, params, message):
 def test_unreadable_table_file(tmp_path):
     bad = tmp_path / "broken.npz"
     bad.write_bytes(b"PK\x03\x04 definitely not a table")
-    with pytest.raises(Exception, match="parameter 'table'.*cannot read table file"):
+    with pytest.raises(RuntimeError, match="parameter 'table'.*cannot read table file"):
         load(table=str(bad))
 
 
 def test_scalar_variant_refuses_clearly(tpath):
     mi.set_variant("scalar_rgb")
     try:
-        with pytest.raises(Exception, match="supports the llvm_\\* and cuda_\\* variants"):
+        with pytest.raises(RuntimeError, match="supports the llvm_\\* and cuda_\\* variants"):
             load(table=tpath)
     finally:
         mi.set_variant("llvm_ad_rgb")
@@ -176,7 +176,7 @@ def test_passes_continue_the_sequence(tpath):
     got = np.concatenate(passes, axis=1)
     np.testing.assert_array_equal(got, one[1].reshape(pixels, spp, 2))
     s.advance()
-    with pytest.raises(Exception, match="runs past sample_count"):
+    with pytest.raises(RuntimeError, match="runs past sample_count"):
         s.next_2d()
 
 
@@ -238,15 +238,23 @@ def test_same_seed_same_image(tpath, mode):
 def test_renders_agree_with_independent(tpath, integrator, mode, k):
     """(Under `path` a light group of k > 1 would correlate dimensions of one path: the
     tiled modes are for `direct`, whose k emitter samples are averaged; see check_scene.)"""
-    ref = mi.render(shadow_scene({"type": "independent", "sample_count": 256}, integrator), seed=1).numpy()
+    ref = np.mean([mi.render(shadow_scene({"type": "independent", "sample_count": 256}, integrator),
+                             seed=100 + i).numpy() for i in range(4)], 0)
     sc = shadow_scene({"type": "art", "sample_count": 16, "table": tpath, "mode": mode,
                        "light_samples": k}, integrator)
-    img = mi.render(sc, seed=2).numpy()
-    assert np.all(np.isfinite(img))
-    # unbiased: the image means agree to within noise (a percent or two at these budgets)
-    assert abs(img.mean() - ref.mean()) < 0.02 * ref.mean()
-    # and per-pixel errors are noise-sized
-    assert np.sqrt(np.mean((img - ref) ** 2)) < 0.1 * ref.mean()
+    ind = shadow_scene({"type": "independent", "sample_count": 16}, integrator)
+    means, err, err_ind = [], [], []
+    for seed in range(8):
+        img = mi.render(sc, seed=seed).numpy()
+        assert np.all(np.isfinite(img))
+        means.append(img.mean())
+        err.append(np.mean((img - ref) ** 2))
+        err_ind.append(np.mean((mi.render(ind, seed=seed).numpy() - ref) ** 2))
+    # unbiased: the image mean agrees with the reference's to within its noise
+    se = np.std(means, ddof=1) / np.sqrt(len(means))
+    assert abs(np.mean(means) - ref.mean()) < 4 * se + 2e-3 * ref.mean(), (np.mean(means), ref.mean(), se)
+    # and better than independent sampling at the same budget
+    assert np.mean(err) < np.mean(err_ind)
 
 
 def test_multipass_render_equals_single_pass(tpath):
@@ -306,13 +314,13 @@ def test_mode_aliases_and_auto_light_samples(tpath):
     s = mi.load_dict({"type": "art_tiled", "table": tpath})
     assert s.cfg.mode == "tiled" and s.cfg.light_samples == 0
     s.seed(0, 8)
-    with pytest.raises(Exception, match="'light_samples' is auto"):
+    with pytest.raises(RuntimeError, match="'light_samples' is auto"):
         s.next_2d()
     sc = shadow_scene({"type": "art_tiled", "sample_count": 4, "table": tpath})
     smp = mitsuba_art.check_scene(sc)
     assert smp.cfg.light_samples == 4 and smp.cfg.window == 2 and smp.cfg.light_dimension == 1
     assert np.isfinite(mi.render(sc).numpy()).all()
-    with pytest.raises(Exception, match="plugin 'art_tiled' has mode 'tiled'"):
+    with pytest.raises(RuntimeError, match="plugin 'art_tiled' has mode 'tiled'"):
         mi.load_dict({"type": "art_tiled", "table": tpath, "mode": "progressive"})
 
 
@@ -346,12 +354,12 @@ def test_multiclass_light_group_is_window_times_classes(mcpath):
 
 
 def test_multiclass_rejects_mismatched_counts(mcpath):
-    with pytest.raises(Exception, match="'sample_count' must be 4"):
+    with pytest.raises(RuntimeError, match="'sample_count' must be 4"):
         mi.load_dict({"type": "art_multiclass", "table": mcpath, "sample_count": 2})
-    with pytest.raises(Exception, match="needs a square 'light_samples'"):
+    with pytest.raises(RuntimeError, match="needs a square 'light_samples'"):
         mi.load_dict({"type": "art_multiclass", "table": mcpath, "sample_count": 4, "light_samples": 5})
     s = mi.load_dict({"type": "art_multiclass", "table": mcpath, "sample_count": 4})
-    with pytest.raises(Exception, match="'sample_count' must be 4"):
+    with pytest.raises(ValueError, match="'sample_count' must be 4"):
         s.set_sample_count(8)
 
 
@@ -370,5 +378,5 @@ def test_render_spp_override_keeps_one_pass_per_pixel(tpath):
     table = art_core.load_table(tpath)
     assert all(find_sequence(table, v[p]) is not None for p in range(3))
     fixed = load(sample_count=8, samples_per_pass=4, table=tpath)
-    with pytest.raises(Exception, match="multiple of 'samples_per_pass'"):
+    with pytest.raises(ValueError, match="multiple of 'samples_per_pass'"):
         fixed.set_sample_count(6)

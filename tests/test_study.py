@@ -22,15 +22,16 @@ def tiny(tmp_path, tpath, **kw):
     args = dict(scene=str(study.SCENES_DIR / "bars.xml"), samplers=("art", "independent"),
                 budgets=tuple(study.parse_budgets("4x1,4x4")), res=32, seeds=2, out=str(tmp_path / "out"),
                 cache=str(tmp_path / "cache"), ref_spp=16, ref_light_samples=4, ref_passes=2,
-                table=tpath, progress=False)
+                table=tpath, progress=False, figures=False, visibility_spp=4)
     args.update(kw)
     return study.StudyConfig(**args)
 
 
 def test_tiny_comparison_writes_every_output(tmp_path, tpath):
-    rows, files = study.run(tiny(tmp_path, tpath))
+    rows, files = study.run(tiny(tmp_path, tpath, figures=True, figure_res=64))
     assert len(rows) == 4
-    for key in ("csv", "json", "md", "plot", "fig9", "error_maps", "reference"):
+    for key in ("csv", "json", "md", "plot", "fig9", "error_maps", "reference", "fig9_hires",
+                "error_maps_hires"):
         assert files[key].is_file() and files[key].stat().st_size > 0, key
     with open(files["csv"]) as f:
         table = list(csv.DictReader(f))
@@ -42,10 +43,50 @@ def test_tiny_comparison_writes_every_output(tmp_path, tpath):
     assert all(abs(float(r["mse_vs_independent"]) - 1) < 1e-12 for r in ind)
     md = files["md"].read_text()
     assert "| art |" in md and "4x4 (16 spp)" in md
-    assert len(list((tmp_path / "out" / "renders").glob("*.exr"))) == 4
+    assert len(list((tmp_path / "out" / "renders").glob("*.exr"))) == 3 * 4   # render, mean, variance
+    for png in ("fig9_bars_64.png", "error_maps_bars_64.png"):
+        assert (tmp_path / "out" / png).with_suffix(".exr").is_file()       # an EXR beside every figure
     # more light samples per pixel sample reduce the error
     mse = {(r["sampler"], r["budget"]): float(r["mse"]) for r in table}
     assert mse[("independent", "4x4")] < mse[("independent", "4x1")]
+
+
+def test_study_numbers_recomputed_from_the_written_files(tmp_path, tpath):
+    """Every error column equals its definition, recomputed from the EXR files the study
+    wrote (reference, visibility, per-cell mean and variance over the seeds)."""
+    cfg = tiny(tmp_path, tpath, samplers=("art_tiled", "ld_grouped", "independent"), seeds=3)
+    rows, files = study.run(cfg)
+    ref, ref_meta = read_exr(files["reference"])
+    mask = study.penumbra_mask(read_exr(tmp_path / "out" / "visibility.exr")[0])
+    assert 0 < mask.mean() < 1
+    noise = ref_meta["noise_mse"]
+    assert noise > 0                                    # the reference passes use distinct seeds
+    assert len(set(ref_meta["seeds"])) == cfg.ref_passes
+    R = cfg.seeds
+    for r in rows:
+        M = read_exr(tmp_path / "out" / "renders" / f"{r['sampler']}_{r['budget']}_mean.exr")[0].astype(float)
+        V = read_exr(tmp_path / "out" / "renders" / f"{r['sampler']}_{r['budget']}_var.exr")[0].astype(float)
+        sq = V * (R - 1) / R + (M - ref) ** 2          # mean over seeds of (I_r - ref)^2, per pixel
+        np.testing.assert_allclose(r["mse"], sq.mean(), rtol=1e-5)
+        np.testing.assert_allclose(r["variance"], V.mean(), rtol=1e-5)
+        np.testing.assert_allclose(r["bias2"], ((M - ref) ** 2 - V / R).mean() - noise, rtol=1e-4, atol=1e-9)
+        np.testing.assert_allclose(r["mse_corrected"], r["mse"] - noise, rtol=1e-6)
+        np.testing.assert_allclose(r["mse_penumbra"], sq[mask].mean(), rtol=1e-5)
+    base = {r["budget"]: r["mse"] for r in rows if r["sampler"] == "ld_grouped"}
+    for r in rows:
+        assert r["mse_vs_ld_grouped"] == pytest.approx(r["mse"] / base[r["budget"]])
+
+
+def test_error_stats_separate_bias_from_variance():
+    """On synthetic renders with a known bias and variance the estimates recover both."""
+    rng = np.random.default_rng(0)
+    ref = rng.random((64, 64, 3))
+    imgs = ref + 0.01 + rng.normal(0, 0.05, (16, 64, 64, 3))      # bias 0.01, variance 0.0025
+    e = study.error_stats(imgs, ref, 0.0)
+    assert e["bias2"] == pytest.approx(1e-4, rel=0.05) and e["variance"] == pytest.approx(2.5e-3, rel=0.02)
+    assert e["mse"] == pytest.approx(np.mean((imgs - ref) ** 2))
+    unbiased = study.error_stats(ref + rng.normal(0, 0.05, (16, 64, 64, 3)), ref, 0.0)
+    assert abs(unbiased["bias2"]) < 3 * unbiased["bias2_stderr"]
 
 
 def test_reference_cache_reused_and_rebuilt(tmp_path, tpath):
@@ -60,6 +101,19 @@ def test_reference_cache_reused_and_rebuilt(tmp_path, tpath):
     # a cached file whose header does not match is rendered again
     write_exr(path1, img1, dict(meta1, spp=999))
     assert study.reference(cfg)[3] is False
+    assert study.reference(cfg)[3] is True
+    # the scene's content, the light count, the variant and the resolution are in the key
+    scene = tmp_path / "bars_copy.xml"
+    scene.write_text((study.SCENES_DIR / "bars.xml").read_text())
+    cfg_s = tiny(tmp_path, tpath, scene=str(scene))
+    assert study.reference(cfg_s)[3] is False and study.reference(cfg_s)[3] is True
+    scene.write_text(scene.read_text().replace('value="9, 9, 9"', 'value="8, 8, 8"'))
+    assert study.reference(cfg_s)[3] is False                 # edited scene: rendered anew
+    for change in (dict(ref_light_samples=2), dict(res=24), dict(ref_passes=4)):
+        assert study.reference(tiny(tmp_path, tpath, **change))[3] is False, change
+    other = "llvm_ad_mono" if cfg.variant != "llvm_ad_mono" else "llvm_ad_rgb"
+    meta_v = study._scene_meta(tiny(tmp_path, tpath, variant=other))
+    assert meta_v["variant"] == other and meta_v != study._scene_meta(cfg)
 
 
 @pytest.mark.parametrize("change,message", [
