@@ -13,7 +13,13 @@ Modules, one per concept of the paper:
 ``table``     the lookup table: format, validation, shipped tables (§4.3)
 ``sequence``  progressive sequences, Algorithm 2 (NumPy reference and Dr.Jit)
 ``lattice``   uniform level-0 lattices, aperiodic and periodic
+``device``    Dr.Jit building blocks: device tables, symmetries, the digital shift
+``density``   densities and their max-pyramid for adaptive sampling (§5.2)
+``adaptive``  adaptive sampling and importance sampling, NumPy reference (§5.2)
+``adaptive_drjit``  the same descent in Dr.Jit
 ``analysis``  spectra, spacing and integration error of point sets
+``plots``     Fig. 10-style figures, PNG output
+``validate``  the package's argument check
 
 >>> import art_core
 >>> art_core.ART(seed=1).random(4).shape

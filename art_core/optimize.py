@@ -66,6 +66,11 @@ _TRIPLES = np.array(list(itertools.combinations(range(_RING_MAX), 3)))
 _POLY_MAX = 24                       # vertices of a clipped Voronoi polygon
 
 
+def toroidal(d, period):
+    """Offsets ``d`` wrapped to the nearest image on a torus of the given period."""
+    return d - period * np.round(d / period)
+
+
 def _check_int(value, name, minimum):
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < minimum:
         raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
@@ -346,7 +351,7 @@ class Optimizer:
             sites = cells + cls[owner] * NP
             for step in self.steps:
                 rel = pos[nbr[sites]] - pos[sites, None]
-                rel -= env.P * np.round(rel / env.P)
+                rel = toroidal(rel, env.P)
                 poly, count = voronoi_cells(rel)
                 if step == "lloyd":
                     disp = polygon_centroids(poly, count)
@@ -454,7 +459,7 @@ class NominationRefiner:
         pos = env.positions(snapped_points(nominated, self.children, self.ratio))
         pairs = cKDTree(pos, boxsize=env.P).query_pairs(4 * self.sigma, output_type="ndarray")
         d = pos[pairs[:, 0]] - pos[pairs[:, 1]]
-        d -= env.P * np.round(d / env.P)
+        d = toroidal(d, env.P)
         return float(np.exp(-(d ** 2).sum(-1) / (2 * self.sigma ** 2)).sum())
 
     def sweep(self, nominated: np.ndarray, rng: np.random.Generator):
@@ -506,7 +511,7 @@ class NominationRefiner:
             shift = delta[:, None, :] / (float(r) ** gen[owner])[None, :, None]   # (C, S, 2)
             nb = nbr[sites]                                              # (S, K)
             rel = pos[nb] - pos[sites, None]
-            rel -= P * np.round(rel / P)
+            rel = toroidal(rel, P)
             # shift of neighbours that move too
             where = {s: i for i, s in enumerate(sites.tolist())}
             idx = np.array([[where.get(j, -1) for j in row] for row in nb.tolist()])
@@ -762,7 +767,7 @@ def union_polish(env: Environment, points: np.ndarray, frozen=(0,), r_union: flo
         pairs = cKDTree(pos, boxsize=env.P).query_pairs(max(ru, rc), output_type="ndarray")
         i, j = pairs[:, 0], pairs[:, 1]
         d = pos[i] - pos[j]
-        d -= env.P * np.round(d / env.P)
+        d = toroidal(d, env.P)
         dist = np.sqrt((d ** 2).sum(-1))
         f = w * np.maximum(0.0, ru - dist) + (1.0 - w) * (site_cls[i] == site_cls[j]) * np.maximum(0.0, rc - dist)
         fu = (f / np.maximum(dist, 1e-12))[:, None] * d

@@ -198,3 +198,19 @@ def plot_pointset_comparison(rows, path, fmax: int | None = None,
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, format="png")
     return path
+
+
+def write_png(path, img):
+    """Write an image in [0, 1] -- (H, W), (H, W, 3) or (H, W, 4) -- as an 8-bit PNG
+    through OpenImageIO; raises ``OSError`` naming the path if it cannot."""
+    import OpenImageIO as oiio
+    a = np.clip(np.round(np.asarray(img, dtype=np.float64) * 255), 0, 255).astype(np.uint8)
+    if a.ndim == 2:
+        a = a[..., None]
+    a = np.ascontiguousarray(a)
+    spec = oiio.ImageSpec(a.shape[1], a.shape[0], a.shape[2], "uint8")
+    out = oiio.ImageOutput.create(str(path))
+    if out is None or not out.open(str(path), spec) or not out.write_image(a):
+        raise OSError(f"cannot write {path}: {oiio.geterror()}")
+    out.close()
+    return path

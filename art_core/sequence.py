@@ -28,8 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .device import (DeviceTable, _array2f, _check_uint, apply_symmetry, check_range,  # noqa: F401
-                     digit_shift_np, finish_point)
+from .device import DeviceTable, _array2f, _check_uint, apply_symmetry, check_range, digit_shift_np, finish_point  # noqa: F401
 from .table import Table, load_table
 from .validate import integer
 

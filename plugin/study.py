@@ -495,17 +495,9 @@ def _tonemap(img):
 
 
 def write_png(path, rgb01):
-    """Write an (H, W, 3|4) image in [0,1] as PNG through OpenImageIO."""
-    import OpenImageIO as oiio
-    arr = np.ascontiguousarray((np.clip(rgb01, 0, 1) * 255 + 0.5).astype(np.uint8))
-    out = oiio.ImageOutput.create(str(path))
-    if out is None:
-        raise RuntimeError(f"OpenImageIO cannot write {path}: {oiio.geterror()}")
-    spec = oiio.ImageSpec(arr.shape[1], arr.shape[0], arr.shape[2], oiio.UINT8)
-    out.open(str(path), spec)
-    out.write_image(arr)
-    out.close()
-    return path
+    """Write an (H, W, 3|4) image in [0,1] as PNG (``art_core.plots.write_png``)."""
+    from art_core.plots import write_png as _write
+    return _write(path, rgb01)
 
 
 def _figure_to_array(fig):

@@ -24,6 +24,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # this checkout's 
 
 import numpy as np
 
+from art_core.plots import write_png  # noqa: E402
+
 
 def dot_radii(value, n, dens, px_per_unit, args):
     """Radius of each dot in output pixels."""
@@ -57,18 +59,6 @@ def rasterize(xy, radii, W, H, chunk=20000):
         ok = (px >= 0) & (px < W) & (py >= 0) & (py < H) & (cov > 0)
         np.maximum.at(ink, (py * W + px)[ok], cov[ok])
     return 1.0 - ink.reshape(H, W)
-
-
-def write_png(path, img):
-    import OpenImageIO as oiio
-    a = np.clip(np.round(np.asarray(img) * 255), 0, 255).astype(np.uint8)
-    if a.ndim == 2:
-        a = a[..., None]
-    spec = oiio.ImageSpec(a.shape[1], a.shape[0], a.shape[2], "uint8")
-    out = oiio.ImageOutput.create(str(path))
-    if out is None or not out.open(str(path), spec) or not out.write_image(a):
-        raise OSError(f"cannot write {path}: {oiio.geterror()}")
-    out.close()
 
 
 def write_svg(path, xy, radii, W, H):

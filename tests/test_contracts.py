@@ -9,7 +9,6 @@ from art_core.sequence import sample_np
 
 mi = pytest.importorskip("mitsuba")
 import drjit as dr  # noqa: E402
-import mitsuba_art  # noqa: E402
 
 
 @pytest.fixture(scope="module", autouse=True)
