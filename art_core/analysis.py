@@ -58,9 +58,10 @@ __all__ = [
     "IntegrationError",
     "integration_mse",
     "INTEGRAND_KINDS",
+    "strata_occupancy",
 ]
 
-INTEGRAND_KINDS = ("halfplane", "disk", "gaussian")
+INTEGRAND_KINDS = ("halfplane", "disk", "gaussian", "ramp")
 
 # Largest number of float64 elements in one temporary (R_chunk * N * F); 2**22 doubles
 # = 32 MiB, so even with a handful of temporaries alive peak memory stays ~200 MiB.
@@ -545,6 +546,22 @@ def sobol_owen(n: int, rng=None, n_sets: int | None = None) -> np.ndarray:
 _SQUARE = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])  # counter-clockwise
 
 
+def strata_occupancy(point_sets) -> float:
+    """Mean fraction of the N one-dimensional strata ``[k/N, (k+1)/N)`` of each axis that
+    hold a point (1.0: every set is N-rooks; white noise: about 1 - 1/e).
+
+    >>> strata_occupancy(jittered(16, rng=0, n_sets=4)) < 1.0
+    True
+    >>> strata_occupancy(sobol_owen(16, rng=0, n_sets=4))
+    1.0
+    """
+    sets = _check_point_sets(point_sets, unit=True)
+    R, N, _ = sets.shape
+    k = np.minimum(np.floor(sets * N).astype(np.int64), N - 1)         # (R, N, 2)
+    filled = [len(np.unique(k[r, :, a])) for r in range(R) for a in (0, 1)]
+    return float(np.mean(filled) / N)
+
+
 def halfplane_area(normal, c) -> np.ndarray:
     """Area of ``{x in [0,1]^2 : normal . x < c}`` for many lines at once.
 
@@ -618,7 +635,8 @@ class Integrands:
     params : dict of str -> ndarray
         ``halfplane``: ``normal`` (F, 2) unit normals, ``c`` (F,), f(x) = [normal.x < c];
         ``disk``: ``center`` (F, 2), ``radius`` (F,), f(x) = [|x - center| < radius];
-        ``gaussian``: ``mean`` (F, 2), ``sigma`` (F,), f(x) = exp(-|x-mean|^2 / (2 sigma^2)).
+        ``gaussian``: ``mean`` (F, 2), ``sigma`` (F,), f(x) = exp(-|x-mean|^2 / (2 sigma^2));
+        ``ramp``: ``normal`` (F, 2), ``through`` (F, 2), f(x) = normal . (x - through).
     exact : ndarray, shape (F,)
         The integrals over [0, 1]^2.
 
@@ -646,6 +664,8 @@ class Integrands:
         if self.kind == "disk":
             d2 = (x[..., :1] - p["center"][:, 0]) ** 2 + (x[..., 1:] - p["center"][:, 1]) ** 2
             return (d2 < p["radius"] ** 2).astype(np.float64)
+        if self.kind == "ramp":
+            return x @ p["normal"].T - np.einsum("fi,fi->f", p["normal"], p["through"])
         d2 = (x[..., :1] - p["mean"][:, 0]) ** 2 + (x[..., 1:] - p["mean"][:, 1]) ** 2
         return np.exp(-d2 / (2.0 * p["sigma"] ** 2))
 
@@ -685,13 +705,15 @@ def integrands(kind: str, count: int, rng=None) -> Integrands:
       shadow edge crossing a pixel/light footprint.
     * ``'disk'``: indicator of a disk inside the square, radius uniform in [0.05, 0.45],
       centre uniform in ``[r, 1 - r]^2``. Exact integral ``pi r^2``.
+    * ``'ramp'``: the linear function ``n . (x - p)``, direction uniform, ``p`` uniform in the
+      square (smooth shading across a footprint). Exact integral ``n . (1/2 - p)``.
     * ``'gaussian'``: ``exp(-|x - mu|^2 / (2 sigma^2))`` with sigma uniform in [0.05, 0.3]
       and mu uniform in the square (smooth integrand). Exact integral
       ``prod_axes sigma sqrt(pi/2) [erf((1 - mu)/(sigma sqrt 2)) + erf(mu/(sigma sqrt 2))]``.
 
     Parameters
     ----------
-    kind : {'halfplane', 'disk', 'gaussian'}
+    kind : {'halfplane', 'disk', 'gaussian', 'ramp'}
     count : int
         Number of functions F, >= 1.
     rng : int, numpy.random.Generator or None
@@ -716,6 +738,12 @@ def integrands(kind: str, count: int, rng=None) -> Integrands:
         through = g.random((count, 2))
         c = np.einsum("fi,fi->f", normal, through)
         return Integrands(kind, {"normal": normal, "c": c}, halfplane_area(normal, c))
+    if kind == "ramp":
+        theta = g.uniform(0.0, 2.0 * np.pi, count)
+        normal = np.stack([np.cos(theta), np.sin(theta)], axis=1)
+        through = g.random((count, 2))
+        return Integrands(kind, {"normal": normal, "through": through},
+                          np.einsum("fi,fi->f", normal, 0.5 - through))
     if kind == "disk":
         radius = g.uniform(0.05, 0.45, count)
         center = radius[:, None] + g.random((count, 2)) * (1.0 - 2.0 * radius[:, None])

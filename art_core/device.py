@@ -18,7 +18,8 @@ import weakref
 
 import numpy as np
 
-__all__ = ["DeviceTable", "apply_symmetry", "finish_point", "digit_shift", "digit_shift_np", "ONE_MINUS"]
+__all__ = ["DeviceTable", "apply_symmetry", "finish_point", "digit_shift", "digit_shift_np", "stratified_bits",
+           "ONE_MINUS"]
 
 ONE_MINUS = np.nextafter(np.float32(1), np.float32(0))  # largest float32 below 1
 
@@ -178,3 +179,17 @@ def digit_shift(x, bits: int, key):
     UInt = dr.uint32_array_t(type(x))
     X = UInt(x * 4294967296.0) ^ (key & _shift_mask(bits))
     return type(x)(X >> 8) * (2.0**-24)
+
+
+def stratified_bits(index_range: int, ratio: int) -> int:
+    """Binary digits per axis that an index uniform over ``0 .. index_range-1`` fixes.
+
+    Every aligned block of ``r^(2L)`` indices of an ART sequence puts one point in
+    each level-``L`` sub-tile (Algorithm 2), so with ``r^(2L)`` dividing the range
+    the sub-tile of a sample is uniform; the digits below ``L * log2(r)`` are left
+    to the digital shift.  0 when the index is not random.
+    """
+    L, r2 = 0, ratio * ratio
+    while index_range > 0 and index_range % (r2 ** (L + 1)) == 0:
+        L += 1
+    return L * (ratio.bit_length() - 1)

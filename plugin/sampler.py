@@ -13,26 +13,12 @@ randomization.  Both treat ``light_samples`` consecutive 2D dimensions from
 
 from __future__ import annotations
 
-from art_core.device import ONE_MINUS
+from art_core.device import ONE_MINUS, stratified_bits  # noqa: F401  (re-exported)
 
 from .config import LDConfig, SamplerConfig
 
 #: Hash inputs that separate the per-pixel group keys from the per-dimension ones.
 _WINDOW_KEY, _GROUP_KEY, _SHIFT_KEY = 0x7A11ED5, 0x6E0C1A55, 0x51F7ED
-
-
-def stratified_bits(index_range: int, ratio: int) -> int:
-    """Binary digits per axis that an index uniform over ``0 .. index_range-1`` fixes.
-
-    Every aligned block of ``r^(2L)`` indices of an ART sequence puts one point in
-    each level-``L`` sub-tile (Algorithm 2), so with ``r^(2L)`` dividing the range
-    the sub-tile of a sample is uniform; the digits below ``L * log2(r)`` are left
-    to the digital shift.  0 when the index is not random.
-    """
-    L, r2 = 0, ratio * ratio
-    while index_range > 0 and index_range % (r2 ** (L + 1)) == 0:
-        L += 1
-    return L * (ratio.bit_length() - 1)
 
 
 def make_classes(mi, dr):

@@ -2,7 +2,7 @@
 """Throughput of ART retrieval and of the `art` sampler next to Mitsuba's samplers.
 
 All figures in one process, variant ``llvm_ad_rgb`` (or ``--variant``), timed with
-``dr.eval(...); dr.sync_thread()`` (the LLVM backend is asynchronous, notes §3),
+``dr.eval(...); dr.sync_thread()`` (the LLVM backend is asynchronous),
 best of ``--repeats`` after a warm-up.  The last line printed is one JSON object
 mapping figure names to numbers; the same object is written to ``--out``.
 
@@ -44,6 +44,7 @@ def main(argv=None):
     ap.add_argument("--res", type=int, default=256)
     ap.add_argument("--out", default="results/benchmark.json")
     ap.add_argument("--skip-render", action="store_true")
+    ap.add_argument("--skip-large", action="store_true", help="skip the 1024² x 64 spp renders")
     ap.add_argument("--skip-adaptive", action="store_true")
     args = ap.parse_args(argv)
 
@@ -83,35 +84,56 @@ def main(argv=None):
         return Msps(best_time(lambda: s.next_2d(), args.repeats))
 
     spp = 16
+    tname = table.name if args.table is None else args.table
     for name, desc in {"independent": {"type": "independent"}, "multijitter": {"type": "multijitter"},
-                       "ldsampler": {"type": "ldsampler"},
-                       "art_progressive": {"type": "art", "table": table.name if args.table is None else args.table},
-                       "art_tiled": {"type": "art", "mode": "tiled", "light_samples": 16,
-                                     "table": table.name if args.table is None else args.table}}.items():
+                       "ldsampler": {"type": "ldsampler"}, "ld_grouped": {"type": "ld_grouped", "light_samples": 16},
+                       "art_progressive": {"type": "art", "table": tname},
+                       "art_tiled": {"type": "art", "mode": "tiled", "light_samples": 16, "table": tname}}.items():
         fig[f"{name}_next2d_Msps"] = next2d({**desc, "sample_count": spp})
     fig["art_vs_ldsampler_next2d"] = fig["art_progressive_next2d_Msps"] / fig["ldsampler_next2d_Msps"]
     fig["art_tiled_vs_ldsampler_next2d"] = fig["art_tiled_next2d_Msps"] / fig["ldsampler_next2d_Msps"]
 
     # -- whole renders (soft-shadow scene, equal spp and light samples) -------------------
+    # (res, spp, k); art_multiclass takes one pixel sample per class (4), so it is timed at
+    # 4 spp next to ldsampler at 4 spp.
     if not args.skip_render:
-        for name, smp in (("ldsampler", "ldsampler"), ("art", "art"), ("art_tiled", "art_tiled"),
-                          ("independent", "independent")):
-            scene = mitsuba_art.load_file(args.scene, sampler=smp, spp=4, light_samples=16, res=args.res)
-            t = time.perf_counter()
-            img = mi.render(scene, seed=0)
-            dr.eval(img)
-            dr.sync_thread()
-            fig[f"{name}_render_first_s"] = time.perf_counter() - t
-            warm = np.inf
-            for r in range(args.repeats):
+        configs = [(args.res, 16, 4), (args.res, 16, 16), (args.res, 4, 16)]
+        if not args.skip_large:
+            configs += [(1024, 64, 4), (1024, 64, 16)]
+        first = {}
+        for res, p, k in configs:
+            samplers = ["ldsampler", "art", "art_tiled", "ld_grouped", "independent"]
+            if p == 4:
+                samplers = ["ldsampler", "art_multiclass"]
+            for name in samplers:
+                scene = mitsuba_art.load_file(args.scene, sampler=name, spp=p, light_samples=k, res=res)
                 t = time.perf_counter()
-                img = mi.render(scene, seed=r + 1)
+                img = mi.render(scene, seed=0)
                 dr.eval(img)
                 dr.sync_thread()
-                warm = min(warm, time.perf_counter() - t)
-            fig[f"{name}_render_warm_s"] = warm
-        fig["art_vs_ldsampler_render"] = fig["art_render_warm_s"] / fig["ldsampler_render_warm_s"]
-        fig["art_tiled_vs_ldsampler_render"] = fig["art_tiled_render_warm_s"] / fig["ldsampler_render_warm_s"]
+                first[(res, p, k, name)] = time.perf_counter() - t
+                warm = np.inf
+                for r in range(args.repeats if res <= 512 else max(2, args.repeats // 2)):
+                    t = time.perf_counter()
+                    img = mi.render(scene, seed=r + 1)
+                    dr.eval(img)
+                    dr.sync_thread()
+                    warm = min(warm, time.perf_counter() - t)
+                fig[f"{name}_render_{res}_{p}x{k}_s"] = warm
+                fig[f"{name}_render_{res}_{p}x{k}_first_s"] = first[(res, p, k, name)]
+            for name in samplers[1:]:
+                fig[f"{name}_vs_ldsampler_render_{res}_{p}x{k}"] = (fig[f"{name}_render_{res}_{p}x{k}_s"]
+                                                                    / fig[f"ldsampler_render_{res}_{p}x{k}_s"])
+        r0 = f"{args.res}_16x16"
+        fig["art_vs_ldsampler_render"] = fig[f"art_vs_ldsampler_render_{r0}"]
+        fig["art_tiled_vs_ldsampler_render"] = fig[f"art_tiled_vs_ldsampler_render_{r0}"]
+        fig["art_multiclass_vs_ldsampler_render"] = fig[f"art_multiclass_vs_ldsampler_render_{args.res}_4x16"]
+        if not args.skip_large:
+            fig["art_vs_ldsampler_render_1024"] = fig["art_vs_ldsampler_render_1024_64x16"]
+            fig["art_tiled_vs_ldsampler_render_1024"] = fig["art_tiled_vs_ldsampler_render_1024_64x16"]
+        # first render (tracing and compilation included), worst ART mode against ldsampler
+        fig["first_render_ratio"] = max(first[c] / first[c[:3] + ("ldsampler",)] for c in first
+                                        if c[3].startswith("art"))
 
     # -- adaptive sampling (paper §5.2; the paper: 13 M/s on one Core i7 core) ----------
     if not args.skip_adaptive:

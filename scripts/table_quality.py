@@ -1,25 +1,23 @@
 #!/usr/bin/env python
-"""Quality report of ART tables: progressive sequences vs jittered and Owen-scrambled Sobol.
+"""Quality report of ART tables: progressive sequences against Owen-Sobol, multijitter, jittered.
 
     python scripts/table_quality.py                          # every shipped table
     python scripts/table_quality.py --table art64_2x2 --tiles 128
     python scripts/table_quality.py --table /tmp/tables/x.npz --out /tmp/q --no-figures
 
-For every table and N in ``--N`` (default 4 16 64 100 256 500 1024): the first N samples of
-``--tiles`` random top-level tiles with random symmetries (``art_core.sequence.sample_np``);
-their half-plane integration MSE (``analysis.integration_mse``, the shadow-edge proxy) next to
-jittered sampling (square N only) and Owen-scrambled Sobol at the same N, with ratios; their
-mean normalized minimum distance (non-toroidal).  Per table also the normalized minimum distance
-of the level-0 tiling of the whole periodic environment (toroidal), before snapping (Algorithm 1
-alone, rerun from the table's recorded seed; and, when ``build_tables.py`` left it, the last
-iteration of the build before its snap) and after (the table), and a Fig. 10-style figure
-(point set, spectrum, radial power, anisotropy) before and after snapping.
+For every table and N in ``--N`` (default 4 16 64 256 1024): the first N samples of ``--tiles``
+random top-level tiles with random symmetries, as the table holds them and as the ``art``
+sampler delivers them (a digital shift below the level N stratifies: uniform samples), next to
+Owen-scrambled Sobol, one pixel of Mitsuba's ``multijitter`` and jittered sampling (square N):
+integration MSE of half-planes (the shadow-edge proxy), Gaussians and linear ramps (the same
+functions for every sampler), the fraction of filled 1D strata, and the mean normalized minimum
+distance (non-toroidal).  Per table also the normalized minimum distance of the level-0 tiling
+of the periodic environment (toroidal) before and after snapping, and a Fig. 10-style figure.
 
 Writes ``quality.csv``, ``quality.json``, ``quality.md`` and ``<table>_fig10.png`` to ``--out``
-(default ``results/table_quality/``) and prints the Markdown.  The bars checked are those of the
-project's issue 3: MSE <= jittered at every square N; <= 1.25x Owen-Sobol at every N >= 16
-(<= 1.5x at N = 4); mean normalized min distance >= 0.40 at every N; level-0 environment
->= 0.60 after snapping.
+(default ``results/table_quality/``) and prints the Markdown, with the point-set bars of the
+unbiased low-discrepancy sampler (every 1D stratum filled; half-plane <= 1.1x and Gaussian <=
+1.25x Owen-Sobol; ramp <= 1.25x multijitter; min distance >= Owen-Sobol + 0.10 and >= 0.30).
 """
 
 from __future__ import annotations
@@ -40,8 +38,11 @@ from art_core import analysis, load_table, tables  # noqa: E402
 from art_core.lattice import environment_points  # noqa: E402
 from art_core.sequence import sample_np  # noqa: E402
 
-NS = (4, 16, 64, 100, 256, 500, 1024)
-BARS = {"jittered": 1.0, "sobol": 1.25, "sobol_n4": 1.5, "min_distance": 0.40, "environment": 0.60}
+NS = (4, 16, 64, 256, 1024)
+KINDS = ("halfplane", "gaussian", "ramp")
+#: The point-set bars of the unbiased low-discrepancy ART issue (for the shipped default).
+BARS = {"occupancy": 1.0, "halfplane_vs_sobol": 1.1, "gaussian_vs_sobol": 1.25, "ramp_vs_multijitter": 1.25,
+        "min_distance_over_sobol": 0.10, "min_distance": 0.30, "environment": 0.60}
 
 
 def sequences(table, N, tiles, rng):
@@ -51,27 +52,59 @@ def sequences(table, N, tiles, rng):
     return sample_np(table, tile[:, None], np.arange(N)[None, :], sym[:, None])
 
 
+def randomized(table, pts, rng):
+    """What the ``art`` sampler delivers (``randomize='digits'``): the same N points, each
+    axis digitally shifted below the level that N stratifies (``stratified_bits``)."""
+    from art_core.device import digit_shift_np, stratified_bits
+    bits = stratified_bits(pts.shape[1], table.ratio)
+    keys = rng.integers(0, 2**32, size=(pts.shape[0], 1, 2), dtype=np.uint64)
+    return np.stack([digit_shift_np(pts[..., a], bits, keys[..., a]) for a in (0, 1)], -1).astype(np.float64)
+
+
+def multijitter(N, sets, seed=0):
+    """(sets, N, 2): one pixel's N points from Mitsuba's ``multijitter`` per seed."""
+    import mitsuba as mi
+    if mi.variant() is None:
+        mi.set_variant("llvm_ad_rgb")
+    out = []
+    s = mi.load_dict({"type": "multijitter", "sample_count": N})
+    s.set_samples_per_wavefront(N)
+    for r in range(sets):
+        s.seed(seed + r, N)
+        p = s.next_2d()
+        out.append(np.stack([np.array(p.x), np.array(p.y)], -1))
+    return np.minimum(np.array(out, dtype=np.float64), 1 - 2**-24)
+
+
 def evaluate(table, Ns=NS, tiles=128, n_functions=256, seed=0):
-    """One row per N: MSE of the table, jittered, Sobol (mean and standard error), ratios,
-    mean normalized min distance."""
+    """One row per (N, sampler): the table's raw points, as the sampler randomizes them,
+    Owen-scrambled Sobol, Mitsuba's multijitter and jittered sampling (square N); MSE for
+    half-planes, Gaussians and linear ramps (the same functions for every sampler), 1D
+    strata occupancy, mean normalized min distance."""
     rng = np.random.default_rng(seed)
     rows = []
     for N in Ns:
-        pts = sequences(table, N, tiles, rng)
-        art = analysis.integration_mse(pts, "halfplane", n_functions, rng=0)
-        sob = analysis.integration_mse(analysis.sobol_owen(N, rng=rng, n_sets=tiles), "halfplane", n_functions, rng=0)
-        square = math.isqrt(N) ** 2 == N
-        jit = (analysis.integration_mse(analysis.jittered(N, rng=rng, n_sets=tiles), "halfplane", n_functions, rng=0)
-               if square else None)
-        rows.append({
-            "table": table.name, "N": N, "tiles": tiles,
-            "mse": art.mse, "mse_stderr": art.stderr,
-            "jittered_mse": jit.mse if jit else None, "jittered_stderr": jit.stderr if jit else None,
-            "sobol_mse": sob.mse, "sobol_stderr": sob.stderr,
-            "ratio_jittered": art.mse / jit.mse if jit else None,
-            "ratio_sobol": art.mse / sob.mse,
-            "min_distance": analysis.mean_normalized_min_distance(pts),
-        })
+        raw = sequences(table, N, tiles, rng)
+        sets = {"ART (table points)": raw, "ART (sampler: digital shift)": randomized(table, raw, rng),
+                "Owen-Sobol": analysis.sobol_owen(N, rng=rng, n_sets=tiles),
+                "multijitter (Mitsuba)": multijitter(N, tiles, seed)}
+        if math.isqrt(N) ** 2 == N:
+            sets["jittered"] = analysis.jittered(N, rng=rng, n_sets=tiles)
+        for name, pts in sets.items():
+            row = {"table": table.name, "N": N, "sampler": name, "sets": tiles}
+            for kind in KINDS:
+                e = analysis.integration_mse(pts, kind, n_functions, rng=0)
+                row[f"{kind}_mse"], row[f"{kind}_stderr"] = e.mse, e.stderr
+            row["occupancy"] = analysis.strata_occupancy(pts)
+            row["min_distance"] = analysis.mean_normalized_min_distance(pts)
+            rows.append(row)
+        ref = {r["sampler"]: r for r in rows if r["N"] == N}
+        for r in rows:
+            if r["N"] == N:
+                for kind, base in (("halfplane", "Owen-Sobol"), ("gaussian", "Owen-Sobol"),
+                                   ("ramp", "multijitter (Mitsuba)")):
+                    r[f"{kind}_vs_{'sobol' if base == 'Owen-Sobol' else 'multijitter'}"] = \
+                        r[f"{kind}_mse"] / ref[base][f"{kind}_mse"]
     return rows
 
 
@@ -93,19 +126,20 @@ def environment_before(table):
     return env.unit_points(points)
 
 
-def bars(rows, env_after):
-    """Each bar: met?, worst value, limit."""
+def bars(rows, env_after, sampler="ART (sampler: digital shift)"):
+    """Each bar of the issue, for the randomized sequences the sampler delivers: met?, value, limit."""
     out = []
-    for r in rows:
-        N = r["N"]
-        if r["ratio_jittered"] is not None:
-            out.append({"bar": f"MSE <= jittered at N={N}", "value": r["ratio_jittered"], "limit": BARS["jittered"],
-                        "met": r["ratio_jittered"] <= BARS["jittered"]})
-        lim = BARS["sobol_n4"] if N < 16 else BARS["sobol"]
-        out.append({"bar": f"MSE <= {lim}x Sobol at N={N}", "value": r["ratio_sobol"], "limit": lim,
-                    "met": r["ratio_sobol"] <= lim})
-        out.append({"bar": f"mean min distance >= 0.40 at N={N}", "value": r["min_distance"],
-                    "limit": BARS["min_distance"], "met": r["min_distance"] >= BARS["min_distance"]})
+    for N in sorted({r["N"] for r in rows}):
+        r = next(x for x in rows if x["N"] == N and x["sampler"] == sampler)
+        sob = next(x for x in rows if x["N"] == N and x["sampler"] == "Owen-Sobol")
+        for bar, value, limit, ok in (
+                ("every 1D stratum filled", r["occupancy"], 1.0, r["occupancy"] >= 1.0),
+                ("half-plane MSE <= 1.1x Owen-Sobol", r["halfplane_vs_sobol"], 1.1, r["halfplane_vs_sobol"] <= 1.1),
+                ("Gaussian MSE <= 1.25x Owen-Sobol", r["gaussian_vs_sobol"], 1.25, r["gaussian_vs_sobol"] <= 1.25),
+                ("ramp MSE <= 1.25x multijitter", r["ramp_vs_multijitter"], 1.25, r["ramp_vs_multijitter"] <= 1.25),
+                ("min distance >= Owen-Sobol + 0.10 and >= 0.30", r["min_distance"],
+                 max(0.30, sob["min_distance"] + 0.10), r["min_distance"] >= max(0.30, sob["min_distance"] + 0.10))):
+            out.append({"bar": f"{bar} at N={N}", "value": value, "limit": limit, "met": bool(ok)})
     out.append({"bar": "environment min distance >= 0.60 after snapping", "value": env_after,
                 "limit": BARS["environment"], "met": env_after >= BARS["environment"]})
     return out
@@ -117,19 +151,21 @@ def _f(x, fmt):
 
 def markdown(name, table, rows, env, checks):
     lines = [f"### {name}  ({table.m}x{table.m} IDs, {table.ratio}x{table.ratio} subdivision, "
-             f"{rows[0]['tiles']} random tiles per N)", "",
-             "| N | ART MSE | jittered MSE | Owen-Sobol MSE | ART / jittered | ART / Sobol | mean min dist |",
-             "|---:|---:|---:|---:|---:|---:|---:|"]
+             f"{rows[0]['sets']} random sequences per N)", "",
+             "| N | sampler | half-plane MSE (/ Owen-Sobol) | Gaussian MSE (/ Owen-Sobol) | "
+             "ramp MSE (/ multijitter) | 1D strata filled | mean min dist |",
+             "|---:|---|---:|---:|---:|---:|---:|"]
     for r in rows:
-        lines.append(f"| {r['N']} | {r['mse']:.3e} ± {r['mse_stderr']:.1e} | {_f(r['jittered_mse'], '.3e')} | "
-                     f"{r['sobol_mse']:.3e} | {_f(r['ratio_jittered'], '.2f')} | {r['ratio_sobol']:.2f} | "
+        lines.append(f"| {r['N']} | {r['sampler']} | {r['halfplane_mse']:.2e} ({r['halfplane_vs_sobol']:.2f}) | "
+                     f"{r['gaussian_mse']:.2e} ({r['gaussian_vs_sobol']:.2f}) | "
+                     f"{r['ramp_mse']:.2e} ({r['ramp_vs_multijitter']:.2f}) | {100 * r['occupancy']:.0f} % | "
                      f"{r['min_distance']:.3f} |")
     lines += ["", "Level-0 environment tiling, normalized min distance (toroidal): "
               + ", ".join(f"{k} {_f(v, '.3f')}" for k, v in env.items()), ""]
     missed = [c for c in checks if not c["met"]]
-    lines.append(f"Bars: {len(checks) - len(missed)}/{len(checks)} met"
+    lines.append(f"Bars (the sampler's randomized sequences): {len(checks) - len(missed)}/{len(checks)} met"
                  + ("" if not missed else "; missed: " + "; ".join(
-                     f"{c['bar']} ({c['value']:.3f} vs {c['limit']})" for c in missed)))
+                     f"{c['bar']} ({c['value']:.3f} vs {c['limit']:.3g})" for c in missed)))
     return "\n".join(lines) + "\n"
 
 
@@ -138,14 +174,14 @@ def main(argv=None) -> int:
     ap.add_argument("--table", action="append",
                     help="shipped table name or .npz path (repeatable; default: all shipped)")
     ap.add_argument("--N", type=int, nargs="+", default=list(NS), help="sequence lengths")
-    ap.add_argument("--tiles", type=int, default=128, help="random tiles per N (>= 64)")
-    ap.add_argument("--functions", type=int, default=256, help="half-planes per evaluation")
+    ap.add_argument("--tiles", type=int, default=64, help="random sequences per N (>= 32)")
+    ap.add_argument("--functions", type=int, default=128, help="integrands of each kind per evaluation")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=ROOT / "results" / "table_quality")
     ap.add_argument("--no-figures", action="store_true")
     args = ap.parse_args(argv)
-    if args.tiles < 64:
-        ap.error("--tiles must be >= 64")
+    if args.tiles < 32:
+        ap.error("--tiles must be >= 32")
     names = args.table or tables()
     args.out.mkdir(parents=True, exist_ok=True)
     all_rows, report, md = [], {}, []

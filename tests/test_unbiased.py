@@ -7,9 +7,9 @@ import art_core
 
 mi = pytest.importorskip("mitsuba")
 import mitsuba_art  # noqa: E402,F401
+from art_core.device import stratified_bits  # noqa: E402
 from mitsuba_art import ld  # noqa: E402
 from mitsuba_art.capture import light_samples  # noqa: E402
-from mitsuba_art.sampler import stratified_bits  # noqa: E402
 
 
 @pytest.fixture(scope="module", autouse=True)
