@@ -136,6 +136,17 @@ def make_classes(mi, dr):
                     f"integrator's emitter_samples, and light_dimension to the sensor's dimension count "
                     f"(mitsuba_art.load_file does both)")
 
+        def _group_position(self, dim):
+            """Where dimension ``dim`` stands in the light group: ``q`` (a Python int) inside
+            it, None outside -- both known while tracing outside recorded loops, from the
+            trace-time counter -- or, inside a recorded loop (``path``), ``dim -
+            light_dimension`` as a UInt32 (wrapping to a huge value below the group)."""
+            cfg = self.cfg
+            if dr.flag(dr.JitFlag.SymbolicScope):
+                return dim - cfg.light_dimension
+            q = self._trace[0] - 1 - cfg.light_dimension
+            return q if 0 <= q < cfg.light_samples else None
+
         # -- copies ----------------------------------------------------------------
         def _copy(self, with_state):
             other = type(self)(config=self.cfg.copy())
@@ -156,14 +167,23 @@ def make_classes(mi, dr):
         def __repr__(self):
             return self.to_string()
 
-        def _index(self, key):
+        def _index(self, key, rot, j=None):
             """Pixel sample j as a uniformly random permutation index of 0..N-1 per
-            ``key`` (Kensler's permutation followed by a random rotation, which makes
-            every j land on every index with probability 1/N)."""
+            ``key``: Kensler's permutation, then a rotation by ``rot`` (an independent
+            hash), which makes every j land on every index with probability 1/N."""
             N = self.cfg.sample_count
-            perm = mi.permute_kensler(self.m_sample_index, N, key)
-            rot = dr.mul_hi(mi.sample_tea_32(key, mi.UInt32(_SHIFT_KEY))[0], mi.UInt32(N))
-            return dr.select(perm + rot >= N, perm + rot - N, perm + rot)
+            j = self.m_sample_index if j is None else j
+            if N & (N - 1) == 0:  # a power of two: Kensler's hash without cycle walking
+                return (_permute_pow2(j, N, key) + rot) & (N - 1)
+            perm = mi.permute_kensler(j, N, key)
+            r = dr.mul_hi(rot, mi.UInt32(N))
+            return dr.select(perm + r >= N, perm + r - N, perm + r)
+
+        def _keys(self, dim, salt=0):
+            """Four 32-bit hashes of (pixel, dimension): one TEA and two cheap mixes."""
+            h0, h1 = mi.sample_tea_32(self.m_pixel_seed, dim ^ salt if salt else dim)
+            h2 = _mix(h0 ^ (h1 * 0x9E3779B9))
+            return h0, h1, h2, _mix(h2 ^ 0x85EBCA6B)
 
     class ARTSampler(GroupedSampler):
         r"""
@@ -258,89 +278,111 @@ def make_classes(mi, dr):
             props = mi.Properties() if props is None else props
             super().__init__(props, config or SamplerConfig.from_properties(props, mi.is_spectral, mode))
             self.m_window = mi.Vector2u(0)
-            self.m_group = mi.Vector2u(0)
+            self.m_group = mi.Vector4u(0)
+            self.m_group_index = mi.UInt32(0)
 
         def _state(self):
-            return super()._state() + ("m_window", "m_group")
+            return super()._state() + ("m_window", "m_group", "m_group_index")
 
         def _seed_group(self):
-            # Tiled modes: per-pixel window origin, cell shift and symmetry, index key and digit shift.
-            self.m_window = mi.Vector2u(mi.sample_tea_32(self.m_pixel_seed, mi.UInt32(_WINDOW_KEY)))
-            self.m_group = mi.Vector2u(mi.sample_tea_32(self.m_pixel_seed, mi.UInt32(_GROUP_KEY)))
+            if not self.cfg.grouped:
+                return
+            # Tiled modes, once per pixel: window origin, cell shift and symmetry (m_window);
+            # the group's index key, rotation and digital-shift keys (m_group).
+            w0, w1, g0, g1 = self._keys(mi.UInt32(_WINDOW_KEY))
+            self.m_window = mi.Vector2u(w0, w1)
+            gbits = stratified_bits(self._index_range(), self.cfg.table.ratio) if self.cfg.mode == "tiled" else 0
+            gx, gy = self._shift_keys(_mix(g0 ^ _GROUP_KEY), _mix(g1 ^ _GROUP_KEY), gbits)
+            self.m_group = mi.Vector4u(g0, g1, gx, gy)
+            self._group_index()
+
+        def _group_index(self):
+            """The sequence index every window tile gives pixel sample j (one map per group)."""
+            self.m_group_index = self._scrambled_index(self.m_group.x, self.m_group.y)
+
+        def advance(self):
+            super().advance()
+            if self.cfg.grouped:
+                self._group_index()
 
         def _index_range(self):
             c = self.cfg
             return {"permute": c.sample_count, "xor": _pow2(c.sample_count), "none": 0}[c.index_scramble]
 
-        def _scrambled_index(self, key):
+        def _scrambled_index(self, key, rot):
             mode = self.cfg.index_scramble
             if mode == "permute":
-                return self._index(key)
+                return self._index(key, rot)
             if mode == "xor":
                 return self.m_sample_index ^ (key & (_pow2(self.cfg.sample_count) - 1))
             return self.m_sample_index
 
-        def _shift_keys(self, key, bits):
+        def _shift_keys(self, kx, ky, bits):
             """The digital-shift keys of one sequence (both axes), masked to the digits
             below ``bits``; zero when randomization is off."""
             if self.cfg.randomize == "none":
                 return mi.UInt32(0), mi.UInt32(0)
-            kx, ky = mi.sample_tea_32(key, mi.UInt32(_SHIFT_KEY))
             mask = (0xFFFFFFFF >> bits) if bits < 32 else 0
             return kx & mask, ky & mask
 
         def next_1d(self, active=True):
             dim = self._next_dimension("1d")
-            h0, h1 = mi.sample_tea_32(self.m_pixel_seed, dim ^ 0x5BD1E995)
-            return mi.radical_inverse_2(self._scrambled_index(h1), h0)
+            h0, h1, h2, _ = self._keys(dim, 0x5BD1E995)
+            return mi.radical_inverse_2(self._scrambled_index(h1, h2), h0)
 
         def next_2d(self, active=True):
             dim = self._next_dimension("2d")
+            cfg = self.cfg
+            if not cfg.grouped:
+                return self._progressive(dim)
+            q = self._group_position(dim)
+            if q is None:  # outside the light group (known while tracing)
+                return self._progressive(dim)
+            if isinstance(q, int):  # inside it, at emitter sample q
+                return self._group_point(q)
+            in_group = q < cfg.light_samples  # not known (a recorded loop): both, selected
+            p, g = self._progressive(dim), self._group_point(dr.select(in_group, q, 0))
+            return mi.Point2f(dr.select(in_group, g.x, p.x), dr.select(in_group, g.y, p.y))
+
+        def _progressive(self, dim):
+            """Dimension ``dim`` of the pixel as its own randomized ART sequence."""
             cfg, table = self.cfg, self.cfg.table
             bits = stratified_bits(self._index_range(), table.ratio)
             depth = depth_for(table, _pow2(cfg.sample_count))  # unrolled levels: all indices used
-            h0, h1 = mi.sample_tea_32(self.m_pixel_seed, dim)
-            tile, sym = h0 % table.size, h1 & 7
-            j = self._scrambled_index(h1 >> 3)
-            kx, ky = self._shift_keys(h0 ^ h1, bits)
-            if cfg.mode == "progressive":
-                p = sample(table, tile, j, sym, depth=depth, check=False)
-                return mi.Point2f(digit_shift(p.x, 0, kx), digit_shift(p.y, 0, ky))
-            # Light group: emitter sample q of the window, cell (q mod i, q div i).
+            h0, h1, h2, h3 = self._keys(dim)
+            j = self._scrambled_index(h1 >> 3, h2)
+            kx, ky = self._shift_keys(h2 ^ h0, h3, bits)
+            p = sample(table, h0 % table.size, j, h1 & 7, depth=depth, check=False)
+            return mi.Point2f(digit_shift(p.x, 0, kx), digit_shift(p.y, 0, ky))
+
+        def _group_point(self, q):
+            """Emitter sample ``q`` (a Python int or a UInt32) of the pixel's light group:
+            cell (q mod i, q div i) of its i x i window, cyclically shifted per pixel."""
+            cfg, table = self.cfg, self.cfg.table
             i = cfg.window
-            q = dim - cfg.light_dimension          # wraps to a huge value below the group
-            in_group = q < cfg.light_samples
-            q = dr.select(in_group, q, 0)
             w0, w1 = self.m_window.x, self.m_window.y
-            # A random cyclic shift per pixel of which dimension takes which window
-            # cell keeps every dimension uniform on its own (e.g. under `path`).
+            # The random cyclic shift per pixel of which dimension takes which window cell
+            # keeps every dimension uniform on its own.
             wx, wy = (q % i + (w0 >> 3)) % i, (q // i + (w1 >> 3)) % i
             # The window is cut from the periodic environment: for i <= 2*rho+1 its
             # columns and rows are factors of T, i.e. a window of the aperiodic lattice.
             wtile = cell_ids(table, (w0 >> 8) + wx, (w1 >> 8) + wy, periodic=True)
             # One index map and one digital shift for the whole group: pixel sample j
             # takes the same sample of every tile, and the group moves as one set.
-            g0, g1 = self.m_group.x, self.m_group.y
-            jg = self._scrambled_index(g0)
-            gbits = bits if cfg.mode == "tiled" else 0  # multiclass: one point per class and tile
-            gx, gy = self._shift_keys(g1, gbits)
             if cfg.mode == "tiled":
-                s = sample(table, dr.select(in_group, wtile, tile), dr.select(in_group, jg, j),
-                           dr.select(in_group, 0, sym), depth=depth, check=False)
+                s = sample(table, wtile, self.m_group_index, None, depth=depth_for(table, _pow2(cfg.sample_count)),
+                           check=False)
+                sx, sy = s.x, s.y
             else:  # multiclass: class j's point of the window tile, level 0
                 sx, sy = DeviceTable.get(table, mi.UInt32).point(
                     wtile, dr.minimum(self.m_sample_index, table.classes - 1))
-                s = sample(table, tile, j, sym, depth=depth, check=False)
-                s = type(s)(dr.select(in_group, sx, s.x), dr.select(in_group, sy, s.y))
-            sx = digit_shift(s.x, 0, dr.select(in_group, gx, kx))
-            sy = digit_shift(s.y, 0, dr.select(in_group, gy, ky))
+            sx, sy = digit_shift(sx, 0, self.m_group.z), digit_shift(sy, 0, self.m_group.w)
             # The window's symmetry (w0 & 7) on the cell and on the point within it,
             # then the point clamped into its cell (rounding must not cross the edge).
             sym_w = w0 & 7
             cx, cy = apply_symmetry(mi.Float(wx), mi.Float(wy), sym_w, extent=float(i - 1))
             lx, ly = apply_symmetry(sx, sy, sym_w)
-            gx_, gy_ = _in_cell(cx, lx, i), _in_cell(cy, ly, i)
-            return mi.Point2f(dr.select(in_group, gx_, sx), dr.select(in_group, gy_, sy))
+            return mi.Point2f(_in_cell(cx, lx, i), _in_cell(cy, ly, i))
 
         def to_string(self):
             c = self.cfg
@@ -401,6 +443,14 @@ def make_classes(mi, dr):
         def __init__(self, props=None, config=None):
             props = mi.Properties() if props is None else props
             super().__init__(props, config or LDConfig.from_properties(props, mi.is_spectral))
+            self.m_group = mi.Vector2u(0)
+
+        def _state(self):
+            return super()._state() + ("m_group",)
+
+        def _seed_group(self):
+            # the scramble seeds of the pixel's light-group sequence
+            self.m_group = mi.Vector2u(self._keys(mi.UInt32(_GROUP_KEY))[:2])
 
         def _point(self, n, seed_x, seed_y, nbits):
             if self.cfg.scramble == "owen":
@@ -411,22 +461,27 @@ def make_classes(mi, dr):
 
         def next_1d(self, active=True):
             dim = self._next_dimension("1d")
-            h0, h1 = mi.sample_tea_32(self.m_pixel_seed, dim ^ 0x5BD1E995)
-            b = ld.sobol_bits(self._index(h1), 0)
+            h0, h1, h2, _ = self._keys(dim, 0x5BD1E995)
+            b = ld.sobol_bits(self._index(h1, h2), 0)
             return ld.to_unit(ld.owen(b, h0) if self.cfg.scramble == "owen" else b ^ h0, mi.Float)
 
         def next_2d(self, active=True):
             dim = self._next_dimension("2d")
             cfg = self.cfg
-            h0, h1 = mi.sample_tea_32(self.m_pixel_seed, dim)
             k = max(1, cfg.light_samples)
-            q = dim - cfg.light_dimension
-            in_group = q < cfg.light_samples
-            g0, g1 = mi.sample_tea_32(self.m_pixel_seed, mi.UInt32(_GROUP_KEY))
-            # In the group: point j*k + q of the pixel's sequence; elsewhere: point pi(j).
-            n = dr.select(in_group, self.m_sample_index * k + dr.select(in_group, q, 0), self._index(h1))
             nbits = max(1, (cfg.sample_count * k - 1).bit_length())
-            x, y = self._point(n, dr.select(in_group, g0, h0), dr.select(in_group, g1, h1 ^ 0x9E3779B9), nbits)
+            g0, g1 = self.m_group.x, self.m_group.y
+            q = self._group_position(dim)
+            if isinstance(q, int):  # in the group: point j*k + q of the pixel's sequence
+                x, y = self._point(self.m_sample_index * k + q, g0, g1, nbits)
+                return mi.Point2f(x, y)
+            h0, h1, h2, h3 = self._keys(dim)
+            if q is None:  # elsewhere: point pi(j) of the dimension's own sequence
+                x, y = self._point(self._index(h1, h2), h0, h3, max(1, (cfg.sample_count - 1).bit_length()))
+                return mi.Point2f(x, y)
+            in_group = q < cfg.light_samples
+            n = dr.select(in_group, self.m_sample_index * k + dr.select(in_group, q, 0), self._index(h1, h2))
+            x, y = self._point(n, dr.select(in_group, g0, h0), dr.select(in_group, g1, h3), nbits)
             return mi.Point2f(x, y)
 
         def to_string(self):
@@ -436,6 +491,40 @@ def make_classes(mi, dr):
                     f"  seed = {c.seed}\n]")
 
     return {"art": ARTSampler, "ld_grouped": LDGroupedSampler}
+
+
+def _mix(x):
+    """A 32-bit integer hash (Wellons' lowbias32): two multiplies, three xor-shifts."""
+    x ^= x >> 16
+    x *= 0x7FEB352D
+    x ^= x >> 15
+    x *= 0x846CA68B
+    return x ^ (x >> 16)
+
+
+def _permute_pow2(i, n, p):
+    """Kensler's hashed permutation of 0..n-1 (n a power of two; "Correlated Multi-Jittered
+    Sampling", 2013) -- a bijection on the low log2(n) bits, so no cycle walking."""
+    w = n - 1
+    i = i ^ p
+    i *= 0xE170893D
+    i ^= p >> 16
+    i ^= (i & w) >> 4
+    i ^= p >> 8
+    i *= 0x0929EB3F
+    i ^= p >> 23
+    i ^= (i & w) >> 1
+    i *= 1 | (p >> 27)
+    i *= 0x6935FA69
+    i ^= (i & w) >> 11
+    i *= 0x74DCB303
+    i ^= (i & w) >> 2
+    i *= 0x9E501CC3
+    i ^= (i & w) >> 2
+    i *= 0xC860A3DF
+    i &= w
+    i ^= i >> 5
+    return i & w
 
 
 def _pow2(n):
