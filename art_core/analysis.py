@@ -1,4 +1,4 @@
-"""Point-set analysis: spectra, spacing, and integration error (notes §5).
+"""Point-set analysis: spectra, spacing, and integration error.
 
 Everything here works on 2D point sets in the unit square, stored as float arrays of
 shape ``(N, 2)`` (one set) or ``(R, N, 2)`` (R randomizations of the same sampler).
@@ -168,7 +168,7 @@ def periodogram(points, fmax: int) -> np.ndarray:
     ``-fmax <= fx, fy <= fmax``. The 2D sum is separable,
     ``exp(-2 pi i f.x) = exp(-2 pi i fx x) exp(-2 pi i fy y)``, so with
     ``Ex[j, a] = exp(-2 pi i x_j fx_a)`` and ``Ey[j, b] = exp(-2 pi i y_j fy_b)`` (both N x F)
-    the whole grid is the single matrix product ``Ey^T @ Ex`` (notes §5).
+    the whole grid is the single matrix product ``Ey^T @ Ex``.
 
     Parameters
     ----------
@@ -363,7 +363,7 @@ def hexagonal_spacing(n: int) -> float:
 
 
 def normalized_min_distance(points, toroidal: bool = False) -> float:
-    """Smallest pairwise distance divided by the hexagonal spacing (notes §5).
+    """Smallest pairwise distance divided by the hexagonal spacing.
 
     ``min_{i != j} |x_i - x_j| / sqrt(2 / (sqrt(3) N))``; 1.0 is hexagonal packing, the
     maximum achievable; good blue noise reaches roughly 0.75-0.85, white noise tends to 0.
@@ -697,7 +697,7 @@ class Integrands:
 
 
 def integrands(kind: str, count: int, rng=None) -> Integrands:
-    """Draw ``count`` random test functions of one kind (notes §5, "shadow-edge proxy").
+    """Draw ``count`` random test functions of one kind (the "shadow-edge proxy" of §5.1).
 
     * ``'halfplane'``: indicator of ``n . x < c``; the direction angle of n is uniform in
       [0, 2 pi) and the line passes through a uniform random point of the square. Exact
@@ -789,7 +789,7 @@ class IntegrationError:
 
 def integration_mse(point_sets, kind: str = "halfplane", n_functions: int = 256,
                     rng=0) -> IntegrationError:
-    """Mean squared integration error of point sets on random test functions (notes §5).
+    """Mean squared integration error of point sets on random test functions.
 
     For every set r and function f: ``I_hat = mean_j f(x_j)``, error ``I_hat - I(f)``. With the
     default fixed ``rng`` every sampler is scored on the *same* functions, so comparisons

@@ -97,7 +97,7 @@ _install()
 
 
 def light_dimension(sensor):
-    """Index of the first dimension after the camera's own for ``sensor`` (notes §3):
+    """Index of the first dimension after the camera's own for ``sensor`` (Mitsuba 3 order):
     film position (2D), then aperture (2D, thin lens), time (1D, motion blur),
     wavelength (1D, spectral variants)."""
     import mitsuba as mi

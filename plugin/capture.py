@@ -1,7 +1,7 @@
 """Capture the samples a Mitsuba sampler delivers, in the `direct` integrator's order.
 
 Under ``direct`` with a pinhole camera (RGB variant), a pixel sample draws the film
-position (one 2D dimension), then the ``k`` emitter samples (notes §3).  Calling
+position (one 2D dimension), then the ``k`` emitter samples.  Calling
 the sampler in that order reproduces exactly what the integrator receives.
 """
 

@@ -6,8 +6,9 @@ render ``R`` independent seeds, measure the MSE against a cached high-budget
 reference, and write CSV/JSON/Markdown tables, log-log plots, EXRs and the
 Fig. 9 inset figure.  ``python scripts/compare.py --help`` is the CLI.
 
-The reference is the mean of ``ref_passes`` renders with the ``independent``
-sampler; its own noise (the variance of that mean, estimated from its two
+The reference is the mean of ``ref_passes`` renders with an unbiased Mitsuba
+sampler (``ref_sampler``, default ``multijitter`` at 1024 x 1); its own noise
+(the variance of that mean, estimated from its two
 halves) is reported and subtracted from every MSE (``mse_corrected``).
 
 Bias and variance apart: over ``R`` seeds with mean image ``M``,
@@ -96,9 +97,13 @@ class StudyConfig:
     seeds: int = 16
     out: str = "results/softshadow"
     cache: str = "results/references"
-    ref_spp: int = 256
-    ref_light_samples: int = 16
-    ref_passes: int = 8
+    # The reference: the mean of ref_passes renders of Mitsuba's multijitter sampler (unbiased,
+    # and at 1024 x 1 its error per render is ~5e-7 on these scenes, so 32 passes put the
+    # reference's own noise near 1e-8, below the bias² the study must resolve).
+    ref_sampler: str = "multijitter"
+    ref_spp: int = 1024
+    ref_light_samples: int = 1
+    ref_passes: int = 32
     variant: str = "llvm_ad_rgb"
     table: str | None = None
     progress: bool = True
@@ -130,6 +135,11 @@ def plan(cfg: StudyConfig):
         raise ValueError(f"unknown sampler(s) {unknown}; accepted: {', '.join(ALL_SAMPLERS)}")
     if cfg.res < 4 or cfg.seeds < 2:
         raise ValueError("res must be >= 4 and seeds >= 2 (bias and variance need two renders)")
+    if cfg.ref_sampler not in MITSUBA_SAMPLERS:
+        raise ValueError(f"ref_sampler must be one of Mitsuba's samplers {', '.join(MITSUBA_SAMPLERS)}, "
+                         f"got {cfg.ref_sampler!r}")
+    if cfg.ref_passes < 2:
+        raise ValueError("ref_passes must be >= 2 (the reference's own noise is estimated from two halves)")
     if min(cfg.ref_spp, cfg.ref_light_samples, cfg.ref_passes) < 1 or cfg.ref_light_samples > 256:
         raise ValueError("ref_spp and ref_passes must be >= 1 and ref_light_samples in [1, 256]")
     if not cfg.samplers or not cfg.budgets:
@@ -226,13 +236,13 @@ REFERENCE_SEED = 1_000_003  # reference pass i renders with seed REFERENCE_SEED 
 def reference(cfg: StudyConfig, progress=None):
     """The cached reference image of ``cfg.scene`` and its metadata (rendered if the
     cache has no file whose parameters match)."""
-    meta = dict(_scene_meta(cfg), sampler="independent", spp=cfg.ref_spp, light_samples=cfg.ref_light_samples,
+    meta = dict(_scene_meta(cfg), sampler=cfg.ref_sampler, spp=cfg.ref_spp, light_samples=cfg.ref_light_samples,
                 passes=cfg.ref_passes)
     path = _cache_path(cfg, "reference", meta)
     hit = _cached(path, meta)
     if hit is not None:
         return hit[0], hit[1], path, True
-    scene = _load(cfg, "independent", cfg.ref_spp, cfg.ref_light_samples)
+    scene = _load(cfg, cfg.ref_sampler, cfg.ref_spp, cfg.ref_light_samples)
     halves = [[], []]
     it = range(cfg.ref_passes)
     if progress:

@@ -30,6 +30,7 @@ def main(argv=None):
     ap.add_argument("--seeds", type=int, default=d.seeds, help="independent renders per cell")
     ap.add_argument("--out", default=d.out)
     ap.add_argument("--cache", default=d.cache, help="reference cache folder")
+    ap.add_argument("--ref-sampler", default=d.ref_sampler, help="Mitsuba sampler of the reference renders")
     ap.add_argument("--ref-spp", type=int, default=d.ref_spp)
     ap.add_argument("--ref-light-samples", type=int, default=d.ref_light_samples)
     ap.add_argument("--ref-passes", type=int, default=d.ref_passes)
@@ -44,7 +45,8 @@ def main(argv=None):
         samplers = tuple(s.strip() for s in a.samplers.split(",") if s.strip())
         cfg = study.StudyConfig(scene=d.scene if a.scene == "all" else a.scene, samplers=samplers,
                                 budgets=tuple(study.parse_budgets(a.budgets)), res=a.res, seeds=a.seeds,
-                                out=a.out, cache=a.cache, ref_spp=a.ref_spp, ref_light_samples=a.ref_light_samples,
+                                out=a.out, cache=a.cache, ref_sampler=a.ref_sampler, ref_spp=a.ref_spp,
+                                ref_light_samples=a.ref_light_samples,
                                 ref_passes=a.ref_passes, variant=a.variant, table=a.table,
                                 figures=not a.no_figures, figure_res=a.figure_res)
         if a.scene == "all":

@@ -21,7 +21,7 @@ samples of each window tile's progressive sequence, ``art_core.sequence.sample_n
 (``analysis.sobol_owen``; ``k`` points per class, ``c * k`` for the union) and white noise.
 Class columns are means over the ``c`` classes.
 
-Bars (project issue 5): each class blue noise (mean min distance >= 0.40 at every i, well above
+Bars: each class blue noise (mean min distance >= 0.40 at every i, well above
 white noise), and the union's min distance and MSE at least as good as tiled ART's union.
 Writes ``multiclass_quality.{csv,json,md}`` to ``--out`` (default ``results/multiclass_quality/``)
 and prints the Markdown.

@@ -1,4 +1,4 @@
-"""Tests for art_core.analysis and art_core.plots (notes §5, paper Fig. 10)."""
+"""Tests for art_core.analysis and art_core.plots (paper Fig. 10)."""
 
 import math
 

@@ -178,7 +178,7 @@ def test_validate_rejects_negative_coordinates(tpath):
 
 
 def test_shipped_tables_load_once_and_are_read_only():
-    a, b = art_core.load_table(), art_core.load_table("art64_2x2")
+    a, b = art_core.load_table(), art_core.load_table(art_core.tables()[0])
     assert a is b and not a.points.flags.writeable
     with pytest.raises(ValueError):
         a.points[0, 0, 0] = 0.5

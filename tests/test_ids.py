@@ -1,4 +1,4 @@
-"""Thue-Morse tile IDs against the paper's Table 1 and §3/§4.1 (notes §1)."""
+"""Thue-Morse tile IDs against the paper's Table 1 and §3/§4.1."""
 import numpy as np
 import pytest
 

@@ -1,4 +1,4 @@
-"""LLVM provisioning: `llvm_*` variants work in either import order (notes §4).
+"""LLVM provisioning: `llvm_*` variants work in either import order.
 
 Each case runs in a fresh interpreter, since Dr.Jit reads DRJIT_LIBLLVM_PATH once, at import.
 """

@@ -1,4 +1,4 @@
-"""Table format: invariants, validate() messages, files, checksums (notes §2)."""
+"""Table format: invariants, validate() messages, files, checksums."""
 import dataclasses
 import zipfile
 

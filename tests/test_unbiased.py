@@ -121,15 +121,16 @@ def test_tiled_group_same_index_every_tile_and_points_in_cells(tmp_path, table_s
             assert common, f"pixel {px}: no index map shared by every window tile"
 
 
-def test_tiled_digit_shift_is_shared_by_the_group():
-    """With the digital shift, the p points of every window tile still fill the tile's
-    level-1 quadrants (p = 4: one per quadrant), in every tile of the window."""
-    pts = light_samples({"type": "art_tiled"}, 4, 16, pixels=32)
+@pytest.mark.parametrize("table,p,r", [("art64_2x2", 4, 2), ("art64_4x4", 16, 4)])
+def test_tiled_digit_shift_is_shared_by_the_group(table, p, r):
+    """With the digital shift, the p = r^2 points of every window tile still fill the
+    tile's level-1 sub-tiles (one each), in every tile of the window."""
+    pts = light_samples({"type": "art_tiled", "table": table}, p, 16, pixels=32)
     local = pts * 4 - np.floor(pts * 4)
-    quad = np.floor(local * 2).astype(int)                          # (pixels, p, k, 2)
+    sub = np.floor(local * r).astype(int)                           # (pixels, p, k, 2)
     for px in range(32):
         for q in range(16):
-            assert len({tuple(c) for c in quad[px, :, q]}) == 4
+            assert len({tuple(c) for c in sub[px, :, q]}) == p
 
 
 def test_progressive_prefix_keeps_its_strata_after_the_shift():
