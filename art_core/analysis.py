@@ -39,6 +39,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 from scipy.special import erf
 
+from .validate import integer
+
 __all__ = [
     "frequencies",
     "periodogram",
@@ -81,14 +83,6 @@ def _as_generator(rng) -> np.random.Generator:
         ) from exc
 
 
-def _check_count(value, name: str, minimum: int = 1) -> int:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    if value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value}")
-    return int(value)
-
-
 def _check_points(points, name: str = "points", unit: bool = False) -> np.ndarray:
     """Return ``points`` as a float64 (N, 2) array, or raise ValueError."""
     pts = np.asarray(points, dtype=np.float64)
@@ -121,7 +115,7 @@ def _check_spectrum(P, fmax) -> tuple[np.ndarray, int]:
         raise ValueError(f"P must be a square (2*fmax+1, 2*fmax+1) array, got {P.shape}")
     if fmax is None:
         fmax = (P.shape[0] - 1) // 2
-    fmax = _check_count(fmax, "fmax")
+    fmax = integer("fmax", fmax, 1)
     if P.shape != (2 * fmax + 1, 2 * fmax + 1):
         raise ValueError(
             f"P has shape {P.shape}, which does not match fmax={fmax} "
@@ -152,7 +146,7 @@ def frequencies(fmax: int) -> np.ndarray:
     >>> frequencies(2)
     array([-2, -1,  0,  1,  2])
     """
-    fmax = _check_count(fmax, "fmax")
+    fmax = integer("fmax", fmax, 1)
     return np.arange(-fmax, fmax + 1)
 
 
@@ -192,7 +186,7 @@ def periodogram(points, fmax: int) -> np.ndarray:
     ((65, 65), 256.0)
     """
     pts = _check_points(points)
-    fmax = _check_count(fmax, "fmax")
+    fmax = integer("fmax", fmax, 1)
     f = frequencies(fmax).astype(np.float64)
     # Reduce x * f modulo 1 before exponentiating so the phase stays accurate for large f.
     Ex = np.exp(-2j * np.pi * np.mod(np.outer(pts[:, 0], f), 1.0))  # (N, F): fx
@@ -268,7 +262,7 @@ def radial_average(P, fmax: int | None = None, min_count: int = 2):
     True
     """
     P, fmax = _check_spectrum(P, fmax)
-    min_count = _check_count(min_count, "min_count", minimum=1)
+    min_count = integer("min_count", min_count, 1)
     radii, ring = _annuli(fmax)
     counts = np.bincount(ring.ravel(), minlength=fmax + 2)[1 : fmax + 1]
     sums = np.bincount(ring.ravel(), weights=P.ravel(), minlength=fmax + 2)[1 : fmax + 1]
@@ -313,7 +307,7 @@ def anisotropy(P, fmax: int | None = None, min_count: int = 2):
     True
     """
     P, fmax = _check_spectrum(P, fmax)
-    min_count = _check_count(min_count, "min_count", minimum=2)
+    min_count = integer("min_count", min_count, 2)
     radii, ring = _annuli(fmax)
     flat_ring, flat_P = ring.ravel(), P.ravel()
     n = np.bincount(flat_ring, minlength=fmax + 2)[1 : fmax + 1].astype(np.float64)
@@ -339,7 +333,7 @@ def white_noise_anisotropy_db(n_periodograms: int = 1) -> float:
     >>> white_noise_anisotropy_db(10)
     -10.0
     """
-    k = _check_count(n_periodograms, "n_periodograms")
+    k = integer("n_periodograms", n_periodograms, 1)
     return 0.0 - 10.0 * math.log10(k)  # 0.0 - ... avoids "-0.0"
 
 
@@ -358,7 +352,7 @@ def hexagonal_spacing(n: int) -> float:
     >>> round(hexagonal_spacing(1024), 5)
     0.03358
     """
-    n = _check_count(n, "n")
+    n = integer("n", n, 1)
     return math.sqrt(2.0 / (math.sqrt(3.0) * n))
 
 
@@ -437,7 +431,7 @@ def _many(make, n_sets, rng):
     gen = _as_generator(rng)
     if n_sets is None:
         return make(gen)
-    n_sets = _check_count(n_sets, "n_sets")
+    n_sets = integer("n_sets", n_sets, 1)
     return np.stack([make(gen) for _ in range(n_sets)])
 
 
@@ -461,7 +455,7 @@ def white_noise(n: int, rng=None, n_sets: int | None = None) -> np.ndarray:
     >>> white_noise(4, rng=0).shape
     (4, 2)
     """
-    n = _check_count(n, "n")
+    n = integer("n", n, 1)
     return _many(lambda g: g.random((n, 2)), n_sets, rng)
 
 
@@ -487,7 +481,7 @@ def jittered(n: int, rng=None, n_sets: int | None = None) -> np.ndarray:
     >>> np.array_equal(np.sort(np.floor(p[:, 0] * 4)), np.repeat(np.arange(4.0), 4))
     True
     """
-    n = _check_count(n, "n")
+    n = integer("n", n, 1)
     k = math.isqrt(n)
     if k * k != n:
         raise ValueError(f"n must be a perfect square for jittered sampling, got {n}")
@@ -524,7 +518,7 @@ def sobol_owen(n: int, rng=None, n_sets: int | None = None) -> np.ndarray:
     >>> np.array_equal(np.sort(np.floor(p[:, 0] * 64)), np.arange(64.0))  # stratified
     True
     """
-    n = _check_count(n, "n")
+    n = integer("n", n, 1)
     from scipy.stats import qmc
 
     def make(g):
@@ -730,7 +724,7 @@ def integrands(kind: str, count: int, rng=None) -> Integrands:
     """
     if kind not in INTEGRAND_KINDS:
         raise ValueError(f"kind must be one of {INTEGRAND_KINDS}, got {kind!r}")
-    count = _check_count(count, "count")
+    count = integer("count", count, 1)
     g = _as_generator(rng)
     if kind == "halfplane":
         theta = g.uniform(0.0, 2.0 * np.pi, count)
@@ -820,7 +814,7 @@ def integration_mse(point_sets, kind: str = "halfplane", n_functions: int = 256,
     sets = _check_point_sets(point_sets, unit=True)
     if kind not in INTEGRAND_KINDS:
         raise ValueError(f"kind must be one of {INTEGRAND_KINDS}, got {kind!r}")
-    n_functions = _check_count(n_functions, "n_functions")
+    n_functions = integer("n_functions", n_functions, 1)
     fs = integrands(kind, n_functions, rng)
     sq_err = (fs.estimate(sets) - fs.exact) ** 2          # (R, F)
     per_set = sq_err.mean(axis=1)

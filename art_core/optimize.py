@@ -51,6 +51,7 @@ from scipy.spatial import cKDTree
 
 from .ids import ThueMorseIDs, periodic_environment
 from .snap import self_similar_points
+from .validate import integer
 
 __all__ = ["Environment", "Optimizer", "latinize", "NominationRefiner", "snapped_points",
            "voronoi_cells", "polygon_centroids", "voronoi_ring", "largest_empty_circles",
@@ -69,12 +70,6 @@ _POLY_MAX = 24                       # vertices of a clipped Voronoi polygon
 def toroidal(d, period):
     """Offsets ``d`` wrapped to the nearest image on a torus of the given period."""
     return d - period * np.round(d / period)
-
-
-def _check_int(value, name, minimum):
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
 
 
 # ---------------------------------------------------------------------------------------
@@ -294,8 +289,8 @@ class Optimizer:
             raise ValueError(f"steps must be a non-empty sequence of {STEPS}, got {steps!r}")
         self.env = env
         self.steps = steps
-        self.k = _check_int(k, "k", 6)
-        self.classes = _check_int(classes, "classes", 1)
+        self.k = integer("k", k, 6)
+        self.classes = integer("classes", classes, 1)
 
     # -- sites: one per (cell, class); units: one per (ID, class) --------------------------
     def _site_positions(self, points):
@@ -448,8 +443,8 @@ class NominationRefiner:
         if hinge is not None and not hinge > 0:
             raise ValueError(f"hinge must be None or a normalized distance > 0, got {hinge!r}")
         self.hinge = None if hinge is None else float(hinge) * HEX_SPACING
-        self.k = _check_int(k, "k", 4)
-        self.depth = (4 if ratio == 2 else 2) if depth is None else _check_int(depth, "depth", 0)
+        self.k = integer("k", k, 4)
+        self.depth = (4 if ratio == 2 else 2) if depth is None else integer("depth", depth, 0)
         digits = np.arange(ratio * ratio)
         self.offsets = np.stack([digits % ratio, digits // ratio], -1).astype(np.float64)
 

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from . import analysis
+from .validate import integer
 
 __all__ = ["default_fmax", "plot_pointset_analysis", "plot_pointset_comparison"]
 
@@ -34,7 +35,7 @@ def default_fmax(n: int) -> int:
     >>> default_fmax(96 * 96)
     192
     """
-    n = analysis._check_count(n, "n")
+    n = integer("n", n, 1)
     return int(min(max(math.ceil(2.0 * math.sqrt(n)), 8), FMAX_CAP))
 
 
@@ -126,9 +127,9 @@ def plot_pointset_comparison(rows, path, fmax: int | None = None,
         shown, sets = _split(pts)
         parsed.append((shown, sets, label))
     n_max = max(len(s) for _, sets, _ in parsed for s in sets)
-    fmax = default_fmax(n_max) if fmax is None else analysis._check_count(fmax, "fmax")
+    fmax = default_fmax(n_max) if fmax is None else integer("fmax", fmax, 1)
     if tile_grid is not None:
-        tile_grid = analysis._check_count(tile_grid, "tile_grid")
+        tile_grid = integer("tile_grid", tile_grid, 1)
     if not isinstance(path, (str, os.PathLike)):
         raise ValueError(f"path must be a str or os.PathLike, got {path!r}")
     path = Path(path)

@@ -237,8 +237,8 @@ def test_integration_mse_on_large_sets(kind):
     "call, match",
     [
         (lambda: A.jittered(10, rng=0), "n must be a perfect square"),
-        (lambda: A.jittered(0, rng=0), "n must be an integer"),
-        (lambda: A.white_noise(2.5, rng=0), "n must be an integer"),
+        (lambda: A.jittered(0, rng=0), "'n' must be >= 1, got 0"),
+        (lambda: A.white_noise(2.5, rng=0), "'n' must be an integer, got 2.5"),
         (lambda: A.integrands("square", 4, rng=0), "kind must be one of"),
         (lambda: A.integration_mse(A.white_noise(8, rng=0), kind="box"), "kind must be one of"),
         (lambda: A.integrands("disk", 0, rng=0), "count"),
