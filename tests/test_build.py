@@ -89,7 +89,9 @@ def test_optimizer_is_deterministic_and_spreads_points():
         pts = rng.random((env.M, 2))
         before = env.min_distance(pts)
         for _ in range(3):
+            prev = env.min_distance(pts)
             pts, _ = Optimizer(env).sweep(pts, rng)
+            assert env.min_distance(pts) > prev          # every pass spreads the points further
         runs.append(pts)
     np.testing.assert_array_equal(runs[0], runs[1])
     assert env.min_distance(runs[0]) > max(0.3, 3 * before)
@@ -135,17 +137,19 @@ def test_refiner_improves_snapped_spacing():
     assert changed > 0 and ref.energy(nom2) < e0
 
 
-def test_polish_reduces_the_spacing_deficit(built):
+def test_polish_reduces_the_spacing_deficit():
+    """One polish round on snapped white noise strictly lowers the deficit of the pairs
+    closer than the threshold (a polish that does nothing fails)."""
     from art_core.optimize import _Spacing
     env = Environment(5, 1)
-    t = built.table
-    nom = t.order[:, 0].astype(np.int64)
-    th = env.min_distance(t.points[:, 0]) + 0.02     # just above the current minimum: few pairs
-    ref = NominationRefiner(env, t.children.astype(np.int64), 2)
+    ch = env.ids.children_2d(2).astype(np.int64)
+    pts, nom, _ = snap(np.random.default_rng(6).random((env.M, 2)), ch, 2)
+    th = env.min_distance(pts) + 0.1
+    ref = NominationRefiner(env, ch, 2)
     new, _ = ref.polish(nom, threshold=th, rounds=1)
     before = _Spacing(env, ref.children, 2, nom, th)
     after = _Spacing(env, ref.children, 2, new, th)
-    assert after.deficit <= before.deficit and after.dev <= max(0.002, before.dev)
+    assert after.deficit < before.deficit
 
 
 @pytest.mark.parametrize("ratio", [2, 4])

@@ -182,3 +182,27 @@ def test_ld_grouped_loads_and_validates():
         mi.load_dict({"type": "ld_grouped", "scramble": "sobol"})
     with pytest.raises(RuntimeError, match=r"'light_dimension' must be in \[1, 4\]"):
         mi.load_dict({"type": "ld_grouped", "light_dimension": 9})
+
+
+@pytest.mark.parametrize("table_seed", [0, 3, 7])
+def test_multiclass_group_classes_of_one_tile_in_cells(tmp_path, table_seed):
+    """Multiclass mode, several table seeds, unrandomized: pixel sample j takes class j of
+    the same window tile in every cell, one point per cell, every point inside its cell."""
+    from art_core.sequence import apply_symmetry_np
+    path = tmp_path / "mc.npz"
+    art_core.random_table(5, 2, seed=table_seed, classes=4).save(path)
+    table = art_core.load_table(path)
+    k, p, i, pixels = 9, 4, 3, 6
+    pts = light_samples({"type": "art_multiclass", "table": str(path), "randomize": "none"}, p, k, pixels=pixels)
+    cells = np.floor(pts * i).astype(int)
+    local = pts * i - cells
+    assert local.min() >= 0 and local.max() < 1
+    sym_pts = np.stack([np.stack(apply_symmetry_np(table.points[..., 0], table.points[..., 1], s), -1)
+                        for s in range(8)])                          # (8, M, C, 2)
+    for px in range(pixels):
+        for j in range(p):
+            assert len({tuple(c) for c in cells[px, j]}) == k
+        for q in range(k):
+            assert (cells[px, :, q] == cells[px, 0, q]).all()
+            err = np.abs(sym_pts - local[px, :, q][None, None]).max(axis=(2, 3))   # (8, M)
+            assert err.min() < 1e-6, (px, q)
