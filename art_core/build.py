@@ -43,7 +43,7 @@ from .optimize import (
     union_polish,
 )
 from .rank import ORDERS, rank
-from .snap import snap
+from .snap import rook_nominations, snap
 from .table import Table
 
 __all__ = ["build", "build_table", "BuildResult", "DEFAULTS", "MULTICLASS_DEFAULTS", "SHIPPED"]
@@ -67,6 +67,7 @@ DEFAULTS = dict(
     rank_order="random",
     rank_net_weight=0.5,               # net-like stratification of the ranks (inf: hard)
     rank_mean_weight=1.0,
+    rooks=False,                       # rook nominations: N-rooks at N = r^2 (snap.rook_nominations)
 )
 
 
@@ -94,6 +95,10 @@ SHIPPED = {
     # slightly worse here (environment spacing 0.720 vs 0.736, seed 7), so it is off.
     "art64_4x4": dict(n=21, ratio=4, rho=6, seed=20260102, latinize_every=0, hinge=0.78,
                       polish_threshold=0, cycles=1, rank_net_weight=0.2),
+    # The 4x4 table with rook nominations (N-rooks for every tile's first 16 samples) and the
+    # hard net-like rank stratification (ranks 0-3 in distinct rows and columns: N-rooks at 4).
+    "art64_4x4_rooks": dict(n=21, ratio=4, rho=6, seed=20260106, latinize_every=0, hinge=0.78,
+                            polish_threshold=0, cycles=1, rooks=True, rank_net_weight=float("inf")),
     # Multi-class (§4.1, Fig. 5): the paper's 44x44 IDs (n=15) on a 48x48 environment (rho=1:
     # periodic_environment(15, 1) has length 48); the sampler's i x i windows are cut from this
     # periodic environment, so every window is part of the optimized torus.  Union steps at full
@@ -178,6 +183,7 @@ def build(name: str, n: int = 21, ratio: int = 2, rho: int = 6, seed: int = 0,
     _check("iterations", opt["iterations"], isinstance(opt["iterations"], (int, np.integer))
            and opt["iterations"] >= 1, "an integer >= 1")
     _check("rank_order", opt["rank_order"], opt["rank_order"] in ORDERS, f"one of {ORDERS}")
+    _check("rooks", opt["rooks"], isinstance(opt["rooks"], (bool, np.bool_)), "a bool")
     _check("latinize_every", opt["latinize_every"], isinstance(opt["latinize_every"], (int, np.integer))
            and opt["latinize_every"] >= 0, "an integer >= 0")
 
@@ -283,6 +289,9 @@ def build(name: str, n: int = 21, ratio: int = 2, rho: int = 6, seed: int = 0,
         if kept:
             best = (md, nom)
     nom = best[1]
+    if opt["rooks"]:  # the low-discrepancy property at the first full level (§4.4)
+        nom = rook_nominations(nom, snapped_points(nom, children, ratio), env.ids, ratio)
+        hist["rooks"] = {"min_distance": _r(env.min_distance(snapped_points(nom, children, ratio)))}
     points[:, 0] = snapped_points(nom, children, ratio)
     if C > 1:  # the other classes settle around the final class 0
         for _ in range(opt["final_passes"]):

@@ -48,7 +48,7 @@ class DeviceTable:
         rows = np.arange(table.size)[:, None]
         step = (table.children[rows, table.order].astype(np.uint32) << 8) | table.order.astype(np.uint32)
         self.step = UInt(step.ravel())
-        p32 = np.minimum(table.points.astype(np.float32), ONE_MINUS)  # stay below 1 in float32
+        p32 = float32_down(table.points)  # never rounded up onto a dyadic edge
         self.px = Float(p32[..., 0].ravel())
         self.py = Float(p32[..., 1].ravel())
         self.periodic_ids = UInt(table.periodic_ids.astype(np.uint32))
@@ -73,7 +73,7 @@ class DeviceTable:
 
             from .sequence import sample_np
             t, i = np.divmod(np.arange(self.size * count), count)
-            p = sample_np(self._table(), t, i).astype(np.float32)
+            p = float32_down(sample_np(self._table(), t, i))
             px, py = self.Float(p[:, 0]), self.Float(p[:, 1])
             dr.make_opaque(px, py)
             self._prefix[count] = (px, py)
@@ -87,6 +87,15 @@ class DeviceTable:
             raise ValueError(f"cls must be in [0, {self.classes}) for this table, got {cls}")
         j = tid * self.classes + cls if self.classes > 1 else tid
         return dr.gather(self.Float, self.px, j), dr.gather(self.Float, self.py, j)
+
+
+def float32_down(a) -> np.ndarray:
+    """float64 values in [0, 1) as float32 rounded *down*: a point just below a dyadic
+    boundary stays in its stratum (round-to-nearest would put it on the edge of the next)."""
+    a = np.asarray(a, dtype=np.float64)
+    f = a.astype(np.float32)
+    f = np.where(f > a, np.nextafter(f, np.float32(0)), f)
+    return np.minimum(f, ONE_MINUS).astype(np.float32)
 
 
 def _check_uint(x, name):
@@ -122,17 +131,21 @@ def _array2f(Float):
     return importlib.import_module(Float.__module__).Array2f
 
 
-def apply_symmetry(x, y, symmetry, extent=1.0):
+def apply_symmetry(x, y, symmetry, extent=None):
     """Dr.Jit version of :func:`art_core.sequence.apply_symmetry_np` (branch-free).
 
-    ``extent`` is the far edge: 1.0 for coordinates in the unit square, ``i - 1``
-    for the integer cells ``0 .. i-1`` of an ``i x i`` window.
+    A mirror is ``extent - x``: for coordinates in the unit square ``extent`` is the
+    largest float32 below 1 (default), so that a point on a dyadic boundary -- a
+    chain of zero digits in float32 -- stays in the mirrored stratum instead of
+    landing on the next one's edge; ``i - 1`` for the integer cells of an ``i x i``
+    window.
     """
+    extent = float(ONE_MINUS) if extent is None else extent
     import drjit as dr
     swap = (symmetry & 4) != 0
     x, y = dr.select(swap, y, x), dr.select(swap, x, y)
-    x = dr.select((symmetry & 1) != 0, extent - x, x)
-    y = dr.select((symmetry & 2) != 0, extent - y, y)
+    x = dr.select((symmetry & 1) != 0, extent - dr.minimum(x, extent), x)
+    y = dr.select((symmetry & 2) != 0, extent - dr.minimum(y, extent), y)
     return x, y
 
 

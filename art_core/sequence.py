@@ -45,7 +45,8 @@ def _check_tile(table: Table, tile):
 
 
 def apply_symmetry_np(x, y, symmetry):
-    """One of the 8 symmetries of the unit square (swap, then mirror x, mirror y)."""
+    """One of the 8 symmetries of the unit square (swap, then mirror x, mirror y), in float64
+    (the Dr.Jit version mirrors float32 coordinates as ``(1 - 2^-24) - x``)."""
     s = np.asarray(symmetry, dtype=np.int64)
     x, y = np.where(s & 4, y, x), np.where(s & 4, x, y)
     x = np.where(s & 1, 1.0 - x, x)
@@ -104,6 +105,13 @@ def sample_np(table: Table, tile, index, symmetry=None, cls: int = 0, depth: boo
 # ---------------------------------------------------------------------------------
 # Dr.Jit
 # ---------------------------------------------------------------------------------
+
+def _below(x):
+    """The largest float32 below ``x > 0`` (Dr.Jit)."""
+    import drjit as dr
+    UInt = dr.uint32_array_t(type(x))
+    return dr.reinterpret_array(type(x), dr.reinterpret_array(UInt, x) - 1)
+
 
 def depth_for(table: Table, count: int) -> int:
     """Levels of Algorithm 2 needed for the indices ``0 .. count-1``."""
@@ -179,9 +187,10 @@ def sample(table: Table, tile, index, symmetry=None, cls: int = 0, depth=None, c
             state = body(*state)
         i, tid, X, Y, scale = state
     px, py = dev.point(tid, cls)
-    # X*scale is exact (X < 2^16, scale a power of two); one rounding in the fma.
-    x = dr.fma(px, scale, Float(X) * scale)
-    y = dr.fma(py, scale, Float(Y) * scale)
+    # X*scale is exact (X < 2^16, scale a power of two); one rounding in the fma, which must
+    # not carry the point onto the next sub-tile's edge: clamp below it.
+    x = dr.minimum(dr.fma(px, scale, Float(X) * scale), _below(Float(X + 1) * scale))
+    y = dr.minimum(dr.fma(py, scale, Float(Y) * scale), _below(Float(Y + 1) * scale))
     return finish_point(x, y, None if symmetry is None else UInt(symmetry))
 
 

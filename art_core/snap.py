@@ -75,3 +75,53 @@ def self_similar_points(nominated, children, ratio: int) -> np.ndarray:
         cur = h[cur]
         scale /= ratio
     return out + 0.5 * ratio * scale
+
+
+def rook_nominations(nominated, points, ids, ratio: int) -> np.ndarray:
+    """Nominations closest to ``nominated`` whose tables are N-rooks at ``N = r^2``.
+
+    The low-discrepancy property the paper's §4.4 leaves open, at the first full
+    level: the ``r`` children in one column of any tile share their column ID and
+    have the ``r`` children of one row ID as row IDs (a *sibling group*; every
+    Thue-Morse ID is the child of one position of one group).  Their points'
+    first x-digits are their nominated children's columns, so the ``r^2`` children
+    of every tile fill the ``r^2`` vertical strata exactly when, for every column
+    ID and sibling group, the group's ``r`` IDs nominate ``r`` distinct columns;
+    rows likewise.  Each (column ID, group) is one independent assignment: of the
+    ``r!`` bijections from the group's child positions to the columns, the one
+    closest to the current points (``points``, tile coordinates) is taken.
+
+    >>> from art_core.ids import ThueMorseIDs
+    >>> ids = ThueMorseIDs(15)              # n = 15, 2x2 (and n = 21, 4x4): disjoint sibling groups
+    >>> nom = np.zeros(ids.m ** 2, dtype=np.int64)
+    >>> new = rook_nominations(nom, np.full((ids.m ** 2, 2), 0.3), ids, 2)
+    >>> sorted({int(v) for v in new}) == [0, 1, 2, 3]
+    True
+    """
+    import itertools
+    nominated = np.asarray(nominated, dtype=np.int64)
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    m, r = ids.m, int(ratio)
+    ch = ids.children(r)                                    # (m, r): the sibling groups
+    groups = {tuple(int(v) for v in row) for row in ch}
+    position, member = np.full(m, -1), np.full(m, -1)
+    for gi, g in enumerate(sorted(groups)):
+        for j, b in enumerate(g):
+            if member[b] not in (-1, gi) or position[b] not in (-1, j):
+                raise ValueError(f"ID {b} is a child in two sibling groups or at two positions: the sibling "
+                                 f"groups of n={ids.n}, ratio {r} overlap, no rook nomination")
+            position[b], member[b] = j, gi
+    if (position < 0).any():
+        raise ValueError(f"some IDs are no one's child for n={ids.n}")
+    perms = np.array(list(itertools.permutations(range(r))))   # (r!, r)
+    cx, cy = nominated % r, nominated // r
+    for axis, digit in ((0, cx), (1, cy)):
+        for g in sorted(groups):
+            g = np.array(g)
+            for other in range(m):
+                # axis 0: IDs (column `other`, rows g); axis 1: IDs (columns g, row `other`)
+                t = g * m + other if axis == 0 else other * m + g
+                want = pts[t, axis] * r - 0.5                    # the point's column (row) in child units
+                cost = ((perms[:, position[g]] - want[None, :]) ** 2).sum(1)
+                digit[t] = perms[np.argmin(cost), position[g]]
+    return cy * r + cx

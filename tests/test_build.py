@@ -18,8 +18,9 @@ from art_core.optimize import (
     voronoi_ring,
 )
 from art_core.rank import level1_environment, rank
+from art_core.sequence import sample_np
 from art_core.snap import nominate, snap
-from art_core.table import TABLE_DIR
+from art_core.table import TABLE_DIR, Table
 
 # a small, fast configuration: n=5 (12x12 IDs), 24x24 environment, 2x2
 FAST = dict(n=5, ratio=2, rho=1, iterations=3, refine_sigmas=(0.3, 0.2), refine_sweeps=1,
@@ -234,4 +235,33 @@ def test_shipped_table(name):
         if key != "seed":
             assert prov["parameters"][key] == value
     assert len(prov["history"]["iterations"]) == prov["parameters"]["iterations"]
-    assert analysis.normalized_min_distance(environment_points(t), toroidal=True) >= 0.6
+    if spec.get("rooks"):
+        # every tile's first r^2 and first r samples are N-rooks (rook nominations, hard rank strata)
+        for N in (t.ratio, t.ratio ** 2):
+            pts = sample_np(t, np.arange(t.size)[:, None], np.arange(N)[None, :])
+            strata = np.floor(pts * N).astype(int)
+            for axis in (0, 1):
+                assert all(len(set(row)) == N for row in strata[..., axis]), (N, axis)
+    else:
+        assert analysis.normalized_min_distance(environment_points(t), toroidal=True) >= 0.6
+
+
+def test_rook_nominations_fill_the_strata_and_change_little_where_they_can():
+    """On a random table: N-rooks at N = r^2 for every tile after the projection, and
+    nominations that already satisfy it are kept."""
+    from art_core.snap import rook_nominations, self_similar_points
+    for n, r in ((15, 2), (21, 4)):
+        t = random_table(n, r, seed=8)
+        new = rook_nominations(t.order[:, 0], t.points[:, 0], t.ids, r)
+        pts = self_similar_points(new, t.children, r)
+        order = np.array([[n] + [c for c in row if c != n] for n, row in zip(new, t.order)])
+        t2 = Table(t.name, t.n, r, pts, t.children, order, t.periodic_ids).validate()
+        seq = sample_np(t2, np.arange(t2.size)[:, None], np.arange(r * r)[None, :])
+        strata = np.floor(seq * r * r).astype(int)
+        for axis in (0, 1):
+            assert all(len(set(row)) == r * r for row in strata[..., axis])
+        again = rook_nominations(new, pts, t.ids, r)
+        assert np.array_equal(again, new)            # a fixed point: already rook nominations
+    with pytest.raises(ValueError, match="sibling groups of n=15, ratio 4 overlap"):
+        t = random_table(15, 4, seed=8)
+        rook_nominations(t.order[:, 0], t.points[:, 0], t.ids, 4)

@@ -50,7 +50,7 @@ def test_one_sample_is_uniform_including_the_edge_bands(desc, p, k):
 def test_the_unrandomized_table_is_biased_and_the_test_sees_it():
     """The test above fails on the raw table points (a finite set that keeps away from
     tile edges), so it can tell an unbiased sampler from a biased one."""
-    pts = light_samples({"type": "art", "randomize": "none"}, 4, 1, pixels=1 << 13, seed=3)
+    pts = light_samples({"type": "art", "randomize": "none", "table": "art64_2x2"}, 4, 1, pixels=1 << 13, seed=3)
     with pytest.raises(AssertionError):
         for axis in (0, 1):
             moments_ok(pts[:, 0, 0, axis], 1 << 13)
