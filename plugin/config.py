@@ -117,6 +117,9 @@ class SamplerConfig(GroupConfig):
             raise ValueError(f"art sampler: mode 'multiclass' needs a multi-class table; {self.table.name!r} has "
                              f"one class (shipped multi-class tables: "
                              f"{[n for n in tables() if load_table(n).classes > 1]})")
+        # Dimensions outside the light group are progressive ART sequences: of the table itself,
+        # or, in mode 'multiclass', of the shipped default (single-class) table.
+        self.progressive_table = load_table(None) if mode == "multiclass" else self.table
         self.check_sample_count(self.sample_count)
 
     def set_light_samples(self, k):

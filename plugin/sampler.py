@@ -346,7 +346,7 @@ def make_classes(mi, dr):
 
         def _progressive(self, dim):
             """Dimension ``dim`` of the pixel as its own randomized ART sequence."""
-            cfg, table = self.cfg, self.cfg.table
+            cfg, table = self.cfg, self.cfg.progressive_table
             bits = stratified_bits(self._index_range(), table.ratio)
             depth = depth_for(table, _pow2(cfg.sample_count))  # unrolled levels: all indices used
             h0, h1, h2, h3 = self._keys(dim)
