@@ -218,7 +218,8 @@ def make_classes(mi, dr):
              the ART lattice (random per pixel), the same sample of each tile:
              each pixel sample gets one point per tile and the pixel's *p·k*
              shadow samples are one blue-noise set.  ``multiclass`` (Fig. 5e): as
-             ``tiled`` with a multi-class table, pixel sample *j* taking class *j*.
+             ``tiled`` with a multi-class table, pixel sample *j* taking class *j*
+             (its other dimensions use the default single-class table).
          * - light_samples
            - |int|
            - *k*, the ``emitter_samples`` of the ``direct`` integrator; a square in
