@@ -14,8 +14,8 @@ halves) is reported and subtracted from every MSE (``mse_corrected``).
 Bias and variance apart: over ``R`` seeds with mean image ``M``,
 ``variance`` is the per-pixel sample variance of one render (averaged over
 pixels and channels) and ``bias2 = mean((M - ref)^2) - variance / R - noise``,
-an unbiased estimate of the squared bias, with its standard error over pixels
-(``bias2_stderr``).  ``mse_penumbra`` is the MSE over the pixels where the
+an unbiased estimate of the squared bias, with its standard error over 8 x 8
+pixel tiles (``bias2_stderr``).  ``mse_penumbra`` is the MSE over the pixels where the
 light is partly visible (from a visibility render: the fraction of shadow rays
 that reach the light, between 2 % and 98 %).
 """
@@ -327,7 +327,8 @@ def error_stats(images, ref, ref_noise, mask=None):
     its standard error over the renders; ``variance`` (per-pixel sample variance of
     one render, mean over pixels); ``bias2 = mean((M - ref)^2) - variance/R - noise``
     (M: the mean image), an unbiased estimate of the squared bias, with its standard
-    error over pixels; ``mse_penumbra`` over ``mask`` (NaN without one).
+    error over 8 x 8-pixel tiles (neighbouring pixels' errors are correlated);
+    ``mse_penumbra`` over ``mask`` (NaN without one).
     """
     imgs = np.asarray(images, dtype=np.float64)
     R = imgs.shape[0]
@@ -340,13 +341,23 @@ def error_stats(images, ref, ref_noise, mask=None):
     d = (imgs.mean(axis=0) - ref) ** 2 - var_pix / R
     out = {"mse": float(per_render.mean()), "mse_stderr": float(per_render.std(ddof=1) / math.sqrt(R)),
            "variance": float(var_pix.mean()), "bias2": float(d.mean() - ref_noise),
-           "bias2_stderr": float(d.std(ddof=1) / math.sqrt(d.size)),
+           "bias2_stderr": _block_stderr(d),
            "mse_corrected": float(per_render.mean() - ref_noise)}
     if mask is not None and mask.any():
         out["mse_penumbra"] = float(sq[:, mask].mean())
     else:
         out["mse_penumbra"] = float("nan")
     return out
+
+
+def _block_stderr(d, block=8):
+    """Standard error of ``mean(d)`` for a per-pixel field ``d`` (H, W, C) whose errors
+    are correlated between neighbouring pixels: the spread of the means of ``block``²
+    pixel tiles (rows and columns beyond whole tiles are dropped), over sqrt(#tiles)."""
+    H, W = d.shape[:2]
+    b = max(1, min(block, H // 2, W // 2))
+    t = d[:H // b * b, :W // b * b].reshape(H // b, b, W // b, b, -1).mean(axis=(1, 3, 4)).ravel()
+    return float(t.std(ddof=1) / math.sqrt(t.size)) if t.size > 1 else float("nan")
 
 
 def run(cfg: StudyConfig):
