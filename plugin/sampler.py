@@ -13,12 +13,12 @@ randomization.  Both treat ``light_samples`` consecutive 2D dimensions from
 
 from __future__ import annotations
 
-from art_core.device import ONE_MINUS, stratified_bits  # noqa: F401  (re-exported)
+from art_core.device import ONE_MINUS, stratified_bits
 
 from .config import LDConfig, SamplerConfig
 
 #: Hash inputs that separate the per-pixel group keys from the per-dimension ones.
-_WINDOW_KEY, _GROUP_KEY, _SHIFT_KEY = 0x7A11ED5, 0x6E0C1A55, 0x51F7ED
+_WINDOW_KEY, _GROUP_KEY = 0x7A11ED5, 0x6E0C1A55
 
 
 def make_classes(mi, dr):
