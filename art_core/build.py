@@ -99,6 +99,8 @@ SHIPPED = {
     # hard net-like rank stratification (ranks 0-3 in distinct rows and columns: N-rooks at 4).
     "art64_4x4_rooks": dict(n=21, ratio=4, rho=6, seed=20260106, latinize_every=0, hinge=0.78,
                             polish_threshold=0, cycles=1, rooks=True, rank_net_weight=float("inf")),
+    # The 2x2 table with rook nominations: N-rooks for every tile's first 4 samples.
+    "art64_2x2_rooks": dict(n=21, ratio=2, rho=6, seed=20260107, rooks=True, rank_net_weight=float("inf")),
     # Multi-class (§4.1, Fig. 5): the paper's 44x44 IDs (n=15) on a 48x48 environment (rho=1:
     # periodic_environment(15, 1) has length 48); the sampler's i x i windows are cut from this
     # periodic environment, so every window is part of the optimized torus.  Union steps at full
