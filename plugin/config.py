@@ -119,7 +119,11 @@ class SamplerConfig(GroupConfig):
                              f"{[n for n in tables() if load_table(n).classes > 1]})")
         # Dimensions outside the light group are progressive ART sequences: of the table itself,
         # or, in mode 'multiclass', of the shipped default (single-class) table.
-        self.progressive_table = load_table(None) if mode == "multiclass" else self.table
+        if mode == "multiclass":
+            fallback = load_table(_DEFAULTS["table"])          # mitsuba_art.set_default_table, if single-class
+            self.progressive_table = fallback if fallback.classes == 1 else load_table(None)
+        else:
+            self.progressive_table = self.table
         self.check_sample_count(self.sample_count)
 
     def set_light_samples(self, k):
