@@ -89,6 +89,13 @@ class DeviceTable:
         return dr.gather(self.Float, self.px, j), dr.gather(self.Float, self.py, j)
 
 
+def below(x):
+    """The largest float32 below ``x > 0`` (Dr.Jit): an upper bound that stays inside a stratum."""
+    import drjit as dr
+    UInt = dr.uint32_array_t(type(x))
+    return dr.reinterpret_array(type(x), dr.reinterpret_array(UInt, x) - 1)
+
+
 def float32_down(a) -> np.ndarray:
     """float64 values in [0, 1) as float32 rounded *down*: a point just below a dyadic
     boundary stays in its stratum (round-to-nearest would put it on the edge of the next)."""

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .device import DeviceTable, _array2f, _check_uint, apply_symmetry, check_range, digit_shift_np, finish_point  # noqa: F401
+from .device import DeviceTable, _check_uint, below, check_range, digit_shift_np, finish_point
 from .table import Table, load_table
 from .validate import integer
 
@@ -106,13 +106,6 @@ def sample_np(table: Table, tile, index, symmetry=None, cls: int = 0, depth: boo
 # Dr.Jit
 # ---------------------------------------------------------------------------------
 
-def _below(x):
-    """The largest float32 below ``x > 0`` (Dr.Jit)."""
-    import drjit as dr
-    UInt = dr.uint32_array_t(type(x))
-    return dr.reinterpret_array(type(x), dr.reinterpret_array(UInt, x) - 1)
-
-
 def depth_for(table: Table, count: int) -> int:
     """Levels of Algorithm 2 needed for the indices ``0 .. count-1``."""
     r2, d = table.ratio ** 2, 0
@@ -189,8 +182,8 @@ def sample(table: Table, tile, index, symmetry=None, cls: int = 0, depth=None, c
     px, py = dev.point(tid, cls)
     # X*scale is exact (X < 2^16, scale a power of two); one rounding in the fma, which must
     # not carry the point onto the next sub-tile's edge: clamp below it.
-    x = dr.minimum(dr.fma(px, scale, Float(X) * scale), _below(Float(X + 1) * scale))
-    y = dr.minimum(dr.fma(py, scale, Float(Y) * scale), _below(Float(Y + 1) * scale))
+    x = dr.minimum(dr.fma(px, scale, Float(X) * scale), below(Float(X + 1) * scale))
+    y = dr.minimum(dr.fma(py, scale, Float(Y) * scale), below(Float(Y + 1) * scale))
     return finish_point(x, y, None if symmetry is None else UInt(symmetry))
 
 

@@ -75,10 +75,10 @@ def register(variant=None):
     def art(mode):
         return lambda props: classes()["art"](props, mode=mode)
 
-    mi.register_sampler("art", art(None))
-    mi.register_sampler("art_tiled", art("tiled"))
-    mi.register_sampler("art_multiclass", art("multiclass"))
-    mi.register_sampler("ld_grouped", lambda props: classes()["ld_grouped"](props))
+    constructors = {"art": art(None), "art_tiled": art("tiled"), "art_multiclass": art("multiclass"),
+                    "ld_grouped": lambda props: classes()["ld_grouped"](props)}
+    for name in SAMPLERS:
+        mi.register_sampler(name, constructors[name])
 
 
 def _on_variant_change(old, new):

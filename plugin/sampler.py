@@ -23,7 +23,7 @@ _WINDOW_KEY, _GROUP_KEY = 0x7A11ED5, 0x6E0C1A55
 
 def make_classes(mi, dr):
     """``{'art': ARTSampler, 'ld_grouped': LDGroupedSampler}`` for the current variant."""
-    from art_core.device import DeviceTable, apply_symmetry, digit_shift
+    from art_core.device import DeviceTable, apply_symmetry, below, digit_shift
     from art_core.lattice import cell_ids
     from art_core.sequence import depth_for, sample
 
@@ -395,9 +395,7 @@ def make_classes(mi, dr):
     def _in_cell(c, local, i):
         """``(c + local) / i`` for cell ``c`` of ``i``, kept below the cell's upper edge."""
         g = (c + dr.minimum(local, float(ONE_MINUS))) / i
-        upper = (c + 1.0) / i
-        below = dr.reinterpret_array(mi.Float, dr.reinterpret_array(mi.UInt32, upper) - 1)
-        return dr.minimum(dr.minimum(g, below), float(ONE_MINUS))
+        return dr.minimum(dr.minimum(g, below((c + 1.0) / i)), float(ONE_MINUS))
 
     class LDGroupedSampler(GroupedSampler):
         r"""

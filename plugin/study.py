@@ -181,11 +181,9 @@ def _multiclass_fits(cfg, p):
 
 
 def _multiclass_table(classes):
-    from art_core.table import tables
-    for name in tables():
-        if name.startswith(f"art_mc{classes}_"):
-            return name
-    raise ValueError(f"no shipped multi-class table with {classes} classes (shipped: {tables()})")
+    """The shipped multi-class table with ``classes`` classes (the sampler's own lookup)."""
+    from .config import multiclass_table
+    return multiclass_table(classes)
 
 
 # ---------------------------------------------------------------------------------
