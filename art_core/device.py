@@ -4,9 +4,10 @@
   when the table is;
 * :func:`apply_symmetry` / :func:`finish_point` -- the 8 symmetries of the square and
   the clamp below 1;
-* :func:`digit_shift` -- a random digital shift of the binary digits of a coordinate
-  below a given level, the randomization that makes a sample uniform while keeping
-  every dyadic stratum at and above that level (see :func:`digit_shift_np`).
+* :func:`fixed_np` / :func:`to_unit` -- coordinates as 32-bit binary fractions, the
+  form in which ART points are digit strings (§4.2): sub-tile offsets concatenate,
+  a mirror complements the digits and a random digital shift (:func:`digit_shift_np`)
+  XORs them, all exact; one conversion to float32 at the end.
 
 Every function takes its array types from its arguments, so one code path serves
 ``drjit.llvm``, ``drjit.cuda`` and their ``ad`` variants.
@@ -18,8 +19,8 @@ import weakref
 
 import numpy as np
 
-__all__ = ["DeviceTable", "apply_symmetry", "finish_point", "digit_shift", "digit_shift_np", "stratified_bits",
-           "ONE_MINUS"]
+__all__ = ["DeviceTable", "apply_symmetry", "finish_point", "fixed_np", "to_unit", "digit_shift_np",
+           "stratified_bits", "ONE_MINUS"]
 
 ONE_MINUS = np.nextafter(np.float32(1), np.float32(0))  # largest float32 below 1
 
@@ -51,9 +52,10 @@ class DeviceTable:
         p32 = float32_down(table.points)  # never rounded up onto a dyadic edge
         self.px = Float(p32[..., 0].ravel())
         self.py = Float(p32[..., 1].ravel())
+        self.pxy = UInt(fixed_np(table.points).ravel())  # (x, y) of (ID, class) side by side
         self.periodic_ids = UInt(table.periodic_ids.astype(np.uint32))
-        dr.make_opaque(self.step, self.px, self.py, self.periodic_ids)
-        self._prefix = {}
+        dr.make_opaque(self.step, self.px, self.py, self.pxy, self.periodic_ids)
+        self._prefix, self._periodic = {}, {}
 
     @classmethod
     def get(cls, table, UInt):
@@ -64,8 +66,9 @@ class DeviceTable:
 
     def prefix(self, count):
         """The first ``count`` samples of every tile, precomputed with
-        :func:`~art_core.sequence.sample_np` (``(px, py)`` arrays indexed
-        ``tile * count + i``), or None above :attr:`PREFIX_LIMIT`."""
+        :func:`~art_core.sequence.sample_np` as 32-bit fractions (:func:`fixed_np`),
+        x and y side by side at ``2 * (tile * count + i)`` -- one packet gather per
+        sample -- or None above :attr:`PREFIX_LIMIT`."""
         if self.size * count > self.PREFIX_LIMIT or self.classes > 1:
             return None
         if count not in self._prefix:
@@ -73,11 +76,19 @@ class DeviceTable:
 
             from .sequence import sample_np
             t, i = np.divmod(np.arange(self.size * count), count)
-            p = float32_down(sample_np(self._table(), t, i))
-            px, py = self.Float(p[:, 0]), self.Float(p[:, 1])
-            dr.make_opaque(px, py)
-            self._prefix[count] = (px, py)
+            pxy = self.UInt(fixed_np(sample_np(self._table(), t, i)).ravel())
+            dr.make_opaque(pxy)
+            self._prefix[count] = pxy
         return self._prefix[count]
+
+    def periodic(self, length):
+        """``periodic_ids`` repeated to ``length`` entries: the column IDs of ``x`` and of
+        ``x + d`` for ``x`` below the period and ``x + d < length``, without a modulo."""
+        if length not in self._periodic:
+            import drjit as dr
+            self._periodic[length] = self.UInt(np.resize(self._table().periodic_ids.astype(np.uint32), length))
+            dr.make_opaque(self._periodic[length])
+        return self._periodic[length]
 
     def point(self, tid, cls=0):
         """Class ``cls`` point of 2D IDs ``tid`` (``cls``: a Python int, checked, or a
@@ -87,6 +98,21 @@ class DeviceTable:
             raise ValueError(f"cls must be in [0, {self.classes}) for this table, got {cls}")
         j = tid * self.classes + cls if self.classes > 1 else tid
         return dr.gather(self.Float, self.px, j), dr.gather(self.Float, self.py, j)
+
+    def fixed(self, tid, cls=0):
+        """:meth:`point` as 32-bit fractions (:func:`fixed_np`): a ``(X, Y)`` UInt pair."""
+        j = tid * self.classes + cls if self.classes > 1 else tid
+        return gather_pair(self.pxy, j)
+
+
+def gather_pair(flat, j):
+    """Entries ``2j`` and ``2j + 1`` of a UInt32 array: one packet gather."""
+    import importlib
+
+    import drjit as dr
+    UInt = type(flat)
+    v = dr.gather(importlib.import_module(UInt.__module__).Array2u, flat, j)
+    return v.x, v.y
 
 
 def below(x):
@@ -193,12 +219,32 @@ def digit_shift_np(x, bits: int, key) -> np.ndarray:
     return (X >> np.uint64(8)).astype(np.float32) * np.float32(2.0**-24)
 
 
-def digit_shift(x, bits: int, key):
-    """Dr.Jit version of :func:`digit_shift_np` (``x`` Float, ``key`` UInt32 of one backend)."""
+def fixed_np(a) -> np.ndarray:
+    """Coordinates in [0, 1) as 32-bit binary fractions ``floor(a * 2^32)`` (uint32)."""
+    a = np.asarray(a, dtype=np.float64)
+    return np.minimum(np.floor(a * 2.0**32), 2.0**32 - 1).astype(np.uint64).astype(np.uint32)
+
+
+def to_unit(X, Y, symmetry=None, kx=None, ky=None):
+    """Points given as 32-bit binary fractions ``X, Y`` (UInt32) to an ``Array2f`` in [0, 1).
+
+    Exact digit operations first: the ``symmetry`` (swap, then mirror x, mirror y:
+    a mirror complements every digit, ``1 - 2^-32 - x``), then a digital shift,
+    ``X xor kx`` (keys already masked to the digits they may change), then the
+    top 24 digits as float32 (truncated, so no stratum is ever left) -- the Dr.Jit
+    form of :func:`digit_shift_np` after :func:`art_core.sequence.apply_symmetry_np`.
+    """
     import drjit as dr
-    UInt = dr.uint32_array_t(type(x))
-    X = UInt(x * 4294967296.0) ^ (key & _shift_mask(bits))
-    return type(x)(X >> 8) * (2.0**-24)
+    UInt = type(X)
+    if symmetry is not None:
+        swap = (symmetry & 4) != 0
+        X, Y = dr.select(swap, Y, X), dr.select(swap, X, Y)
+        X = X ^ dr.select((symmetry & 1) != 0, UInt(0xFFFFFFFF), UInt(0))
+        Y = Y ^ dr.select((symmetry & 2) != 0, UInt(0xFFFFFFFF), UInt(0))
+    if kx is not None:
+        X, Y = X ^ kx, Y ^ ky
+    Float = dr.float32_array_t(UInt)
+    return _array2f(Float)(Float(X >> 8) * (2.0**-24), Float(Y >> 8) * (2.0**-24))
 
 
 def stratified_bits(index_range: int, ratio: int) -> int:

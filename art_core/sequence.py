@@ -12,8 +12,10 @@ control to each child in the same order, recursively::
 
 so the first ``r^(2m)`` samples put exactly one point in every level-``m``
 sub-tile, and sample 0 is the tile's own point.  Offsets are accumulated as
-integers and the point is formed once, ``x = (X + p) / r^L``, so the result is
-correctly rounded and clamped below 1 even for indices near ``2^32``.
+integers and the point is formed once, ``x = (X + p) / r^L``: in the NumPy
+reference in float64, in Dr.Jit as a 32-bit binary fraction (the offset's
+digits, then the point's), so the result stays in its sub-tile even for
+indices near ``2^32``.
 
 An optional symmetry ``s`` in 0..7 (bit 0: mirror x, bit 1: mirror y,
 bit 2: swap axes, applied in that order after the swap) randomizes a sequence
@@ -28,11 +30,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .device import DeviceTable, _check_uint, below, check_range, digit_shift_np, finish_point
+from .device import DeviceTable, _check_uint, check_range, digit_shift_np, gather_pair, to_unit
 from .table import Table, load_table
 from .validate import integer
 
-__all__ = ["sample_np", "sample", "depth_for", "ART", "apply_symmetry_np"]
+__all__ = ["sample_np", "sample", "sample_fixed", "depth_for", "ART", "apply_symmetry_np"]
 
 from .device import ONE_MINUS as _ONE_MINUS  # largest float32 below 1
 
@@ -114,7 +116,7 @@ def depth_for(table: Table, count: int) -> int:
     return d
 
 
-def sample(table: Table, tile, index, symmetry=None, cls: int = 0, depth=None, check: bool = True):
+def sample(table: Table, tile, index, symmetry=None, cls: int = 0, depth=None, check: bool = True, shift=None):
     """Dr.Jit Algorithm 2: sample ``index`` of tile ``tile`` (UInt32 arrays).
 
     Works in every Dr.Jit backend (``drjit.llvm``, ``drjit.cuda``, their ``ad``
@@ -127,6 +129,11 @@ def sample(table: Table, tile, index, symmetry=None, cls: int = 0, depth=None, c
     every lane descends ``depth`` levels, the extra ones through nominated
     children (rank 0), which leaves the point unchanged by self-similarity
     (§4.2) -- faster for the short sequences of a renderer.
+
+    The point is formed as a 32-bit binary fraction (:func:`sample_fixed`);
+    ``shift = (kx, ky)`` XORs UInt32 keys into its digits (a digital shift,
+    :func:`~art_core.device.digit_shift_np`) after the symmetry, before the one
+    conversion to float32 (:func:`~art_core.device.to_unit`).
 
     With ``check`` (default) a tile past the table, a symmetry past 7 or a class
     past the table's classes raises ``ValueError`` (one reduction over the
@@ -142,49 +149,57 @@ def sample(table: Table, tile, index, symmetry=None, cls: int = 0, depth=None, c
     >>> bool(abs(p.x[1] - sample_np(t, 5, 3)[0]) < 1e-6)
     True
     """
+    UInt = _check_uint(tile, "tile")
+    if check and symmetry is not None:
+        check_range(UInt(symmetry), 8, "symmetry")
+    X, Y = sample_fixed(table, tile, index, cls, depth, check)
+    kx, ky = (None, None) if shift is None else shift
+    return to_unit(X, Y, None if symmetry is None else UInt(symmetry), kx, ky)
+
+
+def sample_fixed(table: Table, tile, index, cls: int = 0, depth=None, check: bool = True):
+    """:func:`sample` before the symmetry: ``(X, Y)``, UInt32 binary fractions of the point.
+
+    The level-``L`` offsets are the leading ``L log2(r)`` digits and the table
+    point's digits follow (self-similar points are digit strings, §4.2): exact,
+    and inside its sub-tile for every index below ``2^32``.
+    """
     import drjit as dr
     UInt = _check_uint(tile, "tile")
     if not 0 <= int(cls) < table.classes:
         raise ValueError(f"cls must be in [0, {table.classes}) for table {table.name!r}, got {cls}")
     if check:
         check_range(UInt(tile), table.size, f"tile (table {table.name!r})")
-        if symmetry is not None:
-            check_range(UInt(symmetry), 8, "symmetry")
     dev = DeviceTable.get(table, UInt)
-    Float = dev.Float
     r, k = dev.r, dev.k
     r2m = UInt(r * r - 1)
     index = UInt(index)
-
-    def body(i, tid, X, Y, scale):
-        s = dr.gather(UInt, dev.step, tid * (r * r) + (i & r2m))
-        c = s & 0xFF
-        return (i >> (2 * k), s >> 8, X * r + (c & (r - 1)), Y * r + (c >> k), scale * (1.0 / r))
 
     pre = dev.prefix(r ** (2 * int(depth))) if depth is not None and cls == 0 else None
     if pre is not None:
         # Short sequences (a renderer's pixel samples): one lookup in the precomputed
         # first r^(2*depth) samples of every tile instead of the descent.
-        j = UInt(tile) * (r ** (2 * int(depth))) + index
-        x, y = dr.gather(Float, pre[0], j), dr.gather(Float, pre[1], j)
-        return finish_point(x, y, None if symmetry is None else UInt(symmetry))
+        return gather_pair(pre, UInt(tile) * (r ** (2 * int(depth))) + index)
+
+    def body(i, tid, X, Y, bits):
+        s = dr.gather(UInt, dev.step, tid * (r * r) + (i & r2m))
+        c = s & 0xFF
+        return (i >> (2 * k), s >> 8, X * r + (c & (r - 1)), Y * r + (c >> k), bits + k)
 
     zero = dr.zeros(UInt, dr.width(index))
-    state = (index, UInt(tile), zero, UInt(zero), dr.full(Float, 1.0, dr.width(index)))
+    state = (index, UInt(tile), zero, UInt(zero), UInt(zero))
     if depth is None:
-        i, tid, X, Y, scale = dr.while_loop(
-            state=state, cond=lambda i, tid, X, Y, scale: i > 0,
-            body=body, labels=("i", "tid", "X", "Y", "scale"), label="art_sample")
+        i, tid, X, Y, bits = dr.while_loop(
+            state=state, cond=lambda i, tid, X, Y, bits: i > 0,
+            body=body, labels=("i", "tid", "X", "Y", "bits"), label="art_sample")
     else:
         for _ in range(int(depth)):
             state = body(*state)
-        i, tid, X, Y, scale = state
-    px, py = dev.point(tid, cls)
-    # X*scale is exact (X < 2^16, scale a power of two); one rounding in the fma, which must
-    # not carry the point onto the next sub-tile's edge: clamp below it.
-    x = dr.minimum(dr.fma(px, scale, Float(X) * scale), below(Float(X + 1) * scale))
-    y = dr.minimum(dr.fma(py, scale, Float(Y) * scale), below(Float(Y + 1) * scale))
-    return finish_point(x, y, None if symmetry is None else UInt(symmetry))
+        i, tid, X, Y, bits = state
+    px, py = dev.fixed(tid, cls)
+    # x = (X + p) / r^L as a binary fraction: X's L*log2(r) digits, then p's (bits <= 16).
+    lead = lambda D: dr.select(bits == 0, UInt(0), (D << (31 - bits)) << 1)  # noqa: E731 (no shift by 32)
+    return lead(X) | (px >> bits), lead(Y) | (py >> bits)
 
 
 # ---------------------------------------------------------------------------------

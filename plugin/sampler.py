@@ -23,9 +23,8 @@ _WINDOW_KEY, _GROUP_KEY = 0x7A11ED5, 0x6E0C1A55
 
 def make_classes(mi, dr):
     """``{'art': ARTSampler, 'ld_grouped': LDGroupedSampler}`` for the current variant."""
-    from art_core.device import DeviceTable, apply_symmetry, below, digit_shift
-    from art_core.lattice import cell_ids
-    from art_core.sequence import depth_for, sample
+    from art_core.device import DeviceTable, apply_symmetry, below, to_unit
+    from art_core.sequence import depth_for, sample, sample_fixed
 
     from . import ld
 
@@ -63,7 +62,10 @@ def make_classes(mi, dr):
             lane = dr.arange(mi.UInt32, W)
             base = mi.UInt32(self.cfg.seed) + mi.UInt32(seed)  # a JIT value: re-seeding reuses kernels
             dr.make_opaque(base)
-            self.m_pixel_seed = mi.sample_tea_32(base, lane // spw)[0]
+            # one integer hash per pixel (the per-dimension keys hash it again with TEA)
+            self._base_hash = _mix(base * 0x9E3779B9 + 0x7F4A7C15)
+            self._pixels, self._lane_pixel = (W + spw - 1) // spw, lane // spw
+            self.m_pixel_seed = self._seed_of(self._lane_pixel)
             self.m_lane_sample = lane % spw
             self._pass = 0
             self.m_sample_index = mi.UInt32(self.m_lane_sample)
@@ -74,6 +76,22 @@ def make_classes(mi, dr):
 
         def _seed_group(self):
             pass
+
+        def _seed_of(self, pixel):
+            return _mix(pixel ^ self._base_hash)
+
+        def _per_pixel(self, make):
+            """Values that depend on the pixel alone: ``make(pixel seeds)`` (a tuple of
+            UInt32 vectors) evaluated once per pixel here, then read per lane with one
+            packet gather each -- not re-hashed in every kernel that draws a sample."""
+            pixels = dr.arange(mi.UInt32, self._pixels)
+            out = []
+            for v in make(self._seed_of(pixels)):
+                flat = dr.zeros(mi.UInt32, len(v) * self._pixels)
+                dr.scatter(flat, v, pixels)
+                dr.eval(flat)
+                out.append(dr.gather(type(v), flat, self._lane_pixel))
+            return out
 
         # (Calling a base method through super() re-enters the Python override once
         # via the trampoline; seed and set_sample_count are idempotent, advance and
@@ -181,9 +199,7 @@ def make_classes(mi, dr):
 
         def _keys(self, dim, salt=0):
             """Four 32-bit hashes of (pixel, dimension): one TEA and two cheap mixes."""
-            h0, h1 = mi.sample_tea_32(self.m_pixel_seed, dim ^ salt if salt else dim)
-            h2 = _mix(h0 ^ (h1 * 0x9E3779B9))
-            return h0, h1, h2, _mix(h2 ^ 0x85EBCA6B)
+            return _hash4(self.m_pixel_seed, dim, salt)
 
     class ARTSampler(GroupedSampler):
         r"""
@@ -278,7 +294,7 @@ def make_classes(mi, dr):
         def __init__(self, props=None, config=None, mode=None):
             props = mi.Properties() if props is None else props
             super().__init__(props, config or SamplerConfig.from_properties(props, mi.is_spectral, mode))
-            self.m_window = mi.Vector2u(0)
+            self.m_window = mi.Vector4u(0)
             self.m_group = mi.Vector4u(0)
             self.m_group_index = mi.UInt32(0)
 
@@ -290,11 +306,18 @@ def make_classes(mi, dr):
                 return
             # Tiled modes, once per pixel: window origin, cell shift and symmetry (m_window);
             # the group's index key, rotation and digital-shift keys (m_group).
-            w0, w1, g0, g1 = self._keys(mi.UInt32(_WINDOW_KEY))
-            self.m_window = mi.Vector2u(w0, w1)
             gbits = stratified_bits(self._index_range(), self.cfg.table.ratio) if self.cfg.mode == "tiled" else 0
-            gx, gy = self._shift_keys(_mix(g0 ^ _GROUP_KEY), _mix(g1 ^ _GROUP_KEY), gbits)
-            self.m_group = mi.Vector4u(g0, g1, gx, gy)
+
+            P, i = self.cfg.table.period, self.cfg.window
+
+            def make(seed):
+                w0, w1, g0, g1 = _hash4(seed, mi.UInt32(_WINDOW_KEY))
+                gx, gy = self._shift_keys(_mix(g0 ^ _GROUP_KEY), _mix(g1 ^ _GROUP_KEY), gbits)
+                # window origin in the periodic environment (x with the symmetry in its low bits)
+                # and the cyclic shift of the cells
+                return (mi.Vector4u((w0 >> 8) % P * 8 + (w0 & 7), (w1 >> 8) % P, (w0 >> 3) % i, (w1 >> 3) % i),
+                        mi.Vector4u(g0, g1, gx, gy))
+            self.m_window, self.m_group = self._per_pixel(make)
             self._group_index()
 
         def _group_index(self):
@@ -353,37 +376,42 @@ def make_classes(mi, dr):
             h0, h1, h2, h3 = self._keys(dim)
             j = self._scrambled_index(h1 >> 3, h2)
             kx, ky = self._shift_keys(h2 ^ h0, h3, bits)
-            p = sample(table, h0 % table.size, j, h1 & 7, depth=depth, check=False)
-            return mi.Point2f(digit_shift(p.x, 0, kx), digit_shift(p.y, 0, ky))
+            p = sample(table, h0 % table.size, j, h1 & 7, depth=depth, check=False, shift=(kx, ky))
+            return mi.Point2f(p.x, p.y)
 
         def _group_point(self, q):
             """Emitter sample ``q`` (a Python int or a UInt32) of the pixel's light group:
             cell (q mod i, q div i) of its i x i window, cyclically shifted per pixel."""
             cfg, table = self.cfg, self.cfg.table
             i = cfg.window
-            w0, w1 = self.m_window.x, self.m_window.y
+            ox, oy, sx, sy = self.m_window
             # The random cyclic shift per pixel of which dimension takes which window cell
             # keeps every dimension uniform on its own.
-            wx, wy = (q % i + (w0 >> 3)) % i, (q // i + (w1 >> 3)) % i
+            wx, wy = _add_mod(q % i, sx, i), _add_mod(q // i, sy, i)
             # The window is cut from the periodic environment: for i <= 2*rho+1 its
             # columns and rows are factors of T, i.e. a window of the aperiodic lattice.
-            wtile = cell_ids(table, (w0 >> 8) + wx, (w1 >> 8) + wy, periodic=True)
+            dev = DeviceTable.get(table, mi.UInt32)
+            ids = dev.periodic(table.period + i)
+            wtile = dr.gather(mi.UInt32, ids, oy + wy) * table.m + dr.gather(mi.UInt32, ids, (ox >> 3) + wx)
             # One index map and one digital shift for the whole group: pixel sample j
             # takes the same sample of every tile, and the group moves as one set.
             if cfg.mode == "tiled":
-                s = sample(table, wtile, self.m_group_index, None, depth=depth_for(table, _pow2(cfg.sample_count)),
-                           check=False)
-                sx, sy = s.x, s.y
+                X, Y = sample_fixed(table, wtile, self.m_group_index, depth=depth_for(table, _pow2(cfg.sample_count)),
+                                    check=False)
             else:  # multiclass: class j's point of the window tile, level 0
-                sx, sy = DeviceTable.get(table, mi.UInt32).point(
-                    wtile, dr.minimum(self.m_sample_index, table.classes - 1))
-            sx, sy = digit_shift(sx, 0, self.m_group.z), digit_shift(sy, 0, self.m_group.w)
-            # The window's symmetry (w0 & 7) on the cell and on the point within it,
-            # then the point clamped into its cell (rounding must not cross the edge).
-            sym_w = w0 & 7
+                X, Y = dev.fixed(wtile, dr.minimum(self.m_sample_index, table.classes - 1))
+            # The window's symmetry on the cell and the point within it, after the shift
+            sym_w, kx, ky = ox & 7, self.m_group.z, self.m_group.w
+            b = i.bit_length() - 1
+            if i == 1 << b:  # i = 2^b: the cell's digits lead the point's, all exact
+                if b > 0:
+                    X, Y = (mi.UInt32(wx) << (32 - b)) | (X >> b), (mi.UInt32(wy) << (32 - b)) | (Y >> b)
+                p = to_unit(X, Y, sym_w, kx >> b, ky >> b)
+                return mi.Point2f(p.x, p.y)
+            local = to_unit(X, Y, sym_w, kx, ky)
+            # otherwise (c + local) / i in float, clamped into the cell (rounding must not cross its edge)
             cx, cy = apply_symmetry(mi.Float(wx), mi.Float(wy), sym_w, extent=float(i - 1))
-            lx, ly = apply_symmetry(sx, sy, sym_w)
-            return mi.Point2f(_in_cell(cx, lx, i), _in_cell(cy, ly, i))
+            return mi.Point2f(_in_cell(cx, local.x, i), _in_cell(cy, local.y, i))
 
         def to_string(self):
             c = self.cfg
@@ -391,6 +419,11 @@ def make_classes(mi, dr):
                     f"  table = {c.table!r},\n  light_samples = {c.light_samples},\n"
                     f"  light_dimension = {c.light_dimension},\n  randomize = {c.randomize},\n"
                     f"  seed = {c.seed}\n]")
+
+    def _add_mod(a, b, i):
+        """``(a + b) mod i`` for ``a, b < i``."""
+        c = a + b
+        return dr.select(c >= i, c - i, c)
 
     def _in_cell(c, local, i):
         """``(c + local) / i`` for cell ``c`` of ``i``, kept below the cell's upper edge."""
@@ -449,7 +482,7 @@ def make_classes(mi, dr):
 
         def _seed_group(self):
             # the scramble seeds of the pixel's light-group sequence
-            self.m_group = mi.Vector2u(self._keys(mi.UInt32(_GROUP_KEY))[:2])
+            self.m_group, = self._per_pixel(lambda seed: (mi.Vector2u(*_hash4(seed, mi.UInt32(_GROUP_KEY))[:2]),))
 
         def _point(self, n, seed_x, seed_y, nbits):
             if self.cfg.scramble == "owen":
@@ -490,6 +523,14 @@ def make_classes(mi, dr):
                     f"  seed = {c.seed}\n]")
 
     return {"art": ARTSampler, "ld_grouped": LDGroupedSampler}
+
+
+def _hash4(seed, dim, salt=0):
+    """Four 32-bit hashes of (seed, dimension): one TEA (Mitsuba's) and two cheap mixes."""
+    import mitsuba as mi
+    h0, h1 = mi.sample_tea_32(seed, dim ^ salt if salt else dim)
+    h2 = _mix(h0 ^ (h1 * 0x9E3779B9))
+    return h0, h1, h2, _mix(h2 ^ 0x85EBCA6B)
 
 
 def _mix(x):

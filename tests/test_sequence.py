@@ -170,3 +170,27 @@ def test_drjit_unrolled_depth_equals_reference(small_table, llvm, rng):
         got = sample(t, U(tile.astype(np.uint32)), U(idx.astype(np.uint32)), U(sym.astype(np.uint32)), depth=d)
         np.testing.assert_allclose(np.stack([got.x.numpy(), got.y.numpy()], -1),
                                    sample_np(t, tile, idx, sym), rtol=0, atol=2.0**-23)
+
+
+def test_drjit_shift_equals_reference_digit_for_digit(small_table, llvm, rng):
+    """``sample(..., shift=keys)`` is :func:`digit_shift_np` of the symmetric reference
+    point: the same 24 leading digits (mirrors complement the digits exactly)."""
+    from art_core.device import digit_shift_np, fixed_np
+    t = small_table
+    U = llvm.UInt32
+    tile, idx, sym = rng.integers(0, t.size, 5000), rng.integers(0, 4096, 5000), rng.integers(0, 8, 5000)
+    bits = 3
+    kx, ky = (rng.integers(0, 2**32, 5000, dtype=np.uint64) & np.uint64(0xFFFFFFFF >> bits) for _ in range(2))
+    got = sample(t, U(tile.astype(np.uint32)), U(idx.astype(np.uint32)), U(sym.astype(np.uint32)),
+                 shift=(U(kx.astype(np.uint32)), U(ky.astype(np.uint32))))
+    # the reference: the point's 32-bit digits, mirrored by complement, then shifted
+    p = sample_np(t, tile, idx)
+    X, Y = fixed_np(p[:, 0]), fixed_np(p[:, 1])
+    X, Y = np.where(sym & 4, Y, X), np.where(sym & 4, X, Y)
+    X, Y = np.where(sym & 1, ~X, X), np.where(sym & 2, ~Y, Y)
+    ref = [digit_shift_np(v / 2.0**32, bits, k) for v, k in ((X, kx), (Y, ky))]
+    np.testing.assert_array_equal(got.x.numpy(), ref[0])
+    np.testing.assert_array_equal(got.y.numpy(), ref[1])
+    # the shift keeps the first `bits` digits: the reference's strata
+    sref = np.stack(apply_symmetry_np(p[:, 0], p[:, 1], sym), -1)
+    assert np.array_equal(np.floor(got.x.numpy() * 2**bits), np.floor(np.minimum(sref[:, 0], 1 - 2**-32) * 2**bits))
