@@ -64,22 +64,29 @@ class DeviceTable:
             per_type[UInt] = DeviceTable(table, UInt)
         return per_type[UInt]
 
-    def prefix(self, count):
+    def prefix(self, count, digits=32):
         """The first ``count`` samples of every tile, precomputed with
         :func:`~art_core.sequence.sample_np` as 32-bit fractions (:func:`fixed_np`),
         x and y side by side at ``2 * (tile * count + i)`` -- one packet gather per
-        sample -- or None above :attr:`PREFIX_LIMIT`."""
+        sample -- or None above :attr:`PREFIX_LIMIT`.  With ``digits=16`` the leading
+        16 digits of x and y share one UInt32 (x low, y high): half the memory, for
+        callers that replace the digits below the 16th (a digital shift)."""
         if self.size * count > self.PREFIX_LIMIT or self.classes > 1:
             return None
-        if count not in self._prefix:
+        if (count, digits) not in self._prefix:
             import drjit as dr
 
             from .sequence import sample_np
             t, i = np.divmod(np.arange(self.size * count), count)
-            pxy = self.UInt(fixed_np(sample_np(self._table(), t, i)).ravel())
-            dr.make_opaque(pxy)
-            self._prefix[count] = pxy
-        return self._prefix[count]
+            f = fixed_np(sample_np(self._table(), t, i))
+            if digits == 16:
+                f = (f[:, 0] >> 16) | (f[:, 1] & np.uint32(0xFFFF0000))
+            elif digits != 32:
+                raise ValueError(f"digits must be 16 or 32, got {digits}")
+            pre = self.UInt(f.ravel())
+            dr.make_opaque(pre)
+            self._prefix[(count, digits)] = pre
+        return self._prefix[(count, digits)]
 
     def periodic(self, length):
         """``periodic_ids`` repeated to ``length`` entries: the column IDs of ``x`` and of

@@ -24,7 +24,7 @@ _WINDOW_KEY, _GROUP_KEY = 0x7A11ED5, 0x6E0C1A55
 def make_classes(mi, dr):
     """``{'art': ARTSampler, 'ld_grouped': LDGroupedSampler}`` for the current variant."""
     from art_core.device import DeviceTable, apply_symmetry, below, to_unit
-    from art_core.sequence import depth_for, sample, sample_fixed
+    from art_core.sequence import depth_for, sample_fixed
 
     from . import ld
 
@@ -38,6 +38,7 @@ def make_classes(mi, dr):
             self._pass = 0
             self._seeded = False
             self._trace = [0, None]  # trace-time dimension counter, kind of the last draw
+            self._dim = 0  # the dimension while it is known at trace time, else None
             self.m_pixel_seed = mi.UInt32(0)
             self.m_lane_sample = mi.UInt32(0)
             self.m_sample_index = mi.UInt32(0)
@@ -70,7 +71,7 @@ def make_classes(mi, dr):
             self._pass = 0
             self.m_sample_index = mi.UInt32(self.m_lane_sample)
             self.m_dimension = dr.opaque(mi.UInt32, 0)
-            self._trace = [0, None]
+            self._trace, self._dim = [0, None], 0
             self._seeded = True
             self._seed_group()
 
@@ -100,7 +101,7 @@ def make_classes(mi, dr):
             self._pass += 1
             self.m_sample_index = self.m_lane_sample + dr.opaque(mi.UInt32, self._pass * self.cfg.samples_per_pass)
             self.m_dimension = dr.opaque(mi.UInt32, 0)
-            self._trace = [0, None]
+            self._trace, self._dim = [0, None], 0
 
         def _state(self):
             return ("m_pixel_seed", "m_lane_sample", "m_sample_index", "m_dimension")
@@ -120,7 +121,13 @@ def make_classes(mi, dr):
             if cfg.grouped:
                 self._check_group(kind)
             dim = self.m_dimension
-            self.m_dimension = dim + 1
+            if self._dim is not None and not dr.flag(dr.JitFlag.SymbolicScope):
+                # known while tracing: an opaque value, so that every dimension runs the same kernel
+                self._dim += 1
+                self.m_dimension = dr.opaque(mi.UInt32, self._dim)
+            else:  # inside (or after) a recorded loop
+                self._dim = None
+                self.m_dimension = dim + 1
             return dim
 
         def _check_group(self, kind):
@@ -173,7 +180,7 @@ def make_classes(mi, dr):
                 for a in self._state():
                     v = getattr(self, a)
                     setattr(other, a, type(v)(v))
-                other._pass, other._seeded, other._trace = self._pass, True, list(self._trace)
+                other._pass, other._seeded, other._trace, other._dim = self._pass, True, list(self._trace), self._dim
             return other
 
         def clone(self):
@@ -376,8 +383,15 @@ def make_classes(mi, dr):
             h0, h1, h2, h3 = self._keys(dim)
             j = self._scrambled_index(h1 >> 3, h2)
             kx, ky = self._shift_keys(h2 ^ h0, h3, bits)
-            p = sample(table, h0 % table.size, j, h1 & 7, depth=depth, check=False, shift=(kx, ky))
+            # the shift replaces every digit below `bits` <= 16: 16 stored digits suffice
+            X, Y = sample_fixed(table, h0 % table.size, j, depth=depth, check=False, digits=self._digits(bits))
+            p = to_unit(X, Y, h1 & 7, kx, ky)
             return mi.Point2f(p.x, p.y)
+
+        def _digits(self, bits):
+            """Table digits the retrieval must deliver: 16 when the digital shift
+            randomizes everything below ``bits <= 16`` (half the memory traffic)."""
+            return 16 if self.cfg.randomize == "digits" and bits <= 16 else 32
 
         def _group_point(self, q):
             """Emitter sample ``q`` (a Python int or a UInt32) of the pixel's light group:
@@ -396,8 +410,9 @@ def make_classes(mi, dr):
             # One index map and one digital shift for the whole group: pixel sample j
             # takes the same sample of every tile, and the group moves as one set.
             if cfg.mode == "tiled":
+                gbits = stratified_bits(self._index_range(), table.ratio)
                 X, Y = sample_fixed(table, wtile, self.m_group_index, depth=depth_for(table, _pow2(cfg.sample_count)),
-                                    check=False)
+                                    check=False, digits=self._digits(gbits))
             else:  # multiclass: class j's point of the window tile, level 0
                 X, Y = dev.fixed(wtile, dr.minimum(self.m_sample_index, table.classes - 1))
             # The window's symmetry on the cell and the point within it, after the shift

@@ -1,16 +1,22 @@
 #!/usr/bin/env python3
 """Throughput of ART retrieval and of the `art` sampler next to Mitsuba's samplers.
 
-All figures in one process, variant ``llvm_ad_rgb`` (or ``--variant``), timed with
-``dr.eval(...); dr.sync_thread()`` (the LLVM backend is asynchronous),
-best of ``--repeats`` after a warm-up.  The last line printed is one JSON object
+Variant ``llvm_ad_rgb`` (or ``--variant``), timed with ``dr.eval(...); dr.sync_thread()``
+(the LLVM backend is asynchronous).  This machine is noisy: the samplers of one figure are
+timed round-robin, ``--rounds`` times, each time the best of ``--repeats`` after a warm-up,
+and each figure is its best round.  First renders (tracing and compilation) run in a fresh
+process each, with an empty Dr.Jit kernel cache (``HOME`` set to a new folder), so every
+sampler compiles its kernels from scratch.  The last line printed is one JSON object
 mapping figure names to numbers; the same object is written to ``--out``.
 
-    python scripts/benchmark.py [--lanes 22] [--repeats 5] [--out results/benchmark.json]
+    python scripts/benchmark.py [--lanes 22] [--rounds 3] [--repeats 5] [--out results/benchmark.json]
 """
 import argparse
 import json
+import os
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -19,13 +25,18 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 
-def best_time(fn, repeats):
+def best_time(fn, repeats, warm_up=True, setup=None):
+    """Best of ``repeats`` timed calls of ``fn`` (each after an untimed ``setup()``)."""
     import drjit as dr
-    out = fn()  # warm-up: traces and compiles
-    dr.eval(out)
-    dr.sync_thread()
+    if warm_up:  # traces and compiles
+        setup and setup()
+        dr.eval(fn())
+        dr.sync_thread()
     best = np.inf
     for _ in range(repeats):
+        if setup:
+            setup()
+            dr.sync_thread()
         t = time.perf_counter()
         out = fn()
         dr.eval(out)
@@ -34,11 +45,47 @@ def best_time(fn, repeats):
     return best
 
 
+def round_robin(fns, args, repeats=None, setups=None):
+    """Best time of each function over ``args.rounds`` round-robin rounds (each the best of
+    ``repeats`` after a warm-up): a burst of load on the machine hits one round, not one sampler."""
+    best = {name: np.inf for name in fns}
+    for r in range(args.rounds):
+        for name, fn in fns.items():
+            best[name] = min(best[name], best_time(fn, args.repeats if repeats is None else repeats, r == 0,
+                                                   (setups or {}).get(name)))
+    return best
+
+
+def first_render_subprocess(args, name, res, p, k):
+    """Seconds of the first render of one sampler in a fresh process and kernel cache."""
+    with tempfile.TemporaryDirectory() as home:
+        cmd = [sys.executable, __file__, "--variant", args.variant, "--scene", args.scene,
+               "--first-render", name, str(res), str(p), str(k)]
+        out = subprocess.run(cmd, env={**os.environ, "HOME": home}, check=True, capture_output=True, text=True)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def first_render(args):
+    """(--first-render) load the scene, time one render including tracing and compilation."""
+    import drjit as dr
+    import mitsuba as mi
+
+    import mitsuba_art
+    mi.set_variant(args.variant)
+    name, res, p, k = args.first_render
+    scene = mitsuba_art.load_file(args.scene, sampler=name, spp=int(p), light_samples=int(k), res=int(res))
+    t = time.perf_counter()
+    dr.eval(mi.render(scene, seed=0))
+    dr.sync_thread()
+    print(time.perf_counter() - t)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--variant", default="llvm_ad_rgb")
     ap.add_argument("--lanes", type=int, default=22, help="log2 of the lanes per kernel (default 22)")
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--rounds", type=int, default=3, help="round-robin rounds over the samplers of a figure")
     ap.add_argument("--table", default=None, help="table name or file (default: the shipped default)")
     ap.add_argument("--scene", default=str(Path(__file__).resolve().parents[1] / "scenes" / "bars.xml"))
     ap.add_argument("--res", type=int, default=256)
@@ -46,7 +93,10 @@ def main(argv=None):
     ap.add_argument("--skip-render", action="store_true")
     ap.add_argument("--skip-large", action="store_true", help="skip the 1024² x 64 spp renders")
     ap.add_argument("--skip-adaptive", action="store_true")
+    ap.add_argument("--first-render", nargs=4, metavar=("SAMPLER", "RES", "SPP", "K"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if args.first_render:
+        return first_render(args)
 
     import drjit as dr
     import mitsuba as mi
@@ -78,20 +128,22 @@ def main(argv=None):
         fig[key] = Msps(best_time(lambda: lattice(table, X, Y, periodic), args.repeats))
 
     # -- next_2d of whole samplers -----------------------------------------------------
-    def next2d(desc):
-        s = mi.load_dict(desc)
-        s.seed(0, N)
-        return Msps(best_time(lambda: s.next_2d(), args.repeats))
-
     spp = 16
     tname = table.name if args.table is None else args.table
-    for name, desc in {"independent": {"type": "independent"}, "multijitter": {"type": "multijitter"},
-                       "ldsampler": {"type": "ldsampler"}, "ld_grouped": {"type": "ld_grouped", "light_samples": 16},
-                       "art_progressive": {"type": "art", "table": tname},
-                       "art_tiled": {"type": "art", "mode": "tiled", "light_samples": 16, "table": tname}}.items():
-        fig[f"{name}_next2d_Msps"] = next2d({**desc, "sample_count": spp})
+    descs = {"independent": {"type": "independent"}, "multijitter": {"type": "multijitter"},
+             "ldsampler": {"type": "ldsampler"}, "ld_grouped": {"type": "ld_grouped", "light_samples": 16},
+             "art_progressive": {"type": "art", "table": tname},
+             "art_tiled": {"type": "art", "mode": "tiled", "light_samples": 16, "table": tname}}
+    # (each timed call right after a seed: a sampler's state does not grow over the calls)
+    samplers = {name: mi.load_dict({**desc, "sample_count": spp}) for name, desc in descs.items()}
+    best = round_robin({name: (lambda s=s: s.next_2d()) for name, s in samplers.items()}, args,
+                       setups={name: (lambda s=s: s.seed(0, N)) for name, s in samplers.items()})
+    for name, t in best.items():
+        fig[f"{name}_next2d_Msps"] = Msps(t)
+    del samplers
     fig["art_vs_ldsampler_next2d"] = fig["art_progressive_next2d_Msps"] / fig["ldsampler_next2d_Msps"]
     fig["art_tiled_vs_ldsampler_next2d"] = fig["art_tiled_next2d_Msps"] / fig["ldsampler_next2d_Msps"]
+    fig["ld_grouped_vs_ldsampler_next2d"] = fig["ld_grouped_next2d_Msps"] / fig["ldsampler_next2d_Msps"]
 
     # -- whole renders (soft-shadow scene, equal spp and light samples) -------------------
     # (res, spp, k); art_multiclass takes one pixel sample per class (4), so it is timed at
@@ -100,40 +152,38 @@ def main(argv=None):
         configs = [(args.res, 16, 4), (args.res, 16, 16), (args.res, 4, 16)]
         if not args.skip_large:
             configs += [(1024, 64, 4), (1024, 64, 16)]
-        first = {}
         for res, p, k in configs:
-            samplers = ["ldsampler", "art", "art_tiled", "ld_grouped", "independent"]
-            if p == 4:
-                samplers = ["ldsampler", "art_multiclass"]
-            for name in samplers:
-                scene = mitsuba_art.load_file(args.scene, sampler=name, spp=p, light_samples=k, res=res)
-                t = time.perf_counter()
-                img = mi.render(scene, seed=0)
-                dr.eval(img)
-                dr.sync_thread()
-                first[(res, p, k, name)] = time.perf_counter() - t
-                warm = np.inf
-                for r in range(args.repeats if res <= 512 else max(2, args.repeats // 2)):
-                    t = time.perf_counter()
-                    img = mi.render(scene, seed=r + 1)
-                    dr.eval(img)
-                    dr.sync_thread()
-                    warm = min(warm, time.perf_counter() - t)
-                fig[f"{name}_render_{res}_{p}x{k}_s"] = warm
-                fig[f"{name}_render_{res}_{p}x{k}_first_s"] = first[(res, p, k, name)]
-            for name in samplers[1:]:
-                fig[f"{name}_vs_ldsampler_render_{res}_{p}x{k}"] = (fig[f"{name}_render_{res}_{p}x{k}_s"]
-                                                                    / fig[f"ldsampler_render_{res}_{p}x{k}_s"])
+            names = ["ldsampler", "art_multiclass"] if p == 4 else ["ldsampler", "art", "art_tiled", "ld_grouped",
+                                                                   "independent"]
+            scenes = {name: mitsuba_art.load_file(args.scene, sampler=name, spp=p, light_samples=k, res=res)
+                      for name in names}
+            seeds = iter(range(1, 10**6))
+            render = {name: (lambda sc=sc: mi.render(sc, seed=next(seeds))) for name, sc in scenes.items()}
+            reps = args.repeats if res <= 512 else 1
+            best = round_robin(render, args, repeats=reps)
+            for name in names:
+                fig[f"{name}_render_{res}_{p}x{k}_s"] = best[name]
+            for name in names[1:]:
+                fig[f"{name}_vs_ldsampler_render_{res}_{p}x{k}"] = best[name] / best["ldsampler"]
+            del scenes, render
         r0 = f"{args.res}_16x16"
         fig["art_vs_ldsampler_render"] = fig[f"art_vs_ldsampler_render_{r0}"]
         fig["art_tiled_vs_ldsampler_render"] = fig[f"art_tiled_vs_ldsampler_render_{r0}"]
         fig["art_multiclass_vs_ldsampler_render"] = fig[f"art_multiclass_vs_ldsampler_render_{args.res}_4x16"]
+        fig["ld_grouped_vs_ldsampler_render"] = fig[f"ld_grouped_vs_ldsampler_render_{r0}"]
         if not args.skip_large:
             fig["art_vs_ldsampler_render_1024"] = fig["art_vs_ldsampler_render_1024_64x16"]
             fig["art_tiled_vs_ldsampler_render_1024"] = fig["art_tiled_vs_ldsampler_render_1024_64x16"]
-        # first render (tracing and compilation included), worst ART mode against ldsampler
-        fig["first_render_ratio"] = max(first[c] / first[c[:3] + ("ldsampler",)] for c in first
-                                        if c[3].startswith("art"))
+        # First render, tracing and compilation from an empty kernel cache, one process per sampler:
+        # the worst ART mode against ldsampler (best of --rounds fresh processes each).
+        for res, p, k in [(args.res, 16, 16), (args.res, 4, 16)]:
+            names = ["ldsampler", "art_multiclass"] if p == 4 else ["ldsampler", "art", "art_tiled", "ld_grouped"]
+            for name in names:
+                fig[f"{name}_render_{res}_{p}x{k}_first_s"] = min(
+                    first_render_subprocess(args, name, res, p, k) for _ in range(args.rounds))
+        fig["first_render_ratio"] = max(
+            fig[f"{name}_render_{args.res}_{p}x16_first_s"] / fig[f"ldsampler_render_{args.res}_{p}x16_first_s"]
+            for name, p in (("art", 16), ("art_tiled", 16), ("art_multiclass", 4)))
 
     # -- adaptive sampling (paper §5.2; the paper: 13 M/s on one Core i7 core) ----------
     if not args.skip_adaptive:

@@ -194,3 +194,16 @@ def test_drjit_shift_equals_reference_digit_for_digit(small_table, llvm, rng):
     # the shift keeps the first `bits` digits: the reference's strata
     sref = np.stack(apply_symmetry_np(p[:, 0], p[:, 1], sym), -1)
     assert np.array_equal(np.floor(got.x.numpy() * 2**bits), np.floor(np.minimum(sref[:, 0], 1 - 2**-32) * 2**bits))
+
+
+def test_sixteen_digit_prefix_is_the_leading_digits(small_table, llvm, rng):
+    """The half-size prefix (16 digits per axis in one UInt32) holds exactly the
+    leading 16 digits of the full retrieval, the rest zero."""
+    from art_core.sequence import depth_for, sample_fixed
+    U, d = llvm.UInt32, depth_for(small_table, 16)
+    tile = U(rng.integers(0, small_table.size, 3000).astype(np.uint32))
+    idx = U(rng.integers(0, 16, 3000).astype(np.uint32))
+    full = [v.numpy() for v in sample_fixed(small_table, tile, idx, depth=d)]
+    half = [v.numpy() for v in sample_fixed(small_table, tile, idx, depth=d, digits=16)]
+    for f, h in zip(full, half):
+        np.testing.assert_array_equal(h, f & np.uint32(0xFFFF0000))
