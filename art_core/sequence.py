@@ -28,13 +28,15 @@ version (any backend, vectorized, no Python branching on array values);
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 
 from .device import DeviceTable, _check_uint, check_range, digit_shift_np, gather_pair, to_unit
 from .table import Table, load_table
 from .validate import integer
 
-__all__ = ["sample_np", "sample", "sample_fixed", "depth_for", "ART", "apply_symmetry_np"]
+__all__ = ["sample_np", "sample", "sample_fixed", "depth_for", "uniform_bits", "ART", "apply_symmetry_np"]
 
 from .device import ONE_MINUS as _ONE_MINUS  # largest float32 below 1
 
@@ -107,6 +109,64 @@ def sample_np(table: Table, tile, index, symmetry=None, cls: int = 0, depth: boo
 # ---------------------------------------------------------------------------------
 # Dr.Jit
 # ---------------------------------------------------------------------------------
+
+#: Largest enumeration (tiles x indices) :func:`uniform_bits` performs; above, the guarantee.
+UNIFORM_BITS_LIMIT = 1 << 20
+_uniform_cache = weakref.WeakKeyDictionary()  # Table -> {(index_range, environment): bits}
+
+
+def uniform_bits(table: Table, index_range: int, environment: bool = False) -> int:
+    """Binary digits per axis in which one randomized sample is already uniform.
+
+    The samplers draw a top-level tile -- uniformly among the table's IDs, or with
+    ``environment`` as the cells of the periodic environment hold them (a window's
+    tile) --, one of the 8 symmetries and an index uniform over ``0 ..
+    index_range-1``.  Returned is the largest ``b`` for which every ``2^-b x 2^-b``
+    cell receives the same number of these (tile, symmetry, index) draws, counted
+    exactly on the 32-bit digits, so that a digital shift of the digits below ``b``
+    (:func:`~art_core.device.digit_shift_np`) makes the sample uniform.  At least
+    :func:`~art_core.device.stratified_bits`, which Algorithm 2 guarantees; the
+    rook tables reach ``log4(N)`` at every power of four ``N`` (a square grid of
+    strata at every such prefix).  Enumerations larger than
+    :data:`UNIFORM_BITS_LIMIT` return the guarantee.  Cached per table.
+
+    >>> uniform_bits(load_table("art64_4x4_rooks"), 64)   # the guarantee: 2 (16 divides 64)
+    3
+    """
+    index_range = integer("index_range", index_range, 0)
+    key = (index_range, bool(environment))
+    cache = _uniform_cache.setdefault(table, {})
+    if key not in cache:
+        cache[key] = _enumerate_uniform_bits(table, index_range, environment)
+    return cache[key]
+
+
+def _enumerate_uniform_bits(table, index_range, environment):
+    from .device import fixed_np, stratified_bits
+    bits = stratified_bits(index_range, table.ratio)
+    if index_range == 0:
+        return bits
+    if environment:
+        from .lattice import cell_ids_np
+        Y, X = np.mgrid[0:table.period, 0:table.period]
+        tiles = cell_ids_np(table, X.ravel(), Y.ravel(), periodic=True)
+    else:
+        tiles = np.arange(table.size)
+    if len(tiles) * index_range > UNIFORM_BITS_LIMIT:
+        return bits
+    F = fixed_np(sample_np(table, tiles[:, None], np.arange(index_range)[None, :]).reshape(-1, 2))
+    images = []  # the 8 symmetries on the digits: swap, then complement x, complement y
+    for sym in range(8):
+        X, Y = (F[:, 1], F[:, 0]) if sym & 4 else (F[:, 0], F[:, 1])
+        images.append((~X if sym & 1 else X, ~Y if sym & 2 else Y))
+    for b in range(bits + 1, 17):
+        counts = sum(np.bincount((X >> np.uint32(32 - b)).astype(np.int64) << b | (Y >> np.uint32(32 - b)),
+                                 minlength=1 << (2 * b)) for X, Y in images)
+        if counts.min() != counts.max():
+            break
+        bits = b
+    return bits
+
 
 def depth_for(table: Table, count: int) -> int:
     """Levels of Algorithm 2 needed for the indices ``0 .. count-1``."""

@@ -13,7 +13,7 @@ randomization.  Both treat ``light_samples`` consecutive 2D dimensions from
 
 from __future__ import annotations
 
-from art_core.device import ONE_MINUS, stratified_bits
+from art_core.device import ONE_MINUS
 
 from .config import LDConfig, SamplerConfig
 
@@ -24,7 +24,7 @@ _WINDOW_KEY, _GROUP_KEY = 0x7A11ED5, 0x6E0C1A55
 def make_classes(mi, dr):
     """``{'art': ARTSampler, 'ld_grouped': LDGroupedSampler}`` for the current variant."""
     from art_core.device import DeviceTable, apply_symmetry, below, to_unit
-    from art_core.sequence import depth_for, sample_fixed
+    from art_core.sequence import depth_for, sample_fixed, uniform_bits
 
     from . import ld
 
@@ -265,7 +265,7 @@ def make_classes(mi, dr):
          * - randomize
            - |string|
            - ``digits`` (default): a random digital shift (XOR) of the binary
-             digits below the level that the sample index stratifies, shared by a
+             digits below the level at which the sample is already uniform, shared by a
              whole sequence or light group -- every sample is uniformly distributed
              (unbiased estimates) and every stratum at or above that level keeps
              its one point per sub-tile.  ``none``: the table's points as they are
@@ -277,13 +277,18 @@ def make_classes(mi, dr):
              Mitsuba does not tell Python samplers its pass size.
 
         **Why every sample is uniform.**  With ``permute``, pixel sample *j* reads
-        index π(*j*), uniform over 0..*N*-1; the *N* first samples of a tile hold
-        ``N / r^(2L)`` points in each level-*L* sub-tile (Algorithm 2), so the
-        sub-tile of a sample is uniform; the digital shift of the digits below
-        level *L* with a uniform key is a uniform bijection of each sub-tile onto
-        itself, so the position within it is uniform too.  In the light group the
-        window cell is uniform (a random cyclic shift per pixel of which dimension
-        takes which cell) and the same argument holds within the cell.  1D
+        index π(*j*), uniform over 0..*N*-1; with a uniform tile and symmetry, the
+        draws (tile, symmetry, index) put the same number of samples into every
+        cell of a ``2^-b x 2^-b`` grid -- counted exactly on the table's digits
+        when the sampler is made (:func:`art_core.sequence.uniform_bits`; at least
+        the level-*L* sub-tiles of Algorithm 2, which hold ``N / r^(2L)`` points
+        each; the rook tables reach ``b = log4 N`` at every power of four) -- so
+        the cell of a sample is uniform; the digital shift of the digits below
+        *b* with a uniform key is a uniform bijection of each cell onto itself, so
+        the position within it is uniform too.  In the light group the window
+        cell is uniform (a random cyclic shift per pixel of which dimension takes
+        which cell) and the same argument holds within the cell, its tile drawn
+        as the periodic environment holds them.  1D
         requests (``next_1d``) get a base-2 radical inverse of π(*j*) with a
         uniform 32-bit digital shift: uniform, and stratified for every
         power-of-two block.
@@ -313,7 +318,7 @@ def make_classes(mi, dr):
                 return
             # Tiled modes, once per pixel: window origin, cell shift and symmetry (m_window);
             # the group's index key, rotation and digital-shift keys (m_group).
-            gbits = stratified_bits(self._index_range(), self.cfg.table.ratio) if self.cfg.mode == "tiled" else 0
+            gbits = self._shift_bits() if self.cfg.mode == "tiled" else 0
 
             P, i = self.cfg.table.period, self.cfg.window
 
@@ -335,6 +340,10 @@ def make_classes(mi, dr):
             super().advance()
             if self.cfg.grouped:
                 self._group_index()
+
+        def _shift_bits(self):
+            """Digits a window tile's sample keeps: uniform over the periodic environment."""
+            return uniform_bits(self.cfg.table, self._index_range(), environment=True)
 
         def _index_range(self):
             c = self.cfg
@@ -378,7 +387,7 @@ def make_classes(mi, dr):
         def _progressive(self, dim):
             """Dimension ``dim`` of the pixel as its own randomized ART sequence."""
             cfg, table = self.cfg, self.cfg.progressive_table
-            bits = stratified_bits(self._index_range(), table.ratio)
+            bits = uniform_bits(table, self._index_range())
             depth = depth_for(table, _pow2(cfg.sample_count))  # unrolled levels: all indices used
             h0, h1, h2, h3 = self._keys(dim)
             j = self._scrambled_index(h1 >> 3, h2)
@@ -410,7 +419,7 @@ def make_classes(mi, dr):
             # One index map and one digital shift for the whole group: pixel sample j
             # takes the same sample of every tile, and the group moves as one set.
             if cfg.mode == "tiled":
-                gbits = stratified_bits(self._index_range(), table.ratio)
+                gbits = self._shift_bits()
                 X, Y = sample_fixed(table, wtile, self.m_group_index, depth=depth_for(table, _pow2(cfg.sample_count)),
                                     check=False, digits=self._digits(gbits))
             else:  # multiclass: class j's point of the window tile, level 0

@@ -7,7 +7,7 @@
 
 For every table and N in ``--N`` (default 4 16 64 256 1024): the first N samples of ``--tiles``
 random top-level tiles with random symmetries, as the table holds them and as the ``art``
-sampler delivers them (a digital shift below the level N stratifies: uniform samples), next to
+sampler delivers them (a digital shift below the level at which a sample is uniform), next to
 Owen-scrambled Sobol, one pixel of Mitsuba's ``multijitter`` and jittered sampling (square N):
 integration MSE of half-planes (the shadow-edge proxy), Gaussians and linear ramps (the same
 functions for every sampler), the fraction of filled 1D strata, and the mean normalized minimum
@@ -54,9 +54,10 @@ def sequences(table, N, tiles, rng):
 
 def randomized(table, pts, rng):
     """What the ``art`` sampler delivers (``randomize='digits'``): the same N points, each
-    axis digitally shifted below the level that N stratifies (``stratified_bits``)."""
-    from art_core.device import digit_shift_np, stratified_bits
-    bits = stratified_bits(pts.shape[1], table.ratio)
+    axis digitally shifted below the level at which a sample is uniform (``uniform_bits``)."""
+    from art_core.device import digit_shift_np
+    from art_core.sequence import uniform_bits
+    bits = uniform_bits(table, pts.shape[1])
     keys = rng.integers(0, 2**32, size=(pts.shape[0], 1, 2), dtype=np.uint64)
     return np.stack([digit_shift_np(pts[..., a], bits, keys[..., a]) for a in (0, 1)], -1).astype(np.float64)
 

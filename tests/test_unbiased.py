@@ -1,5 +1,7 @@
 """Every sample is uniform over the sampler's randomization, in every mode; the group
 structure survives the randomization; the LD yardstick is what it says."""
+import weakref
+
 import numpy as np
 import pytest
 
@@ -85,6 +87,33 @@ def test_enumerated_uniformity_of_the_digital_shift():
         assert (counts == counts[0]).all()                          # every fine cell equally often
     assert stratified_bits(12, 2) == 1 and stratified_bits(8, 2) == 1 and stratified_bits(0, 2) == 0
     assert stratified_bits(256, 4) == 4 and stratified_bits(100, 2) == 1
+
+
+def chi2_fine_cells(pts, b):
+    """Chi-square of 2^b x 2^b cell counts against uniform, and its degrees of freedom."""
+    cells = np.minimum((pts * 2 ** b).astype(int), 2 ** b - 1)
+    counts = np.bincount(cells[:, 0] * 2 ** b + cells[:, 1], minlength=4 ** b)
+    expect = len(pts) / 4 ** b
+    return ((counts - expect) ** 2 / expect).sum(), 4 ** b - 1
+
+
+@pytest.mark.parametrize("p", [4, 64])
+def test_uniform_bits_are_exact_and_the_test_sees_one_too_many(p, monkeypatch):
+    """The shift keeps the digits in which the (tile, symmetry, index) draws are
+    uniform, counted exactly: one sample falls uniformly into fine cells (chi-square
+    over 16 x 16 cells); claiming one digit more than is uniform is caught."""
+    from art_core import sequence
+    table = art_core.load_table(None)
+    assert sequence.uniform_bits(table, p) == {4: 1, 64: 3}[p]      # above the guarantee (0, 2)
+    pixels = 1 << 15
+    pts = light_samples({"type": "art"}, p, 1, pixels=pixels, seed=7)[:, 0, 0]
+    chi2, dof = chi2_fine_cells(pts, 4)
+    assert chi2 < dof + 5 * np.sqrt(2 * dof), chi2
+    real = sequence._enumerate_uniform_bits
+    monkeypatch.setattr(sequence, "_uniform_cache", weakref.WeakKeyDictionary())
+    monkeypatch.setattr(sequence, "_enumerate_uniform_bits", lambda t, n, env: real(t, n, env) + 1)
+    pts = light_samples({"type": "art"}, p, 1, pixels=pixels, seed=7)[:, 0, 0]
+    assert chi2_fine_cells(pts, 4)[0] > dof + 5 * np.sqrt(2 * dof)
 
 
 @pytest.mark.parametrize("table_seed", [0, 1, 3, 4, 6, 11])
