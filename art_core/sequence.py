@@ -115,7 +115,7 @@ UNIFORM_BITS_LIMIT = 1 << 20
 _uniform_cache = weakref.WeakKeyDictionary()  # Table -> {(index_range, environment): bits}
 
 
-def uniform_bits(table: Table, index_range: int, environment: bool = False) -> int:
+def uniform_bits(table: Table, index_range: int, environment: bool = False, per_class: bool = False) -> int:
     """Binary digits per axis in which one randomized sample is already uniform.
 
     The samplers draw a top-level tile -- uniformly among the table's IDs, or with
@@ -127,24 +127,29 @@ def uniform_bits(table: Table, index_range: int, environment: bool = False) -> i
     (:func:`~art_core.device.digit_shift_np`) makes the sample uniform.  At least
     :func:`~art_core.device.stratified_bits`, which Algorithm 2 guarantees; the
     rook tables reach ``log4(N)`` at every power of four ``N`` (a square grid of
-    strata at every such prefix).  Enumerations larger than
-    :data:`UNIFORM_BITS_LIMIT` return the guarantee.  Cached per table.
+    strata at every such prefix).  With ``per_class`` the sample is a level-0
+    point of one class (multi-class tables: pixel sample *j* takes class *j*), and
+    the index is not drawn: the least ``b`` over the classes.  Enumerations
+    larger than :data:`UNIFORM_BITS_LIMIT` return the guarantee.  Cached per table.
 
     >>> uniform_bits(load_table("art64_4x4_rooks"), 64)   # the guarantee: 2 (16 divides 64)
     3
     """
     index_range = integer("index_range", index_range, 0)
-    key = (index_range, bool(environment))
+    key = (index_range, bool(environment), bool(per_class))
     cache = _uniform_cache.setdefault(table, {})
     if key not in cache:
-        cache[key] = _enumerate_uniform_bits(table, index_range, environment)
+        if per_class:
+            cache[key] = min(_enumerate_uniform_bits(table, 0, environment, c) for c in range(table.classes))
+        else:
+            cache[key] = _enumerate_uniform_bits(table, index_range, environment)
     return cache[key]
 
 
-def _enumerate_uniform_bits(table, index_range, environment):
+def _enumerate_uniform_bits(table, index_range, environment, cls=None):
     from .device import fixed_np, stratified_bits
-    bits = stratified_bits(index_range, table.ratio)
-    if index_range == 0:
+    bits = stratified_bits(index_range, table.ratio) if cls is None else 0
+    if index_range == 0 and cls is None:
         return bits
     if environment:
         from .lattice import cell_ids_np
@@ -152,9 +157,12 @@ def _enumerate_uniform_bits(table, index_range, environment):
         tiles = cell_ids_np(table, X.ravel(), Y.ravel(), periodic=True)
     else:
         tiles = np.arange(table.size)
-    if len(tiles) * index_range > UNIFORM_BITS_LIMIT:
+    if len(tiles) * max(index_range, 1) > UNIFORM_BITS_LIMIT:
         return bits
-    F = fixed_np(sample_np(table, tiles[:, None], np.arange(index_range)[None, :]).reshape(-1, 2))
+    if cls is None:
+        F = fixed_np(sample_np(table, tiles[:, None], np.arange(index_range)[None, :]).reshape(-1, 2))
+    else:
+        F = fixed_np(table.points[tiles, cls])
     images = []  # the 8 symmetries on the digits: swap, then complement x, complement y
     for sym in range(8):
         X, Y = (F[:, 1], F[:, 0]) if sym & 4 else (F[:, 0], F[:, 1])

@@ -318,7 +318,7 @@ def make_classes(mi, dr):
                 return
             # Tiled modes, once per pixel: window origin, cell shift and symmetry (m_window);
             # the group's index key, rotation and digital-shift keys (m_group).
-            gbits = self._shift_bits() if self.cfg.mode == "tiled" else 0
+            gbits = self._shift_bits()
 
             P, i = self.cfg.table.period, self.cfg.window
 
@@ -342,8 +342,10 @@ def make_classes(mi, dr):
                 self._group_index()
 
         def _shift_bits(self):
-            """Digits a window tile's sample keeps: uniform over the periodic environment."""
-            return uniform_bits(self.cfg.table, self._index_range(), environment=True)
+            """Digits a window tile's sample keeps: uniform over the periodic environment
+            (multiclass: over it and the symmetries, for every class)."""
+            return uniform_bits(self.cfg.table, self._index_range(), environment=True,
+                                per_class=self.cfg.mode == "multiclass")
 
         def _index_range(self):
             c = self.cfg
