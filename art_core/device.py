@@ -34,7 +34,7 @@ class DeviceTable:
 
     _cache = weakref.WeakKeyDictionary()  # Table -> {UInt type: DeviceTable}
 
-    #: Largest prefix table (entries per coordinate) kept per device table.
+    #: Largest prefix table (samples of 32-bit digits; twice as many of 16) per device table.
     PREFIX_LIMIT = 1 << 18
 
     def __init__(self, table, UInt):
@@ -71,7 +71,7 @@ class DeviceTable:
         sample -- or None above :attr:`PREFIX_LIMIT`.  With ``digits=16`` the leading
         16 digits of x and y share one UInt32 (x low, y high): half the memory, for
         callers that replace the digits below the 16th (a digital shift)."""
-        if self.size * count > self.PREFIX_LIMIT or self.classes > 1:
+        if self.size * count > self.PREFIX_LIMIT * (32 // digits) or self.classes > 1:
             return None
         if (count, digits) not in self._prefix:
             import drjit as dr

@@ -225,14 +225,17 @@ def sample(table: Table, tile, index, symmetry=None, cls: int = 0, depth=None, c
     return to_unit(X, Y, None if symmetry is None else UInt(symmetry), kx, ky)
 
 
-def sample_fixed(table: Table, tile, index, cls: int = 0, depth=None, check: bool = True, digits: int = 32):
+def sample_fixed(table: Table, tile, index, cls: int = 0, depth=None, check: bool = True, digits: int = 32,
+                 count=None):
     """:func:`sample` before the symmetry: ``(X, Y)``, UInt32 binary fractions of the point.
 
     The level-``L`` offsets are the leading ``L log2(r)`` digits and the table
     point's digits follow (self-similar points are digit strings, §4.2): exact,
     and inside its sub-tile for every index below ``2^32``.  ``digits=16`` lets
     the precomputed prefix deliver only the leading 16 digits (the rest zero), for
-    callers whose digital shift replaces them.
+    callers whose digital shift replaces them.  ``count`` (with ``depth``): the
+    caller promises ``index < count`` (default ``r^(2*depth)``), and the prefix
+    holds that many samples per tile.
     """
     import drjit as dr
     UInt = _check_uint(tile, "tile")
@@ -245,11 +248,15 @@ def sample_fixed(table: Table, tile, index, cls: int = 0, depth=None, check: boo
     r2m = UInt(r * r - 1)
     index = UInt(index)
 
-    pre = dev.prefix(r ** (2 * int(depth)), digits) if depth is not None and cls == 0 else None
+    if depth is not None:
+        count = r ** (2 * int(depth)) if count is None else int(count)
+        if not 0 < count <= r ** (2 * int(depth)):
+            raise ValueError(f"count must be in [1, r^(2*depth)] = [1, {r ** (2 * int(depth))}], got {count}")
+    pre = dev.prefix(count, digits) if depth is not None and cls == 0 else None
     if pre is not None:
         # Short sequences (a renderer's pixel samples): one lookup in the precomputed
-        # first r^(2*depth) samples of every tile instead of the descent.
-        j = UInt(tile) * (r ** (2 * int(depth))) + index
+        # first `count` samples of every tile instead of the descent.
+        j = UInt(tile) * count + index
         if digits == 16:
             v = dr.gather(UInt, pre, j)
             return v << 16, v & 0xFFFF0000

@@ -395,7 +395,8 @@ def make_classes(mi, dr):
             j = self._scrambled_index(h1 >> 3, h2)
             kx, ky = self._shift_keys(h2 ^ h0, h3, bits)
             # the shift replaces every digit below `bits` <= 16: 16 stored digits suffice
-            X, Y = sample_fixed(table, h0 % table.size, j, depth=depth, check=False, digits=self._digits(bits))
+            X, Y = sample_fixed(table, h0 % table.size, j, depth=depth, check=False, digits=self._digits(bits),
+                                count=_pow2(cfg.sample_count))
             p = to_unit(X, Y, h1 & 7, kx, ky)
             return mi.Point2f(p.x, p.y)
 
@@ -422,8 +423,9 @@ def make_classes(mi, dr):
             # takes the same sample of every tile, and the group moves as one set.
             if cfg.mode == "tiled":
                 gbits = self._shift_bits()
-                X, Y = sample_fixed(table, wtile, self.m_group_index, depth=depth_for(table, _pow2(cfg.sample_count)),
-                                    check=False, digits=self._digits(gbits))
+                n = _pow2(cfg.sample_count)
+                X, Y = sample_fixed(table, wtile, self.m_group_index, depth=depth_for(table, n), check=False,
+                                    digits=self._digits(gbits), count=n)
             else:  # multiclass: class j's point of the window tile, level 0
                 X, Y = dev.fixed(wtile, dr.minimum(self.m_sample_index, table.classes - 1))
             # The window's symmetry on the cell and the point within it, after the shift

@@ -207,3 +207,21 @@ def test_sixteen_digit_prefix_is_the_leading_digits(small_table, llvm, rng):
     half = [v.numpy() for v in sample_fixed(small_table, tile, idx, depth=d, digits=16)]
     for f, h in zip(full, half):
         np.testing.assert_array_equal(h, f & np.uint32(0xFFFF0000))
+
+
+def test_prefix_of_count_samples_equals_the_descent(table4, llvm, rng):
+    """A prefix of ``count`` samples per tile (fewer than r^(2*depth)) gives the
+    same 24 leading digits (those delivered as float32) as the descent; a count
+    past r^(2*depth) is refused."""
+    from art_core.device import DeviceTable
+    from art_core.sequence import sample_fixed
+    U = llvm.UInt32
+    tile = U(rng.integers(0, table4.size, 4000).astype(np.uint32))
+    idx = U(rng.integers(0, 64, 4000).astype(np.uint32))
+    assert DeviceTable.get(table4, U).prefix(64) is not None
+    got = [v.numpy() for v in sample_fixed(table4, tile, idx, depth=2, count=64)]
+    ref = [v.numpy() for v in sample_fixed(table4, tile, idx)]            # the while_loop descent
+    for g, r in zip(got, ref):
+        np.testing.assert_array_equal(g >> 8, r >> 8)
+    with pytest.raises(ValueError, match="count"):
+        sample_fixed(table4, tile, idx, depth=1, count=64)
