@@ -35,7 +35,7 @@ class DeviceTable:
     _cache = weakref.WeakKeyDictionary()  # Table -> {UInt type: DeviceTable}
 
     #: Largest prefix table (samples of 32-bit digits; twice as many of 16) per device table.
-    PREFIX_LIMIT = 1 << 18
+    PREFIX_LIMIT = 1 << 21
 
     def __init__(self, table, UInt):
         import drjit as dr
@@ -64,29 +64,29 @@ class DeviceTable:
             per_type[UInt] = DeviceTable(table, UInt)
         return per_type[UInt]
 
-    def prefix(self, count, digits=32):
-        """The first ``count`` samples of every tile, precomputed with
-        :func:`~art_core.sequence.sample_np` as 32-bit fractions (:func:`fixed_np`),
-        x and y side by side at ``2 * (tile * count + i)`` -- one packet gather per
-        sample -- or None above :attr:`PREFIX_LIMIT`.  With ``digits=16`` the leading
-        16 digits of x and y share one UInt32 (x low, y high): half the memory, for
-        callers that replace the digits below the 16th (a digital shift)."""
+    def prefix(self, count, digits=32, projections="table"):
+        """The first ``count`` samples of every tile
+        (:func:`~art_core.sequence.prefix_np`, with its ``projections``) as 32-bit
+        fractions, x and y side by side at ``2 * (tile * count + i)`` -- one packet
+        gather per sample -- or None above :attr:`PREFIX_LIMIT`.  With ``digits=16``
+        the leading 16 digits of x and y share one UInt32 (x low, y high): half the
+        memory, for callers that replace the digits below the 16th (a digital shift)."""
         if self.size * count > self.PREFIX_LIMIT * (32 // digits) or self.classes > 1:
             return None
-        if (count, digits) not in self._prefix:
+        key = (count, digits, projections)
+        if key not in self._prefix:
             import drjit as dr
 
-            from .sequence import sample_np
-            t, i = np.divmod(np.arange(self.size * count), count)
-            f = fixed_np(sample_np(self._table(), t, i))
+            from .sequence import prefix_np
+            f = prefix_np(self._table(), count, projections).reshape(-1, 2)
             if digits == 16:
                 f = (f[:, 0] >> 16) | (f[:, 1] & np.uint32(0xFFFF0000))
             elif digits != 32:
                 raise ValueError(f"digits must be 16 or 32, got {digits}")
             pre = self.UInt(f.ravel())
             dr.make_opaque(pre)
-            self._prefix[(count, digits)] = pre
-        return self._prefix[(count, digits)]
+            self._prefix[key] = pre
+        return self._prefix[key]
 
     def periodic(self, length):
         """``periodic_ids`` repeated to ``length`` entries: the column IDs of ``x`` and of

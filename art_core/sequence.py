@@ -32,11 +32,12 @@ import weakref
 
 import numpy as np
 
-from .device import DeviceTable, _check_uint, check_range, digit_shift_np, gather_pair, to_unit
+from .device import DeviceTable, _check_uint, check_range, digit_shift_np, fixed_np, gather_pair, to_unit
 from .table import Table, load_table
 from .validate import integer
 
-__all__ = ["sample_np", "sample", "sample_fixed", "depth_for", "uniform_bits", "ART", "apply_symmetry_np"]
+__all__ = ["sample_np", "sample", "sample_fixed", "depth_for", "uniform_bits", "prefix_np", "stratify_projections",
+           "ART", "apply_symmetry_np"]
 
 from .device import ONE_MINUS as _ONE_MINUS  # largest float32 below 1
 
@@ -110,12 +111,61 @@ def sample_np(table: Table, tile, index, symmetry=None, cls: int = 0, depth: boo
 # Dr.Jit
 # ---------------------------------------------------------------------------------
 
+PROJECTIONS = ("rooks", "table")
+
+
+def stratify_projections(F) -> np.ndarray:
+    """N-rooks projections of point sets given as 32-bit digits (paper §4.4, enforced).
+
+    ``F``: ``(..., N, 2)`` uint32 binary fractions, ``N = 2^m``.  Along each axis,
+    independently, the leading ``m`` digits of a point become its rank among the
+    ``N`` (so the points fall one into each of the ``N`` strata of width ``1/N``,
+    in their order) and the next ``m`` the rank of its remaining digits (so the
+    offsets inside the strata are a permutation of ``N`` sub-strata too); the
+    digits below ``2m`` stay.  A set that already has its share of points in
+    every stratum of width ``2^-c`` keeps its first ``c`` digits -- the ART
+    sub-tiles, blue-noise arrangement and all -- and each point moves by less
+    than one stratum of width ``2^-c`` (of ``1/N`` along an axis that is N-rooks
+    already).  Other ``N``: returned unchanged.
+
+    >>> F = fixed_np(np.array([[[0.1, 0.7], [0.2, 0.9], [0.6, 0.2], [0.95, 0.4]]]))
+    >>> (stratify_projections(F) >> 30).tolist()        # the 1/4 strata: one point each
+    [[[0, 2], [1, 3], [2, 0], [3, 1]]]
+    """
+    F = np.asarray(F, dtype=np.uint32)
+    N = F.shape[-2]
+    m = N.bit_length() - 1
+    if N < 2 or N != 1 << m or m > 16:
+        return F
+    out = np.empty_like(F)
+    rank = lambda v: np.argsort(np.argsort(v, axis=-1, kind="stable"), axis=-1).astype(np.uint64)  # noqa: E731
+    for a in (0, 1):
+        X = F[..., a].astype(np.uint64)
+        lo = X & np.uint64((1 << (32 - m)) - 1)
+        keep = np.uint64((1 << max(0, 32 - 2 * m)) - 1)
+        lo = (rank(lo) << np.uint64(max(0, 32 - 2 * m))) | (lo & keep) if 2 * m <= 32 else lo
+        out[..., a] = ((rank(X) << np.uint64(32 - m)) | lo).astype(np.uint32)
+    return out
+
+
+def prefix_np(table: Table, count: int, projections: str = "table") -> np.ndarray:
+    """The first ``count`` samples of every tile as 32-bit digits, ``(size, count, 2)``
+    uint32 (:func:`~art_core.device.fixed_np` of :func:`sample_np`); with
+    ``projections="rooks"`` each tile's set through :func:`stratify_projections`."""
+    if projections not in PROJECTIONS:
+        raise ValueError(f"projections must be one of {PROJECTIONS}, got {projections!r}")
+    t, i = np.divmod(np.arange(table.size * count), count)
+    F = fixed_np(sample_np(table, t, i)).reshape(table.size, count, 2)
+    return stratify_projections(F) if projections == "rooks" else F
+
+
 #: Largest enumeration (tiles x indices) :func:`uniform_bits` performs; above, the guarantee.
 UNIFORM_BITS_LIMIT = 1 << 20
 _uniform_cache = weakref.WeakKeyDictionary()  # Table -> {(index_range, environment): bits}
 
 
-def uniform_bits(table: Table, index_range: int, environment: bool = False, per_class: bool = False) -> int:
+def uniform_bits(table: Table, index_range: int, environment: bool = False, per_class: bool = False,
+                 projections: str = "table", count=None) -> int:
     """Binary digits per axis in which one randomized sample is already uniform.
 
     The samplers draw a top-level tile -- uniformly among the table's IDs, or with
@@ -129,25 +179,28 @@ def uniform_bits(table: Table, index_range: int, environment: bool = False, per_
     rook tables reach ``log4(N)`` at every power of four ``N`` (a square grid of
     strata at every such prefix).  With ``per_class`` the sample is a level-0
     point of one class (multi-class tables: pixel sample *j* takes class *j*), and
-    the index is not drawn: the least ``b`` over the classes.  Enumerations
+    the index is not drawn: the least ``b`` over the classes.  ``projections`` and
+    ``count`` (default ``index_range``) name the prefix the index reads
+    (:func:`prefix_np`).  Enumerations
     larger than :data:`UNIFORM_BITS_LIMIT` return the guarantee.  Cached per table.
 
     >>> uniform_bits(load_table("art64_4x4_rooks"), 64)   # the guarantee: 2 (16 divides 64)
     3
     """
     index_range = integer("index_range", index_range, 0)
-    key = (index_range, bool(environment), bool(per_class))
+    count = index_range if count is None else integer("count", count, index_range)
+    key = (index_range, bool(environment), bool(per_class), projections, count)
     cache = _uniform_cache.setdefault(table, {})
     if key not in cache:
         if per_class:
             cache[key] = min(_enumerate_uniform_bits(table, 0, environment, c) for c in range(table.classes))
         else:
-            cache[key] = _enumerate_uniform_bits(table, index_range, environment)
+            cache[key] = _enumerate_uniform_bits(table, index_range, environment, None, projections, count)
     return cache[key]
 
 
-def _enumerate_uniform_bits(table, index_range, environment, cls=None):
-    from .device import fixed_np, stratified_bits
+def _enumerate_uniform_bits(table, index_range, environment, cls=None, projections="table", count=None):
+    from .device import stratified_bits
     bits = stratified_bits(index_range, table.ratio) if cls is None else 0
     if index_range == 0 and cls is None:
         return bits
@@ -157,10 +210,10 @@ def _enumerate_uniform_bits(table, index_range, environment, cls=None):
         tiles = cell_ids_np(table, X.ravel(), Y.ravel(), periodic=True)
     else:
         tiles = np.arange(table.size)
-    if len(tiles) * max(index_range, 1) > UNIFORM_BITS_LIMIT:
+    if max(len(tiles), table.size) * max(index_range, count or 0, 1) > UNIFORM_BITS_LIMIT:
         return bits
     if cls is None:
-        F = fixed_np(sample_np(table, tiles[:, None], np.arange(index_range)[None, :]).reshape(-1, 2))
+        F = prefix_np(table, count or index_range, projections)[tiles, :index_range].reshape(-1, 2)
     else:
         F = fixed_np(table.points[tiles, cls])
     images = []  # the 8 symmetries on the digits: swap, then complement x, complement y
@@ -226,7 +279,7 @@ def sample(table: Table, tile, index, symmetry=None, cls: int = 0, depth=None, c
 
 
 def sample_fixed(table: Table, tile, index, cls: int = 0, depth=None, check: bool = True, digits: int = 32,
-                 count=None):
+                 count=None, projections: str = "table"):
     """:func:`sample` before the symmetry: ``(X, Y)``, UInt32 binary fractions of the point.
 
     The level-``L`` offsets are the leading ``L log2(r)`` digits and the table
@@ -235,7 +288,9 @@ def sample_fixed(table: Table, tile, index, cls: int = 0, depth=None, check: boo
     the precomputed prefix deliver only the leading 16 digits (the rest zero), for
     callers whose digital shift replaces them.  ``count`` (with ``depth``): the
     caller promises ``index < count`` (default ``r^(2*depth)``), and the prefix
-    holds that many samples per tile.
+    holds that many samples per tile; ``projections="rooks"`` reads the prefix
+    made N-rooks (:func:`stratify_projections`), which needs that prefix (raises
+    ``ValueError`` past :attr:`~art_core.device.DeviceTable.PREFIX_LIMIT`).
     """
     import drjit as dr
     UInt = _check_uint(tile, "tile")
@@ -252,7 +307,10 @@ def sample_fixed(table: Table, tile, index, cls: int = 0, depth=None, check: boo
         count = r ** (2 * int(depth)) if count is None else int(count)
         if not 0 < count <= r ** (2 * int(depth)):
             raise ValueError(f"count must be in [1, r^(2*depth)] = [1, {r ** (2 * int(depth))}], got {count}")
-    pre = dev.prefix(count, digits) if depth is not None and cls == 0 else None
+    pre = dev.prefix(count, digits, projections) if depth is not None and cls == 0 else None
+    if pre is None and projections != "table":
+        raise ValueError(f"projections={projections!r} needs a precomputed prefix (depth given, class 0, at most "
+                         f"{DeviceTable.PREFIX_LIMIT * (32 // digits)} samples in all); got count={count}")
     if pre is not None:
         # Short sequences (a renderer's pixel samples): one lookup in the precomputed
         # first `count` samples of every tile instead of the descent.

@@ -12,6 +12,8 @@ MODES = ("progressive", "tiled", "multiclass")
 SCRAMBLES = ("permute", "xor", "none")
 #: How an ART sample is made uniform over the sampler's randomization.
 RANDOMIZE = ("digits", "none")
+#: Whether a pixel's N samples of a dimension are made N-rooks (per axis) or are the table's.
+PROJECTIONS = ("auto", "rooks", "table")
 #: Scrambling of the ``ld_grouped`` (0,2)-sequences.
 LD_SCRAMBLES = ("owen", "xor")
 #: Film position, aperture, time, wavelength: at most four dimensions precede the
@@ -94,16 +96,16 @@ class SamplerConfig(GroupConfig):
 
     def __init__(self, sample_count, seed=0, table=None, mode="progressive", light_samples=1,
                  light_dimension=-1, samples_per_pass=0, index_scramble="permute", randomize="digits",
-                 spectral=False):
+                 projections="auto", spectral=False):
         if mode not in MODES:
             raise ValueError(f"art sampler: unknown 'mode' {mode!r}; accepted values: {', '.join(MODES)}")
         self.mode = mode
         self.grouped = mode != "progressive"
         for name, value, accepted in (("index_scramble", index_scramble, SCRAMBLES),
-                                      ("randomize", randomize, RANDOMIZE)):
+                                      ("randomize", randomize, RANDOMIZE), ("projections", projections, PROJECTIONS)):
             if value not in accepted:
                 raise ValueError(f"art sampler: unknown '{name}' {value!r}; accepted values: {', '.join(accepted)}")
-        self.index_scramble, self.randomize = index_scramble, randomize
+        self.index_scramble, self.randomize, self.projections_option = index_scramble, randomize, projections
         super().__init__(sample_count, seed, light_samples, light_dimension, samples_per_pass, spectral)
         # mode 'multiclass' without a table: the shipped one whose classes match sample_count
         self.table_auto = mode == "multiclass" and table is None
@@ -141,6 +143,25 @@ class SamplerConfig(GroupConfig):
                     f"art sampler: mode 'multiclass' takes one pixel sample per class: 'sample_count' must be "
                     f"{self.table.classes} for table {self.table.name!r}, got {spp}")
         super().check_sample_count(spp)
+        self.projections = self._projections(spp)
+
+    def _projections(self, spp):
+        """'rooks' or 'table' for ``spp`` pixel samples: N-rooks sets come from the
+        precomputed prefixes of the power of two >= spp, which must fit the limit."""
+        from art_core.device import DeviceTable
+        if self.projections_option == "table":
+            return "table"
+        n = 1 << max(0, spp - 1).bit_length()
+        limit = DeviceTable.PREFIX_LIMIT * (2 if self.randomize == "digits" else 1)
+        used = [self.progressive_table] + ([self.table] if self.mode == "tiled" else [])
+        if all(t.size * n <= limit for t in used):
+            return "rooks"
+        if self.projections_option == "rooks":
+            raise ValueError(f"art sampler: projections='rooks' needs the first {n} samples of every tile "
+                             f"precomputed, more than the limit of {limit} samples in all for table "
+                             f"{self.progressive_table.name!r}; use projections='auto' (rooks up to that limit) "
+                             f"or 'table'")
+        return "table"
 
     @classmethod
     def from_properties(cls, props, spectral, mode=None):
@@ -148,7 +169,7 @@ class SamplerConfig(GroupConfig):
         ``art_multiclass`` plugin names), whose light count then defaults to auto."""
         known = {"sample_count": 4, "seed": 0, "table": _DEFAULTS["table"], "mode": mode or "progressive",
                  "light_samples": 0 if mode else 1, "light_dimension": -1, "samples_per_pass": 0,
-                 "index_scramble": "permute", "randomize": "digits"}
+                 "index_scramble": "permute", "randomize": "digits", "projections": "auto"}
         if mode == "multiclass" and "table" not in props:
             known["table"] = None  # the multi-class table matching sample_count
         values = cls.parse(props, known)

@@ -270,6 +270,17 @@ def make_classes(mi, dr):
              (unbiased estimates) and every stratum at or above that level keeps
              its one point per sub-tile.  ``none``: the table's points as they are
              (a finite set: biased; for point-set studies).
+         * - projections
+           - |string|
+           - ``rooks``: the *N* = 2^m first samples of every tile (*N* the power
+             of two >= ``sample_count``) are made N-rooks along each axis -- the
+             leading *m* digits of a coordinate from its rank, the next *m* from
+             the rank of the rest (:func:`art_core.sequence.stratify_projections`)
+             -- so that every 1D stratum of width 1/*N* holds one sample while each
+             point keeps its sub-tile and moves by less than one stratum.
+             ``table``: the table's points.  ``auto`` (default): ``rooks`` while
+             the precomputed sets fit (``sample_count`` <= 1024 for the shipped
+             tables with ``randomize=digits``), ``table`` beyond.
          * - samples_per_pass
            - |int|
            - Must equal the integrator's ``samples_per_pass`` when that (deprecated)
@@ -345,7 +356,8 @@ def make_classes(mi, dr):
             """Digits a window tile's sample keeps: uniform over the periodic environment
             (multiclass: over it and the symmetries, for every class)."""
             return uniform_bits(self.cfg.table, self._index_range(), environment=True,
-                                per_class=self.cfg.mode == "multiclass")
+                                per_class=self.cfg.mode == "multiclass", projections=self.cfg.projections,
+                                count=_pow2(self.cfg.sample_count))
 
         def _index_range(self):
             c = self.cfg
@@ -389,14 +401,15 @@ def make_classes(mi, dr):
         def _progressive(self, dim):
             """Dimension ``dim`` of the pixel as its own randomized ART sequence."""
             cfg, table = self.cfg, self.cfg.progressive_table
-            bits = uniform_bits(table, self._index_range())
-            depth = depth_for(table, _pow2(cfg.sample_count))  # unrolled levels: all indices used
+            n = _pow2(cfg.sample_count)
+            bits = uniform_bits(table, self._index_range(), projections=cfg.projections, count=n)
+            depth = depth_for(table, n)  # unrolled levels: all indices used
             h0, h1, h2, h3 = self._keys(dim)
             j = self._scrambled_index(h1 >> 3, h2)
             kx, ky = self._shift_keys(h2 ^ h0, h3, bits)
             # the shift replaces every digit below `bits` <= 16: 16 stored digits suffice
             X, Y = sample_fixed(table, h0 % table.size, j, depth=depth, check=False, digits=self._digits(bits),
-                                count=_pow2(cfg.sample_count))
+                                count=n, projections=cfg.projections)
             p = to_unit(X, Y, h1 & 7, kx, ky)
             return mi.Point2f(p.x, p.y)
 
@@ -425,7 +438,7 @@ def make_classes(mi, dr):
                 gbits = self._shift_bits()
                 n = _pow2(cfg.sample_count)
                 X, Y = sample_fixed(table, wtile, self.m_group_index, depth=depth_for(table, n), check=False,
-                                    digits=self._digits(gbits), count=n)
+                                    digits=self._digits(gbits), count=n, projections=cfg.projections)
             else:  # multiclass: class j's point of the window tile, level 0
                 X, Y = dev.fixed(wtile, dr.minimum(self.m_sample_index, table.classes - 1))
             # The window's symmetry on the cell and the point within it, after the shift

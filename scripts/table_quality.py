@@ -7,8 +7,8 @@
 
 For every table and N in ``--N`` (default 4 16 64 256 1024): the first N samples of ``--tiles``
 random top-level tiles with random symmetries, as the table holds them and as the ``art``
-sampler delivers them (a digital shift below the level at which a sample is uniform), next to
-Owen-scrambled Sobol, one pixel of Mitsuba's ``multijitter`` and jittered sampling (square N):
+sampler delivers them (N-rooks projections, a digital shift below the level at which a sample
+is uniform), next to Owen-scrambled Sobol, one pixel of Mitsuba's ``multijitter`` and jittered sampling (square N):
 integration MSE of half-planes (the shadow-edge proxy), Gaussians and linear ramps (the same
 functions for every sampler), the fraction of filled 1D strata, and the mean normalized minimum
 distance (non-toroidal).  Per table also the normalized minimum distance of the level-0 tiling
@@ -53,13 +53,17 @@ def sequences(table, N, tiles, rng):
 
 
 def randomized(table, pts, rng):
-    """What the ``art`` sampler delivers (``randomize='digits'``): the same N points, each
-    axis digitally shifted below the level at which a sample is uniform (``uniform_bits``)."""
-    from art_core.device import digit_shift_np
-    from art_core.sequence import uniform_bits
-    bits = uniform_bits(table, pts.shape[1])
+    """What the ``art`` sampler delivers (``projections='rooks'``, ``randomize='digits'``): the
+    same N points made N-rooks per axis (``stratify_projections``, which commutes with the
+    symmetries), then each axis digitally shifted below the level at which a sample is
+    uniform (``uniform_bits``)."""
+    from art_core.device import digit_shift_np, fixed_np
+    from art_core.sequence import stratify_projections, uniform_bits
+    N = pts.shape[1]
+    bits = uniform_bits(table, N, projections="rooks")
+    F = stratify_projections(fixed_np(pts)) / 2.0**32
     keys = rng.integers(0, 2**32, size=(pts.shape[0], 1, 2), dtype=np.uint64)
-    return np.stack([digit_shift_np(pts[..., a], bits, keys[..., a]) for a in (0, 1)], -1).astype(np.float64)
+    return np.stack([digit_shift_np(F[..., a], bits, keys[..., a]) for a in (0, 1)], -1).astype(np.float64)
 
 
 def multijitter(N, sets, seed=0):
@@ -86,7 +90,7 @@ def evaluate(table, Ns=NS, tiles=128, n_functions=256, seed=0):
     rows = []
     for N in Ns:
         raw = sequences(table, N, tiles, rng)
-        sets = {"ART (table points)": raw, "ART (sampler: digital shift)": randomized(table, raw, rng),
+        sets = {"ART (table points)": raw, "ART (sampler: N-rooks, digital shift)": randomized(table, raw, rng),
                 "Owen-Sobol": analysis.sobol_owen(N, rng=rng, n_sets=tiles),
                 "multijitter (Mitsuba)": multijitter(N, tiles, seed)}
         if math.isqrt(N) ** 2 == N:
@@ -127,7 +131,7 @@ def environment_before(table):
     return env.unit_points(points)
 
 
-def bars(rows, env_after, sampler="ART (sampler: digital shift)"):
+def bars(rows, env_after, sampler="ART (sampler: N-rooks, digital shift)"):
     """Each bar of the issue, for the randomized sequences the sampler delivers: met?, value, limit."""
     out = []
     for N in sorted({r["N"] for r in rows}):

@@ -126,7 +126,7 @@ def test_progressive_pixels_get_prefixes_of_art_sequences(tpath, scramble):
     with index_scramble='none', as a set otherwise (the pairing across dimensions is permuted)."""
     table = art_core.load_table(tpath)
     spp, pixels = 8, 6
-    s = load(sample_count=spp, table=tpath, index_scramble=scramble, randomize="none")
+    s = load(sample_count=spp, table=tpath, index_scramble=scramble, randomize="none", projections="table")
     dims = capture(s, pixels * spp, ["2d", "2d", "1d", "2d"])
     found, in_order = set(), 0
     for d in (0, 1, 3):
@@ -184,7 +184,7 @@ def test_passes_continue_the_sequence(tpath):
 def test_tiled_light_group_is_window_times_sequences(tpath, k):
     table = art_core.load_table(tpath)
     i, p, pixels = int(np.sqrt(k)), 4, 3
-    s = load(sample_count=p, table=tpath, mode="tiled", light_samples=k, randomize="none")
+    s = load(sample_count=p, table=tpath, mode="tiled", light_samples=k, randomize="none", projections="table")
     dims = capture(s, pixels * p, ["2d"] * (1 + k) + ["1d", "2d"])
     light = np.stack(dims[1:1 + k], axis=1).reshape(pixels, p, k, 2)  # pixel, pixel sample, q
     for px in range(pixels):
@@ -372,7 +372,7 @@ def test_render_spp_override_keeps_one_pass_per_pixel(tpath):
         s = sc.sensors()[0].sampler()
         assert s.sample_count() == spp and s.cfg.samples_per_pass == spp
         assert np.all(np.isfinite(img))
-    s = load(sample_count=4, table=tpath, randomize="none")
+    s = load(sample_count=4, table=tpath, randomize="none", projections="table")
     s.set_sample_count(8)
     v = capture(s, 3 * 8, ["2d"])[0].reshape(3, 8, 2)
     table = art_core.load_table(tpath)

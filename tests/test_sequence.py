@@ -225,3 +225,30 @@ def test_prefix_of_count_samples_equals_the_descent(table4, llvm, rng):
         np.testing.assert_array_equal(g >> 8, r >> 8)
     with pytest.raises(ValueError, match="count"):
         sample_fixed(table4, tile, idx, depth=1, count=64)
+
+
+def test_stratify_projections_makes_n_rooks_and_keeps_the_coarse_strata(rng):
+    """Per axis: one point in each 1/N stratum, the next m digits a permutation too,
+    every coarser stratum that held its share keeps its points, digits below 2m kept."""
+    from art_core.device import fixed_np
+    from art_core.sequence import stratify_projections
+    for N in (4, 16, 64, 256):
+        m = N.bit_length() - 1
+        c = m // 2
+        # sets with N / 2^c points in each 2^-c stratum per axis (jittered in x and y separately)
+        strata = np.stack([rng.permuted(np.repeat(np.arange(2 ** c), N >> c)) for _ in range(2)], -1)
+        pts = (strata + rng.random((N, 2))) / 2 ** c
+        F = fixed_np(pts)[None]
+        G = stratify_projections(F)[0].astype(np.uint64)
+        F = F[0].astype(np.uint64)
+        for a in (0, 1):
+            assert sorted(G[:, a] >> np.uint64(32 - m)) == list(range(N))          # N-rooks
+            sub = (G[:, a] >> np.uint64(32 - 2 * m)) & np.uint64(N - 1)
+            assert sorted(sub) == list(range(N))                                 # offsets: a permutation
+            assert np.array_equal(G[:, a] >> np.uint64(32 - c), F[:, a] >> np.uint64(32 - c))   # coarse kept
+            low = np.uint64((1 << (32 - 2 * m)) - 1)
+            assert np.array_equal(G[:, a] & low, F[:, a] & low)                  # fine digits kept
+            # the order along the axis is kept: ranks never cross
+            assert np.array_equal(np.argsort(G[:, a], kind="stable"), np.argsort(F[:, a], kind="stable"))
+    odd = fixed_np(rng.random((1, 12, 2)))
+    assert np.array_equal(stratify_projections(odd), odd)                          # N not a power of two

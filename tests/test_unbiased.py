@@ -111,7 +111,7 @@ def test_uniform_bits_are_exact_and_the_test_sees_one_too_many(p, monkeypatch):
     assert chi2 < dof + 5 * np.sqrt(2 * dof), chi2
     real = sequence._enumerate_uniform_bits
     monkeypatch.setattr(sequence, "_uniform_cache", weakref.WeakKeyDictionary())
-    monkeypatch.setattr(sequence, "_enumerate_uniform_bits", lambda t, n, env: real(t, n, env) + 1)
+    monkeypatch.setattr(sequence, "_enumerate_uniform_bits", lambda *args: real(*args) + 1)
     pts = light_samples({"type": "art"}, p, 1, pixels=pixels, seed=7)[:, 0, 0]
     assert chi2_fine_cells(pts, 4)[0] > dof + 5 * np.sqrt(2 * dof)
 
@@ -133,9 +133,12 @@ def test_tiled_group_same_index_every_tile_and_points_in_cells(tmp_path, table_s
     local = pts * i - cells                                         # (pixels, p, k, 2) in [0,1)
     assert local.min() >= 0 and local.max() < 1
     if randomize == "none":
-        # identify the index of every point in its tile's sequence (up to the window symmetry)
-        from art_core.sequence import sample_np
-        ref = np.stack([sample_np(table, t, np.arange(p), s) for t in range(table.size) for s in range(8)])
+        # identify the index of every point in its tile's set (up to the window symmetry): the
+        # first p samples made N-rooks (the default projections)
+        from art_core.sequence import apply_symmetry_np, prefix_np
+        pre = prefix_np(table, p, "rooks") / 2.0**32
+        ref = np.stack([np.stack(apply_symmetry_np(pre[t, :, 0], pre[t, :, 1], s), -1)
+                        for t in range(table.size) for s in range(8)])
         for px in range(8):
             # several tiles share their first children (the same set of p points in
             # another order): keep every index map a tile explains, then ask for one
@@ -235,3 +238,30 @@ def test_multiclass_group_classes_of_one_tile_in_cells(tmp_path, table_seed):
             assert (cells[px, :, q] == cells[px, 0, q]).all()
             err = np.abs(sym_pts - local[px, :, q][None, None]).max(axis=(2, 3))   # (8, M)
             assert err.min() < 1e-6, (px, q)
+
+
+@pytest.mark.parametrize("table", [None, "art64_4x4"])
+def test_default_projections_fill_every_1d_stratum_of_a_pixel(table):
+    """Progressive art, 64 spp (past the tables' own rook level): with the default
+    projections and the digital shift, a pixel's 64 samples of a dimension fill the 64
+    strata of each axis; with projections='table' they do not."""
+    def filled(desc):
+        s = mi.load_dict({"type": "art", "sample_count": 64, **desc})
+        s.seed(4, 64 * 40)
+        p = s.next_2d()
+        v = np.stack([p.x.numpy(), p.y.numpy()], -1).reshape(40, 64, 2)
+        return min(len(set(np.floor(v[px, :, a] * 64).astype(int))) for px in range(40) for a in (0, 1))
+    desc = {} if table is None else {"table": table}
+    assert filled(desc) == 64
+    assert filled({**desc, "projections": "table"}) < 64
+
+
+def test_projections_parameter_is_validated():
+    """Mitsuba's loader wraps the plugin's ValueError in a RuntimeError."""
+    with pytest.raises(RuntimeError, match="unknown 'projections' 'lattice'; accepted values: auto, rooks, table"):
+        mi.load_dict({"type": "art", "projections": "lattice"})
+    with pytest.raises(RuntimeError, match="projections='rooks' needs the first 4096 samples"):
+        mi.load_dict({"type": "art", "projections": "rooks", "sample_count": 4096})
+    s = mi.load_dict({"type": "art", "sample_count": 4096})           # auto: the table's points beyond the limit
+    assert s.cfg.projections == "table"
+    assert mi.load_dict({"type": "art", "sample_count": 1024}).cfg.projections == "rooks"
