@@ -55,7 +55,7 @@ class DeviceTable:
         self.pxy = UInt(fixed_np(table.points).ravel())  # (x, y) of (ID, class) side by side
         self.periodic_ids = UInt(table.periodic_ids.astype(np.uint32))
         dr.make_opaque(self.step, self.px, self.py, self.pxy, self.periodic_ids)
-        self._prefix, self._periodic = {}, {}
+        self._prefix, self._periodic, self._classes = {}, {}, {}
 
     @classmethod
     def get(cls, table, UInt):
@@ -106,10 +106,20 @@ class DeviceTable:
         j = tid * self.classes + cls if self.classes > 1 else tid
         return dr.gather(self.Float, self.px, j), dr.gather(self.Float, self.py, j)
 
-    def fixed(self, tid, cls=0):
-        """:meth:`point` as 32-bit fractions (:func:`fixed_np`): a ``(X, Y)`` UInt pair."""
+    def fixed(self, tid, cls=0, projections="table"):
+        """:meth:`point` as 32-bit fractions (:func:`fixed_np`): a ``(X, Y)`` UInt pair;
+        ``projections="rooks"``: each tile's class points made N-rooks
+        (:func:`~art_core.sequence.class_points_np`)."""
         j = tid * self.classes + cls if self.classes > 1 else tid
-        return gather_pair(self.pxy, j)
+        if projections == "table":
+            return gather_pair(self.pxy, j)
+        if projections not in self._classes:
+            import drjit as dr
+
+            from .sequence import class_points_np
+            self._classes[projections] = self.UInt(class_points_np(self._table(), projections).ravel())
+            dr.make_opaque(self._classes[projections])
+        return gather_pair(self._classes[projections], j)
 
 
 def gather_pair(flat, j):

@@ -37,7 +37,7 @@ from .table import Table, load_table
 from .validate import integer
 
 __all__ = ["sample_np", "sample", "sample_fixed", "depth_for", "uniform_bits", "prefix_np", "stratify_projections",
-           "ART", "apply_symmetry_np"]
+           "class_points_np", "ART", "apply_symmetry_np"]
 
 from .device import ONE_MINUS as _ONE_MINUS  # largest float32 below 1
 
@@ -148,14 +148,33 @@ def stratify_projections(F) -> np.ndarray:
     return out
 
 
+_prefix_cache = weakref.WeakKeyDictionary()  # Table -> {(count, projections): digits}
+
+
 def prefix_np(table: Table, count: int, projections: str = "table") -> np.ndarray:
     """The first ``count`` samples of every tile as 32-bit digits, ``(size, count, 2)``
     uint32 (:func:`~art_core.device.fixed_np` of :func:`sample_np`); with
-    ``projections="rooks"`` each tile's set through :func:`stratify_projections`."""
+    ``projections="rooks"`` each tile's set through :func:`stratify_projections`
+    (read-only, cached per table)."""
     if projections not in PROJECTIONS:
         raise ValueError(f"projections must be one of {PROJECTIONS}, got {projections!r}")
-    t, i = np.divmod(np.arange(table.size * count), count)
-    F = fixed_np(sample_np(table, t, i)).reshape(table.size, count, 2)
+    cache = _prefix_cache.setdefault(table, {})  # the sampler's device prefix and uniform_bits share it
+    if (count, projections) not in cache:
+        t, i = np.divmod(np.arange(table.size * count), count)
+        F = fixed_np(sample_np(table, t, i)).reshape(table.size, count, 2)
+        F = stratify_projections(F) if projections == "rooks" else F
+        F.flags.writeable = False
+        cache[(count, projections)] = F
+    return cache[(count, projections)]
+
+
+def class_points_np(table: Table, projections: str = "table") -> np.ndarray:
+    """Every tile's level-0 points of all classes as 32-bit digits, ``(size, classes, 2)``
+    uint32; with ``projections="rooks"`` each tile's class points through
+    :func:`stratify_projections` (classes a power of two: one per 1/classes stratum)."""
+    if projections not in PROJECTIONS:
+        raise ValueError(f"projections must be one of {PROJECTIONS}, got {projections!r}")
+    F = fixed_np(table.points)
     return stratify_projections(F) if projections == "rooks" else F
 
 
@@ -193,7 +212,8 @@ def uniform_bits(table: Table, index_range: int, environment: bool = False, per_
     cache = _uniform_cache.setdefault(table, {})
     if key not in cache:
         if per_class:
-            cache[key] = min(_enumerate_uniform_bits(table, 0, environment, c) for c in range(table.classes))
+            cache[key] = min(_enumerate_uniform_bits(table, 0, environment, c, projections)
+                         for c in range(table.classes))
         else:
             cache[key] = _enumerate_uniform_bits(table, index_range, environment, None, projections, count)
     return cache[key]
@@ -215,7 +235,7 @@ def _enumerate_uniform_bits(table, index_range, environment, cls=None, projectio
     if cls is None:
         F = prefix_np(table, count or index_range, projections)[tiles, :index_range].reshape(-1, 2)
     else:
-        F = fixed_np(table.points[tiles, cls])
+        F = class_points_np(table, projections)[tiles, cls]
     images = []  # the 8 symmetries on the digits: swap, then complement x, complement y
     for sym in range(8):
         X, Y = (F[:, 1], F[:, 0]) if sym & 4 else (F[:, 0], F[:, 1])

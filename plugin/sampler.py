@@ -278,7 +278,10 @@ def make_classes(mi, dr):
              the rank of the rest (:func:`art_core.sequence.stratify_projections`)
              -- so that every 1D stratum of width 1/*N* holds one sample while each
              point keeps its sub-tile and moves by less than one stratum.
-             ``table``: the table's points.  ``auto`` (default): ``rooks`` while
+             In mode ``multiclass`` each tile's class points are made N-rooks
+             likewise (*N* the class count), so the pixel samples of a window
+             tile fill its 1D strata.  ``table``: the table's points.  ``auto``
+             (default): ``rooks`` while
              the precomputed sets fit (``sample_count`` <= 1024 for the shipped
              tables with ``randomize=digits``), ``table`` beyond.
          * - samples_per_pass
@@ -440,7 +443,7 @@ def make_classes(mi, dr):
                 X, Y = sample_fixed(table, wtile, self.m_group_index, depth=depth_for(table, n), check=False,
                                     digits=self._digits(gbits), count=n, projections=cfg.projections)
             else:  # multiclass: class j's point of the window tile, level 0
-                X, Y = dev.fixed(wtile, dr.minimum(self.m_sample_index, table.classes - 1))
+                X, Y = dev.fixed(wtile, dr.minimum(self.m_sample_index, table.classes - 1), cfg.projections)
             # The window's symmetry on the cell and the point within it, after the shift
             sym_w, kx, ky = ox & 7, self.m_group.z, self.m_group.w
             b = i.bit_length() - 1

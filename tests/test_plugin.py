@@ -336,7 +336,8 @@ def test_multiclass_light_group_is_window_times_classes(mcpath):
     from mitsuba_art.capture import light_samples
     table = art_core.load_table(mcpath)
     k, p, pixels = 9, 4, 3
-    pts = light_samples({"type": "art_multiclass", "table": mcpath, "randomize": "none"}, p, k, pixels=pixels)
+    pts = light_samples({"type": "art_multiclass", "table": mcpath, "randomize": "none", "projections": "table"},
+                        p, k, pixels=pixels)
     i = 3
     sym_pts = {s: np.stack(apply_symmetry_np(table.points[..., 0], table.points[..., 1], s), -1)
                for s in range(8)}  # (M, C, 2) per symmetry

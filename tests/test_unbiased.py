@@ -219,8 +219,9 @@ def test_ld_grouped_loads_and_validates():
 @pytest.mark.parametrize("table_seed", [0, 3, 7])
 def test_multiclass_group_classes_of_one_tile_in_cells(tmp_path, table_seed):
     """Multiclass mode, several table seeds, unrandomized: pixel sample j takes class j of
-    the same window tile in every cell, one point per cell, every point inside its cell."""
-    from art_core.sequence import apply_symmetry_np
+    the same window tile in every cell, one point per cell, every point inside its cell
+    (the tile's class points made N-rooks: the default projections)."""
+    from art_core.sequence import apply_symmetry_np, class_points_np
     path = tmp_path / "mc.npz"
     art_core.random_table(5, 2, seed=table_seed, classes=4).save(path)
     table = art_core.load_table(path)
@@ -229,9 +230,13 @@ def test_multiclass_group_classes_of_one_tile_in_cells(tmp_path, table_seed):
     cells = np.floor(pts * i).astype(int)
     local = pts * i - cells
     assert local.min() >= 0 and local.max() < 1
-    sym_pts = np.stack([np.stack(apply_symmetry_np(table.points[..., 0], table.points[..., 1], s), -1)
+    P = class_points_np(table, "rooks") / 2.0**32
+    sym_pts = np.stack([np.stack(apply_symmetry_np(P[..., 0], P[..., 1], s), -1)
                         for s in range(8)])                          # (8, M, C, 2)
     for px in range(pixels):
+        for q in range(k):                                           # the p classes fill the tile's 1D strata
+            for a in (0, 1):
+                assert sorted(np.floor(local[px, :, q, a] * p).astype(int)) == list(range(p))
         for j in range(p):
             assert len({tuple(c) for c in cells[px, j]}) == k
         for q in range(k):
