@@ -111,10 +111,10 @@ def sample_np(table: Table, tile, index, symmetry=None, cls: int = 0, depth: boo
 # Dr.Jit
 # ---------------------------------------------------------------------------------
 
-PROJECTIONS = ("rooks", "table")
+PROJECTIONS = ("nets", "rooks", "table")
 
 
-def stratify_projections(F) -> np.ndarray:
+def stratify_projections(F, nets: bool = False) -> np.ndarray:
     """N-rooks projections of point sets given as 32-bit digits (paper §4.4, enforced).
 
     ``F``: ``(..., N, 2)`` uint32 binary fractions, ``N = 2^m``.  Along each axis,
@@ -128,6 +128,12 @@ def stratify_projections(F) -> np.ndarray:
     than one stratum of width ``2^-c`` (of ``1/N`` along an axis that is N-rooks
     already).  Other ``N``: returned unchanged.
 
+    With ``nets`` the sets become (0, m, 2)-nets: y as above, and x's leading
+    ``m`` digits those of a net with these y -- the bit-reversed leading digits of
+    y, Owen-scrambled (which keeps the net) with the flip of every node chosen,
+    from the top, to agree with most of the x digits the points had -- before the
+    offsets are ranked as above.
+
     >>> F = fixed_np(np.array([[[0.1, 0.7], [0.2, 0.9], [0.6, 0.2], [0.95, 0.4]]]))
     >>> (stratify_projections(F) >> 30).tolist()        # the 1/4 strata: one point each
     [[[0, 2], [1, 3], [2, 0], [3, 1]]]
@@ -139,6 +145,10 @@ def stratify_projections(F) -> np.ndarray:
         return F
     out = np.empty_like(F)
     rank = lambda v: np.argsort(np.argsort(v, axis=-1, kind="stable"), axis=-1).astype(np.uint64)  # noqa: E731
+    if nets:
+        F = stratify_projections(F)
+        F = F.copy()
+        F[..., 0] = _net_digits(F[..., 0].astype(np.uint64), F[..., 1].astype(np.uint64), m).astype(np.uint32)
     for a in (0, 1):
         X = F[..., a].astype(np.uint64)
         lo = X & np.uint64((1 << (32 - m)) - 1)
@@ -149,6 +159,26 @@ def stratify_projections(F) -> np.ndarray:
 
 
 _prefix_cache = weakref.WeakKeyDictionary()  # Table -> {(count, projections): digits}
+
+
+def _net_digits(X, Y, m):
+    """x digits of a (0, m, 2)-net with the y of ``Y`` (N-rooks), closest to ``X`` digit by digit."""
+    Yt = Y >> np.uint64(32 - m)
+    base = np.zeros_like(Yt)
+    for b in range(m):  # bit reversal of the m leading digits: (reverse(y), y) is a net
+        base |= ((Yt >> np.uint64(b)) & np.uint64(1)) << np.uint64(m - 1 - b)
+    Xt, new = X >> np.uint64(32 - m), np.zeros_like(Yt)
+    sets = np.arange(int(np.prod(X.shape[:-1])), dtype=np.uint64).reshape(X.shape[:-1] + (1,))
+    for d in range(m):  # Owen flips, top down: a flip per node keeps the net
+        sh = np.uint64(m - 1 - d)
+        cand, want = (base >> sh) & np.uint64(1), (Xt >> sh) & np.uint64(1)
+        node = np.broadcast_to((sets << np.uint64(d)) | (new >> np.uint64(m - d) if d else np.uint64(0)), X.shape)
+        node = node.astype(np.int64).ravel()
+        agree = np.bincount(node, weights=(cand == want).ravel(), minlength=int(sets.size) << d)
+        count = np.bincount(node, minlength=int(sets.size) << d)
+        flip = (2 * agree < count).astype(np.uint64)[node].reshape(X.shape)
+        new |= (cand ^ flip) << sh
+    return (new << np.uint64(32 - m)) | (X & np.uint64((1 << (32 - m)) - 1))
 
 
 def prefix_np(table: Table, count: int, projections: str = "table") -> np.ndarray:
@@ -162,7 +192,7 @@ def prefix_np(table: Table, count: int, projections: str = "table") -> np.ndarra
     if (count, projections) not in cache:
         t, i = np.divmod(np.arange(table.size * count), count)
         F = fixed_np(sample_np(table, t, i)).reshape(table.size, count, 2)
-        F = stratify_projections(F) if projections == "rooks" else F
+        F = stratify_projections(F, nets=projections == "nets") if projections != "table" else F
         F.flags.writeable = False
         cache[(count, projections)] = F
     return cache[(count, projections)]
@@ -175,7 +205,7 @@ def class_points_np(table: Table, projections: str = "table") -> np.ndarray:
     if projections not in PROJECTIONS:
         raise ValueError(f"projections must be one of {PROJECTIONS}, got {projections!r}")
     F = fixed_np(table.points)
-    return stratify_projections(F) if projections == "rooks" else F
+    return stratify_projections(F, nets=projections == "nets") if projections != "table" else F
 
 
 #: Largest enumeration (tiles x indices) :func:`uniform_bits` performs; above, the guarantee.

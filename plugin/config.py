@@ -13,7 +13,9 @@ SCRAMBLES = ("permute", "xor", "none")
 #: How an ART sample is made uniform over the sampler's randomization.
 RANDOMIZE = ("digits", "none")
 #: Whether a pixel's N samples of a dimension are made N-rooks (per axis) or are the table's.
-PROJECTIONS = ("auto", "rooks", "table")
+PROJECTIONS = ("auto", "nets", "rooks", "table")
+#: What ``projections='auto'`` takes where the precomputed sets fit (chosen by the study).
+AUTO_PROJECTIONS = "nets"
 #: Scrambling of the ``ld_grouped`` (0,2)-sequences.
 LD_SCRAMBLES = ("owen", "xor")
 #: Film position, aperture, time, wavelength: at most four dimensions precede the
@@ -155,12 +157,12 @@ class SamplerConfig(GroupConfig):
         limit = DeviceTable.PREFIX_LIMIT * (2 if self.randomize == "digits" else 1)
         used = [self.progressive_table] + ([self.table] if self.mode == "tiled" else [])
         if all(t.size * n <= limit for t in used):
-            return "rooks"
-        if self.projections_option == "rooks":
-            raise ValueError(f"art sampler: projections='rooks' needs the first {n} samples of every tile "
-                             f"precomputed, more than the limit of {limit} samples in all for table "
-                             f"{self.progressive_table.name!r}; use projections='auto' (rooks up to that limit) "
-                             f"or 'table'")
+            return AUTO_PROJECTIONS if self.projections_option == "auto" else self.projections_option
+        if self.projections_option != "auto":
+            raise ValueError(f"art sampler: projections={self.projections_option!r} needs the first {n} samples of "
+                             f"every tile precomputed, more than the limit of {limit} samples in all for table "
+                             f"{self.progressive_table.name!r}; use projections='auto' ({AUTO_PROJECTIONS} up to "
+                             f"that limit) or 'table'")
         return "table"
 
     @classmethod

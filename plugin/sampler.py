@@ -272,18 +272,17 @@ def make_classes(mi, dr):
              (a finite set: biased; for point-set studies).
          * - projections
            - |string|
-           - ``rooks``: the *N* = 2^m first samples of every tile (*N* the power
-             of two >= ``sample_count``) are made N-rooks along each axis -- the
-             leading *m* digits of a coordinate from its rank, the next *m* from
-             the rank of the rest (:func:`art_core.sequence.stratify_projections`)
-             -- so that every 1D stratum of width 1/*N* holds one sample while each
-             point keeps its sub-tile and moves by less than one stratum.
-             In mode ``multiclass`` each tile's class points are made N-rooks
-             likewise (*N* the class count), so the pixel samples of a window
-             tile fill its 1D strata.  ``table``: the table's points.  ``auto``
-             (default): ``rooks`` while
-             the precomputed sets fit (``sample_count`` <= 1024 for the shipped
-             tables with ``randomize=digits``), ``table`` beyond.
+           - ``nets``: the *N* = 2^m first samples of every tile (*N* the power
+             of two >= ``sample_count``) are made a (0, m, 2)-net -- y's leading *m*
+             digits from its rank, x's those of a net with that y (bit-reversed y,
+             Owen-scrambled with every flip chosen to keep most of the points' own x
+             digits), then the next *m* digits of each axis from the rank of the
+             rest (:func:`art_core.sequence.stratify_projections`).  ``rooks``:
+             only the per-axis ranks (N-rooks).  ``table``: the table's points.
+             Every sub-tile keeps its points.  In mode ``multiclass`` each tile's
+             class points likewise (*N* the class count).  ``auto`` (default):
+             ``nets`` while the precomputed sets fit (``sample_count`` <= 1024 for
+             the shipped tables with ``randomize=digits``), ``table`` beyond.
          * - samples_per_pass
            - |int|
            - Must equal the integrator's ``samples_per_pass`` when that (deprecated)

@@ -7,7 +7,7 @@
 
 For every table and N in ``--N`` (default 4 16 64 256 1024): the first N samples of ``--tiles``
 random top-level tiles with random symmetries, as the table holds them and as the ``art``
-sampler delivers them (N-rooks projections, a digital shift below the level at which a sample
+sampler delivers them (net projections, a digital shift below the level at which a sample
 is uniform), next to Owen-scrambled Sobol, one pixel of Mitsuba's ``multijitter`` and jittered sampling (square N):
 integration MSE of half-planes (the shadow-edge proxy), Gaussians and linear ramps (the same
 functions for every sampler), the fraction of filled 1D strata, and the mean normalized minimum
@@ -46,24 +46,26 @@ BARS = {"occupancy": 1.0, "halfplane_vs_sobol": 1.1, "gaussian_vs_sobol": 1.25, 
 
 
 def sequences(table, N, tiles, rng):
-    """(tiles, N, 2): the first N samples of random tiles under random symmetries."""
+    """(tiles, N, 2) the first N samples of random tiles under random symmetries, and the
+    (tile, symmetry) of each set."""
     tile = rng.integers(table.size, size=tiles)
     sym = rng.integers(8, size=tiles)
-    return sample_np(table, tile[:, None], np.arange(N)[None, :], sym[:, None])
+    return sample_np(table, tile[:, None], np.arange(N)[None, :], sym[:, None]), tile, sym
 
 
-def randomized(table, pts, rng):
-    """What the ``art`` sampler delivers (``projections='rooks'``, ``randomize='digits'``): the
-    same N points made N-rooks per axis (``stratify_projections``, which commutes with the
-    symmetries), then each axis digitally shifted below the level at which a sample is
-    uniform (``uniform_bits``)."""
-    from art_core.device import digit_shift_np, fixed_np
-    from art_core.sequence import stratify_projections, uniform_bits
-    N = pts.shape[1]
-    bits = uniform_bits(table, N, projections="rooks")
-    F = stratify_projections(fixed_np(pts)) / 2.0**32
-    keys = rng.integers(0, 2**32, size=(pts.shape[0], 1, 2), dtype=np.uint64)
-    return np.stack([digit_shift_np(F[..., a], bits, keys[..., a]) for a in (0, 1)], -1).astype(np.float64)
+def randomized(table, N, tile, sym, rng, projections="nets"):
+    """What the ``art`` sampler delivers (``projections='nets'``, ``randomize='digits'``) for the
+    same tiles and symmetries: each tile's projected N-set (``prefix_np``), the symmetry, and
+    each axis digitally shifted below the level at which a sample is uniform (``uniform_bits``)."""
+    from art_core.device import digit_shift_np
+    from art_core.sequence import prefix_np, uniform_bits
+    bits = uniform_bits(table, N, projections=projections)
+    P = prefix_np(table, N, projections)[tile]
+    s = sym[:, None]                    # the symmetry on the digits, as the sampler: swap, then complement
+    X, Y = np.where(s & 4, P[..., 1], P[..., 0]), np.where(s & 4, P[..., 0], P[..., 1])
+    X, Y = np.where(s & 1, ~X, X) / 2.0**32, np.where(s & 2, ~Y, Y) / 2.0**32
+    keys = rng.integers(0, 2**32, size=(len(tile), 1, 2), dtype=np.uint64)
+    return np.stack([digit_shift_np(v, bits, keys[..., a]) for a, v in enumerate((X, Y))], -1).astype(np.float64)
 
 
 def multijitter(N, sets, seed=0):
@@ -89,8 +91,8 @@ def evaluate(table, Ns=NS, tiles=128, n_functions=256, seed=0):
     rng = np.random.default_rng(seed)
     rows = []
     for N in Ns:
-        raw = sequences(table, N, tiles, rng)
-        sets = {"ART (table points)": raw, "ART (sampler: N-rooks, digital shift)": randomized(table, raw, rng),
+        raw, tile, sym = sequences(table, N, tiles, rng)
+        sets = {"ART (table points)": raw, "ART (sampler: nets, digital shift)": randomized(table, N, tile, sym, rng),
                 "Owen-Sobol": analysis.sobol_owen(N, rng=rng, n_sets=tiles),
                 "multijitter (Mitsuba)": multijitter(N, tiles, seed)}
         if math.isqrt(N) ** 2 == N:
@@ -131,7 +133,7 @@ def environment_before(table):
     return env.unit_points(points)
 
 
-def bars(rows, env_after, sampler="ART (sampler: N-rooks, digital shift)"):
+def bars(rows, env_after, sampler="ART (sampler: nets, digital shift)"):
     """Each bar of the issue, for the randomized sequences the sampler delivers: met?, value, limit."""
     out = []
     for N in sorted({r["N"] for r in rows}):

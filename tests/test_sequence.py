@@ -252,3 +252,21 @@ def test_stratify_projections_makes_n_rooks_and_keeps_the_coarse_strata(rng):
             assert np.array_equal(np.argsort(G[:, a], kind="stable"), np.argsort(F[:, a], kind="stable"))
     odd = fixed_np(rng.random((1, 12, 2)))
     assert np.array_equal(stratify_projections(odd), odd)                          # N not a power of two
+
+
+def test_net_projections_are_0m2_nets_that_keep_the_y_rooks(table4, rng):
+    """projections='nets': every tile's N = 2^m first samples fill every elementary
+    interval 2^-a x 2^-(m-a) once (a (0, m, 2)-net), y is the rook projection's, and the
+    in-stratum offsets of x and y are permutations."""
+    from art_core.sequence import prefix_np
+    for N in (4, 16, 64):
+        m = N.bit_length() - 1
+        nets = prefix_np(table4, N, "nets").astype(np.int64)
+        rooks = prefix_np(table4, N, "rooks").astype(np.int64)
+        assert np.array_equal(nets[..., 1], rooks[..., 1])
+        for a in range(m + 1):
+            cell = (nets[..., 0] >> (32 - a)) * (1 << (m - a)) + (nets[..., 1] >> (32 - (m - a)))
+            assert all(len(np.unique(c)) == N for c in cell), (N, a)
+        for axis in (0, 1):
+            sub = (nets[..., axis] >> (32 - 2 * m)) & (N - 1)
+            assert (np.sort(sub, axis=1) == np.arange(N)).all()

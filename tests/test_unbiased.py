@@ -97,23 +97,24 @@ def chi2_fine_cells(pts, b):
     return ((counts - expect) ** 2 / expect).sum(), 4 ** b - 1
 
 
-@pytest.mark.parametrize("p", [4, 64])
+@pytest.mark.parametrize("p", [4, 16])
 def test_uniform_bits_are_exact_and_the_test_sees_one_too_many(p, monkeypatch):
     """The shift keeps the digits in which the (tile, symmetry, index) draws are
-    uniform, counted exactly: one sample falls uniformly into fine cells (chi-square
-    over 16 x 16 cells); claiming one digit more than is uniform is caught."""
+    uniform, counted exactly: one sample falls uniformly into the cells one digit
+    finer (chi-square); claiming that digit too is caught."""
     from art_core import sequence
     table = art_core.load_table(None)
-    assert sequence.uniform_bits(table, p) == {4: 1, 64: 3}[p]      # above the guarantee (0, 2)
+    assert sequence.uniform_bits(table, p) == {4: 1, 16: 2}[p]      # the guarantee: 0, 2
     pixels = 1 << 15
     pts = light_samples({"type": "art"}, p, 1, pixels=pixels, seed=7)[:, 0, 0]
-    chi2, dof = chi2_fine_cells(pts, 4)
+    fine = {4: 2, 16: 3}[p]
+    chi2, dof = chi2_fine_cells(pts, fine)
     assert chi2 < dof + 5 * np.sqrt(2 * dof), chi2
     real = sequence._enumerate_uniform_bits
     monkeypatch.setattr(sequence, "_uniform_cache", weakref.WeakKeyDictionary())
     monkeypatch.setattr(sequence, "_enumerate_uniform_bits", lambda *args: real(*args) + 1)
     pts = light_samples({"type": "art"}, p, 1, pixels=pixels, seed=7)[:, 0, 0]
-    assert chi2_fine_cells(pts, 4)[0] > dof + 5 * np.sqrt(2 * dof)
+    assert chi2_fine_cells(pts, fine)[0] > dof + 5 * np.sqrt(2 * dof)
 
 
 @pytest.mark.parametrize("table_seed", [0, 1, 3, 4, 6, 11])
@@ -134,9 +135,9 @@ def test_tiled_group_same_index_every_tile_and_points_in_cells(tmp_path, table_s
     assert local.min() >= 0 and local.max() < 1
     if randomize == "none":
         # identify the index of every point in its tile's set (up to the window symmetry): the
-        # first p samples made N-rooks (the default projections)
+        # first p samples made a net (the default projections)
         from art_core.sequence import apply_symmetry_np, prefix_np
-        pre = prefix_np(table, p, "rooks") / 2.0**32
+        pre = prefix_np(table, p, "nets") / 2.0**32
         ref = np.stack([np.stack(apply_symmetry_np(pre[t, :, 0], pre[t, :, 1], s), -1)
                         for t in range(table.size) for s in range(8)])
         for px in range(8):
@@ -220,7 +221,7 @@ def test_ld_grouped_loads_and_validates():
 def test_multiclass_group_classes_of_one_tile_in_cells(tmp_path, table_seed):
     """Multiclass mode, several table seeds, unrandomized: pixel sample j takes class j of
     the same window tile in every cell, one point per cell, every point inside its cell
-    (the tile's class points made N-rooks: the default projections)."""
+    (the tile's class points made a (0,2,2)-net: the default projections)."""
     from art_core.sequence import apply_symmetry_np, class_points_np
     path = tmp_path / "mc.npz"
     art_core.random_table(5, 2, seed=table_seed, classes=4).save(path)
@@ -230,7 +231,7 @@ def test_multiclass_group_classes_of_one_tile_in_cells(tmp_path, table_seed):
     cells = np.floor(pts * i).astype(int)
     local = pts * i - cells
     assert local.min() >= 0 and local.max() < 1
-    P = class_points_np(table, "rooks") / 2.0**32
+    P = class_points_np(table, "nets") / 2.0**32
     sym_pts = np.stack([np.stack(apply_symmetry_np(P[..., 0], P[..., 1], s), -1)
                         for s in range(8)])                          # (8, M, C, 2)
     for px in range(pixels):
@@ -263,10 +264,12 @@ def test_default_projections_fill_every_1d_stratum_of_a_pixel(table):
 
 def test_projections_parameter_is_validated():
     """Mitsuba's loader wraps the plugin's ValueError in a RuntimeError."""
-    with pytest.raises(RuntimeError, match="unknown 'projections' 'lattice'; accepted values: auto, rooks, table"):
+    accepted = "unknown 'projections' 'lattice'; accepted values: auto, nets, rooks, table"
+    with pytest.raises(RuntimeError, match=accepted):
         mi.load_dict({"type": "art", "projections": "lattice"})
     with pytest.raises(RuntimeError, match="projections='rooks' needs the first 4096 samples"):
         mi.load_dict({"type": "art", "projections": "rooks", "sample_count": 4096})
     s = mi.load_dict({"type": "art", "sample_count": 4096})           # auto: the table's points beyond the limit
     assert s.cfg.projections == "table"
-    assert mi.load_dict({"type": "art", "sample_count": 1024}).cfg.projections == "rooks"
+    assert mi.load_dict({"type": "art", "sample_count": 1024}).cfg.projections == "nets"
+    assert mi.load_dict({"type": "art", "sample_count": 16, "projections": "rooks"}).cfg.projections == "rooks"
