@@ -144,7 +144,11 @@ def stratify_projections(F, nets: bool = False) -> np.ndarray:
     if N < 2 or N != 1 << m or m > 16:
         return F
     out = np.empty_like(F)
-    rank = lambda v: np.argsort(np.argsort(v, axis=-1, kind="stable"), axis=-1).astype(np.uint64)  # noqa: E731
+    def rank(v):  # position of every entry in its set's stable sort order
+        order = np.argsort(v, axis=-1, kind="stable")
+        r = np.empty(v.shape, dtype=np.uint64)
+        np.put_along_axis(r, order, np.arange(v.shape[-1], dtype=np.uint64), axis=-1)
+        return r
     if nets:
         F = stratify_projections(F)
         F = F.copy()
@@ -225,8 +229,8 @@ def uniform_bits(table: Table, index_range: int, environment: bool = False, per_
     exactly on the 32-bit digits, so that a digital shift of the digits below ``b``
     (:func:`~art_core.device.digit_shift_np`) makes the sample uniform.  At least
     :func:`~art_core.device.stratified_bits`, which Algorithm 2 guarantees; the
-    rook tables reach ``log4(N)`` at every power of four ``N`` (a square grid of
-    strata at every such prefix).  With ``per_class`` the sample is a level-0
+    rook tables, and every table with ``projections="nets"``, reach
+    ``floor(log4 N)`` (a square grid of strata).  With ``per_class`` the sample is a level-0
     point of one class (multi-class tables: pixel sample *j* takes class *j*), and
     the index is not drawn: the least ``b`` over the classes.  ``projections`` and
     ``count`` (default ``index_range``) name the prefix the index reads

@@ -295,7 +295,8 @@ def make_classes(mi, dr):
         cell of a ``2^-b x 2^-b`` grid -- counted exactly on the table's digits
         when the sampler is made (:func:`art_core.sequence.uniform_bits`; at least
         the level-*L* sub-tiles of Algorithm 2, which hold ``N / r^(2L)`` points
-        each; the rook tables reach ``b = log4 N`` at every power of four) -- so
+        each; with the net projections ``b = floor(log4 N)``, as fine as *N*
+        points can fill) -- so
         the cell of a sample is uniform; the digital shift of the digits below
         *b* with a uniform key is a uniform bijection of each cell onto itself, so
         the position within it is uniform too.  In the light group the window
