@@ -81,6 +81,25 @@ def test_reseeding_does_not_recompile(desc):
         dr.set_flag(dr.JitFlag.KernelHistory, False)
 
 
+@pytest.mark.parametrize("desc", [{"type": "art"}, {"type": "art", "index_scramble": "xor"}])
+def test_every_dimension_runs_the_same_kernel(desc):
+    """Outside the light group, the dimension is a kernel parameter: drawing dimension
+    after dimension (each evaluated on its own) compiles one kernel, not one per call."""
+    s = mi.load_dict(dict(desc, sample_count=4))
+    s.seed(0, 4 * 64)
+    for _ in range(3):
+        dr.eval(s.next_2d())
+    dr.set_flag(dr.JitFlag.KernelHistory, True)
+    try:
+        dr.kernel_history()  # clear
+        for _ in range(4):
+            dr.eval(s.next_2d())
+        hist = [h for h in dr.kernel_history() if h["type"] == dr.KernelType.JIT]
+        assert len(hist) == 4 and len({h["hash"] for h in hist}) == 1, hist
+    finally:
+        dr.set_flag(dr.JitFlag.KernelHistory, False)
+
+
 @pytest.mark.parametrize("desc", SAMPLERS, ids=lambda d: "-".join(map(str, d.values())))
 def test_wavefront_samples_are_uniform(desc):
     """Mitsuba's check on wavefront samples: over many pixels every dimension's samples
