@@ -192,14 +192,20 @@ def make_classes(mi, dr):
         def __repr__(self):
             return self.to_string()
 
+        #: The permutation of 0..N-1 for power-of-two N: Kensler's hash without cycle
+        #: walking (``ld_grouped``: its dimensions are digital sequences, which a nested
+        #: scramble of the index would pair digitally).
+        _pow2_permutation = staticmethod(_permute_pow2)
+
         def _index(self, key, rot, j=None):
             """Pixel sample j as a uniformly random permutation index of 0..N-1 per
-            ``key``: Kensler's permutation, then a rotation by ``rot`` (an independent
-            hash), which makes every j land on every index with probability 1/N."""
+            ``key``: a hashed permutation (Kensler's; :attr:`_pow2_permutation` for
+            power-of-two N), then a rotation by ``rot`` (an independent hash), which
+            makes every j land on every index with probability 1/N."""
             N = self.cfg.sample_count
             j = self.m_sample_index if j is None else j
-            if N & (N - 1) == 0:  # a power of two: Kensler's hash without cycle walking
-                return (_permute_pow2(j, N, key) + rot) & (N - 1)
+            if N & (N - 1) == 0:
+                return (self._pow2_permutation(j, N, key) + rot) & (N - 1)
             perm = mi.permute_kensler(j, N, key)
             r = dr.mul_hi(rot, mi.UInt32(N))
             return dr.select(perm + r >= N, perm + r - N, perm + r)
@@ -316,6 +322,10 @@ def make_classes(mi, dr):
                     <integer name="light_samples" value="16"/>
                 </sampler>
         """
+
+        #: Power-of-two sample counts: a nested uniform scramble of the index digits
+        #: (half the cost of Kensler's hash, the same MSE in the study).
+        _pow2_permutation = staticmethod(_owen_index)
 
         def __init__(self, props=None, config=None, mode=None):
             props = mi.Properties() if props is None else props
@@ -584,6 +594,16 @@ def _mix(x):
     x ^= x >> 15
     x *= 0x846CA68B
     return x ^ (x >> 16)
+
+
+def _owen_index(i, n, seed):
+    """A nested uniform scramble of the log2(n) digits of index ``i`` (n a power of two):
+    Burley's hash-based Owen scrambling of ``i / n`` read back as an index."""
+    from . import ld
+    m = (n - 1).bit_length()
+    if m == 0:
+        return i & 0
+    return ld.owen(i << (32 - m), seed) >> (32 - m)
 
 
 def _permute_pow2(i, n, p):
