@@ -263,8 +263,9 @@ def make_classes(mi, dr):
          * - index_scramble
            - |string|
            - How pixel sample *j* picks its sample in a sequence: ``permute``
-             (default) a uniformly random permutation of 0..``sample_count``-1 per
-             (pixel, dimension), so that dimensions pair up independently while
+             (default) a hashed random permutation of 0..``sample_count``-1 per
+             (pixel, dimension) -- a nested uniform scramble of the index digits
+             for powers of two, Kensler's otherwise --, so that dimensions pair up independently while
              each keeps its whole ART set; ``xor`` a random digital shift of *j*;
              ``none`` *j* itself.  The light group shares one permutation, so every
              pixel sample takes the same sample of every window tile.
