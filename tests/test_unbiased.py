@@ -273,3 +273,20 @@ def test_projections_parameter_is_validated():
     assert s.cfg.projections == "table"
     assert mi.load_dict({"type": "art", "sample_count": 1024}).cfg.projections == "nets"
     assert mi.load_dict({"type": "art", "sample_count": 16, "projections": "rooks"}).cfg.projections == "rooks"
+
+
+@pytest.mark.parametrize("mode,p,k", [("art", 16, 1), ("art", 64, 1), ("art_tiled", 16, 4)])
+def test_delivered_pixel_sets_are_nets(mode, p, k):
+    """What a render receives: with the default net projections and the shared digital shift,
+    a pixel's p samples of a light dimension (tiled: of one window tile, in its cell) fill
+    every elementary interval 2^-a x 2^-(m-a) once -- a (0, m, 2)-net."""
+    pts = light_samples({"type": mode}, p, k, pixels=32, seed=9)        # (pixels, p, k, 2)
+    i = int(np.sqrt(k))
+    local = pts * i - np.floor(pts * i)
+    m = p.bit_length() - 1
+    for px in range(32):
+        for q in range(k):
+            v = local[px, :, q]
+            for a in range(m + 1):
+                cells = np.floor(v[:, 0] * 2 ** a).astype(int) * 2 ** (m - a) + np.floor(v[:, 1] * 2 ** (m - a))
+                assert len(np.unique(cells)) == p, (px, q, a)
