@@ -2,8 +2,7 @@
 
 * :class:`DeviceTable` -- a table's arrays uploaded once per Dr.Jit backend, freed
   when the table is;
-* :func:`apply_symmetry` / :func:`finish_point` -- the 8 symmetries of the square and
-  the clamp below 1;
+* :func:`apply_symmetry` -- the 8 symmetries of the square on float coordinates;
 * :func:`fixed_np` / :func:`to_unit` -- coordinates as 32-bit binary fractions, the
   form in which ART points are digit strings (§4.2): sub-tile offsets concatenate,
   a mirror complements the digits and a random digital shift (:func:`digit_shift_np`)
@@ -19,7 +18,7 @@ import weakref
 
 import numpy as np
 
-__all__ = ["DeviceTable", "apply_symmetry", "finish_point", "fixed_np", "to_unit", "digit_shift_np",
+__all__ = ["DeviceTable", "apply_symmetry", "fixed_np", "to_unit", "digit_shift_np",
            "stratified_bits", "ONE_MINUS"]
 
 ONE_MINUS = np.nextafter(np.float32(1), np.float32(0))  # largest float32 below 1
@@ -108,7 +107,7 @@ class DeviceTable:
 
     def fixed(self, tid, cls=0, projections="table"):
         """:meth:`point` as 32-bit fractions (:func:`fixed_np`): a ``(X, Y)`` UInt pair;
-        ``projections="rooks"``: each tile's class points made N-rooks
+        with ``projections`` other than ``"table"`` each tile's class points projected
         (:func:`~art_core.sequence.class_points_np`)."""
         j = tid * self.classes + cls if self.classes > 1 else tid
         if projections == "table":
@@ -197,15 +196,6 @@ def apply_symmetry(x, y, symmetry, extent=None):
     x = dr.select((symmetry & 1) != 0, extent - dr.minimum(x, extent), x)
     y = dr.select((symmetry & 2) != 0, extent - dr.minimum(y, extent), y)
     return x, y
-
-
-def finish_point(x, y, symmetry=None):
-    """Apply an optional symmetry and clamp below 1 (float32): an ``Array2f`` of x's backend."""
-    import drjit as dr
-    if symmetry is not None:
-        x, y = apply_symmetry(x, y, symmetry)
-    one_minus = float(ONE_MINUS)
-    return _array2f(type(x))(dr.minimum(x, one_minus), dr.minimum(y, one_minus))
 
 
 def _shift_mask(bits: int) -> int:

@@ -143,26 +143,22 @@ def stratify_projections(F, nets: bool = False) -> np.ndarray:
     m = N.bit_length() - 1
     if N < 2 or N != 1 << m or m > 16:
         return F
-    out = np.empty_like(F)
     def rank(v):  # position of every entry in its set's stable sort order
         order = np.argsort(v, axis=-1, kind="stable")
         r = np.empty(v.shape, dtype=np.uint64)
         np.put_along_axis(r, order, np.arange(v.shape[-1], dtype=np.uint64), axis=-1)
         return r
-    if nets:
-        F = stratify_projections(F)
-        F = F.copy()
-        F[..., 0] = _net_digits(F[..., 0].astype(np.uint64), F[..., 1].astype(np.uint64), m).astype(np.uint32)
+
+    out = np.empty_like(F)
+    hi, mid = np.uint64(32 - m), np.uint64(32 - 2 * m)       # m <= 16: both digit groups fit
     for a in (0, 1):
         X = F[..., a].astype(np.uint64)
         lo = X & np.uint64((1 << (32 - m)) - 1)
-        keep = np.uint64((1 << max(0, 32 - 2 * m)) - 1)
-        lo = (rank(lo) << np.uint64(max(0, 32 - 2 * m))) | (lo & keep) if 2 * m <= 32 else lo
-        out[..., a] = ((rank(X) << np.uint64(32 - m)) | lo).astype(np.uint32)
+        lo = (rank(lo) << mid) | (lo & np.uint64((1 << (32 - 2 * m)) - 1))
+        out[..., a] = ((rank(X) << hi) | lo).astype(np.uint32)
+    if nets:  # x's leading digits from the net; its offsets, already ranked, stay
+        out[..., 0] = _net_digits(out[..., 0].astype(np.uint64), out[..., 1].astype(np.uint64), m).astype(np.uint32)
     return out
-
-
-_prefix_cache = weakref.WeakKeyDictionary()  # Table -> {(count, projections): digits}
 
 
 def _net_digits(X, Y, m):
@@ -185,11 +181,14 @@ def _net_digits(X, Y, m):
     return (new << np.uint64(32 - m)) | (X & np.uint64((1 << (32 - m)) - 1))
 
 
+_prefix_cache = weakref.WeakKeyDictionary()  # Table -> {(count, projections): digits}
+
+
 def prefix_np(table: Table, count: int, projections: str = "table") -> np.ndarray:
     """The first ``count`` samples of every tile as 32-bit digits, ``(size, count, 2)``
     uint32 (:func:`~art_core.device.fixed_np` of :func:`sample_np`); with
-    ``projections="rooks"`` each tile's set through :func:`stratify_projections`
-    (read-only, cached per table)."""
+    ``projections="rooks"`` or ``"nets"`` each tile's set through
+    :func:`stratify_projections` (read-only, cached per table)."""
     if projections not in PROJECTIONS:
         raise ValueError(f"projections must be one of {PROJECTIONS}, got {projections!r}")
     cache = _prefix_cache.setdefault(table, {})  # the sampler's device prefix and uniform_bits share it
@@ -204,8 +203,8 @@ def prefix_np(table: Table, count: int, projections: str = "table") -> np.ndarra
 
 def class_points_np(table: Table, projections: str = "table") -> np.ndarray:
     """Every tile's level-0 points of all classes as 32-bit digits, ``(size, classes, 2)``
-    uint32; with ``projections="rooks"`` each tile's class points through
-    :func:`stratify_projections` (classes a power of two: one per 1/classes stratum)."""
+    uint32; with ``projections="rooks"`` or ``"nets"`` each tile's class points through
+    :func:`stratify_projections` (classes a power of two)."""
     if projections not in PROJECTIONS:
         raise ValueError(f"projections must be one of {PROJECTIONS}, got {projections!r}")
     F = fixed_np(table.points)
@@ -214,7 +213,7 @@ def class_points_np(table: Table, projections: str = "table") -> np.ndarray:
 
 #: Largest enumeration (tiles x indices) :func:`uniform_bits` performs; above, the guarantee.
 UNIFORM_BITS_LIMIT = 1 << 20
-_uniform_cache = weakref.WeakKeyDictionary()  # Table -> {(index_range, environment): bits}
+_uniform_cache = weakref.WeakKeyDictionary()  # Table -> {(index_range, ..., count): bits}
 
 
 def uniform_bits(table: Table, index_range: int, environment: bool = False, per_class: bool = False,
@@ -342,8 +341,8 @@ def sample_fixed(table: Table, tile, index, cls: int = 0, depth=None, check: boo
     the precomputed prefix deliver only the leading 16 digits (the rest zero), for
     callers whose digital shift replaces them.  ``count`` (with ``depth``): the
     caller promises ``index < count`` (default ``r^(2*depth)``), and the prefix
-    holds that many samples per tile; ``projections="rooks"`` reads the prefix
-    made N-rooks (:func:`stratify_projections`), which needs that prefix (raises
+    holds that many samples per tile; ``projections`` other than ``"table"`` read
+    the projected prefix (:func:`stratify_projections`), which needs that prefix (raises
     ``ValueError`` past :attr:`~art_core.device.DeviceTable.PREFIX_LIMIT`).
     """
     import drjit as dr

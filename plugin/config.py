@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+from art_core.sequence import PROJECTIONS as CORE_PROJECTIONS
 from art_core.table import TableError, load_table, tables
 from art_core.validate import integer
 
@@ -12,8 +13,8 @@ MODES = ("progressive", "tiled", "multiclass")
 SCRAMBLES = ("permute", "xor", "none")
 #: How an ART sample is made uniform over the sampler's randomization.
 RANDOMIZE = ("digits", "none")
-#: Whether a pixel's N samples of a dimension are made N-rooks (per axis) or are the table's.
-PROJECTIONS = ("auto", "nets", "rooks", "table")
+#: What a pixel's N samples of a dimension are made: a net, N-rooks, or the table's own.
+PROJECTIONS = ("auto",) + CORE_PROJECTIONS
 #: What ``projections='auto'`` takes where the precomputed sets fit (chosen by the study).
 AUTO_PROJECTIONS = "nets"
 #: Scrambling of the ``ld_grouped`` (0,2)-sequences.
@@ -148,7 +149,7 @@ class SamplerConfig(GroupConfig):
         self.projections = self._projections(spp)
 
     def _projections(self, spp):
-        """'rooks' or 'table' for ``spp`` pixel samples: N-rooks sets come from the
+        """The projections for ``spp`` pixel samples: projected sets come from the
         precomputed prefixes of the power of two >= spp, which must fit the limit."""
         from art_core.device import DeviceTable
         if self.projections_option == "table":

@@ -344,7 +344,6 @@ def make_classes(mi, dr):
             # Tiled modes, once per pixel: window origin, cell shift and symmetry (m_window);
             # the group's index key, rotation and digital-shift keys (m_group).
             gbits = self._shift_bits()
-
             P, i = self.cfg.table.period, self.cfg.window
 
             def make(seed):
@@ -449,10 +448,9 @@ def make_classes(mi, dr):
             # One index map and one digital shift for the whole group: pixel sample j
             # takes the same sample of every tile, and the group moves as one set.
             if cfg.mode == "tiled":
-                gbits = self._shift_bits()
                 n = _pow2(cfg.sample_count)
                 X, Y = sample_fixed(table, wtile, self.m_group_index, depth=depth_for(table, n), check=False,
-                                    digits=self._digits(gbits), count=n, projections=cfg.projections)
+                                    digits=self._digits(self._shift_bits()), count=n, projections=cfg.projections)
             else:  # multiclass: class j's point of the window tile, level 0
                 X, Y = dev.fixed(wtile, dr.minimum(self.m_sample_index, table.classes - 1), cfg.projections)
             # The window's symmetry on the cell and the point within it, after the shift
