@@ -37,7 +37,7 @@ from .table import Table, load_table
 from .validate import integer
 
 __all__ = ["sample_np", "sample", "sample_fixed", "depth_for", "uniform_bits", "prefix_np", "stratify_projections",
-           "class_points_np", "ART", "apply_symmetry_np"]
+           "class_points_np", "ART", "apply_symmetry_np", "apply_symmetry_digits_np"]
 
 from .device import ONE_MINUS as _ONE_MINUS  # largest float32 below 1
 
@@ -57,6 +57,15 @@ def apply_symmetry_np(x, y, symmetry):
     x = np.where(s & 1, 1.0 - x, x)
     y = np.where(s & 2, 1.0 - y, y)
     return x, y
+
+
+def apply_symmetry_digits_np(X, Y, symmetry):
+    """:func:`apply_symmetry_np` on 32-bit digits (uint32 arrays): swap, then a mirror
+    complements every digit -- exactly what the Dr.Jit retrieval does
+    (:func:`~art_core.device.to_unit`)."""
+    s = np.asarray(symmetry, dtype=np.int64)
+    X, Y = np.where(s & 4, Y, X), np.where(s & 4, X, Y)
+    return np.where(s & 1, ~X, X), np.where(s & 2, ~Y, Y)
 
 
 def sample_np(table: Table, tile, index, symmetry=None, cls: int = 0, depth: bool = False):
@@ -269,10 +278,7 @@ def _enumerate_uniform_bits(table, index_range, environment, cls=None, projectio
         F = prefix_np(table, count or index_range, projections)[tiles, :index_range].reshape(-1, 2)
     else:
         F = class_points_np(table, projections)[tiles, cls]
-    images = []  # the 8 symmetries on the digits: swap, then complement x, complement y
-    for sym in range(8):
-        X, Y = (F[:, 1], F[:, 0]) if sym & 4 else (F[:, 0], F[:, 1])
-        images.append((~X if sym & 1 else X, ~Y if sym & 2 else Y))
+    images = [apply_symmetry_digits_np(F[:, 0], F[:, 1], sym) for sym in range(8)]
     for b in range(bits + 1, 17):
         counts = sum(np.bincount((X >> np.uint32(32 - b)).astype(np.int64) << b | (Y >> np.uint32(32 - b)),
                                  minlength=1 << (2 * b)) for X, Y in images)

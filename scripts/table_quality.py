@@ -58,12 +58,10 @@ def randomized(table, N, tile, sym, rng, projections="nets"):
     same tiles and symmetries: each tile's projected N-set (``prefix_np``), the symmetry, and
     each axis digitally shifted below the level at which a sample is uniform (``uniform_bits``)."""
     from art_core.device import digit_shift_np
-    from art_core.sequence import prefix_np, uniform_bits
+    from art_core.sequence import apply_symmetry_digits_np, prefix_np, uniform_bits
     bits = uniform_bits(table, N, projections=projections)
     P = prefix_np(table, N, projections)[tile]
-    s = sym[:, None]                    # the symmetry on the digits, as the sampler: swap, then complement
-    X, Y = np.where(s & 4, P[..., 1], P[..., 0]), np.where(s & 4, P[..., 0], P[..., 1])
-    X, Y = np.where(s & 1, ~X, X) / 2.0**32, np.where(s & 2, ~Y, Y) / 2.0**32
+    X, Y = (v / 2.0**32 for v in apply_symmetry_digits_np(P[..., 0], P[..., 1], sym[:, None]))
     keys = rng.integers(0, 2**32, size=(len(tile), 1, 2), dtype=np.uint64)
     return np.stack([digit_shift_np(v, bits, keys[..., a]) for a, v in enumerate((X, Y))], -1).astype(np.float64)
 
