@@ -232,12 +232,14 @@ def fixed_np(a) -> np.ndarray:
     return np.minimum(np.floor(a * 2.0**32), 2.0**32 - 1).astype(np.uint64).astype(np.uint32)
 
 
-def to_unit(X, Y, symmetry=None, kx=None, ky=None):
+def to_unit(X, Y, symmetry=None, kx=None, ky=None, scramble=None):
     """Points given as 32-bit binary fractions ``X, Y`` (UInt32) to an ``Array2f`` in [0, 1).
 
     Exact digit operations first: the ``symmetry`` (swap, then mirror x, mirror y:
     a mirror complements every digit, ``1 - 2^-32 - x``), then a digital shift,
-    ``X xor kx`` (keys already masked to the digits they may change), then the
+    ``X xor kx`` (keys already masked to the digits they may change), then
+    ``scramble(X, Y) -> (X, Y)`` if given (a further digit permutation, e.g. a nested
+    scramble of the finest digits), then the
     top 24 digits as float32 (truncated, so no stratum is ever left) -- the Dr.Jit
     form of :func:`digit_shift_np` after :func:`art_core.sequence.apply_symmetry_np`.
     """
@@ -250,6 +252,8 @@ def to_unit(X, Y, symmetry=None, kx=None, ky=None):
         Y = Y ^ dr.select((symmetry & 2) != 0, UInt(0xFFFFFFFF), UInt(0))
     if kx is not None:
         X, Y = X ^ kx, Y ^ ky
+    if scramble is not None:
+        X, Y = scramble(X, Y)
     Float = dr.float32_array_t(UInt)
     return _array2f(Float)(Float(X >> 8) * (2.0**-24), Float(Y >> 8) * (2.0**-24))
 

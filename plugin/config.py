@@ -12,7 +12,11 @@ MODES = ("progressive", "tiled", "multiclass")
 #: How pixel sample j maps to the sequence index of each dimension.
 SCRAMBLES = ("permute", "xor", "none")
 #: How an ART sample is made uniform over the sampler's randomization.
-RANDOMIZE = ("digits", "none")
+RANDOMIZE = ("owen", "digits", "none")
+#: With ``randomize='owen'``: digits below the uniform level that the shared digital
+#: shift alone randomizes; a nested uniform scramble takes the digits from there down to
+#: the 1D strata of the N samples (log2 N digits), the shift again the offsets within them.
+SHARED_SHIFT_DIGITS = 3
 #: What a pixel's N samples of a dimension are made: a net, N-rooks, or the table's own.
 PROJECTIONS = ("auto",) + CORE_PROJECTIONS
 #: What ``projections='auto'`` takes where the precomputed sets fit (chosen by the study).
@@ -98,7 +102,7 @@ class SamplerConfig(GroupConfig):
     """The validated parameters of one ``art`` sampler."""
 
     def __init__(self, sample_count, seed=0, table=None, mode="progressive", light_samples=1,
-                 light_dimension=-1, samples_per_pass=0, index_scramble="permute", randomize="digits",
+                 light_dimension=-1, samples_per_pass=0, index_scramble="permute", randomize="owen",
                  projections="auto", spectral=False):
         if mode not in MODES:
             raise ValueError(f"art sampler: unknown 'mode' {mode!r}; accepted values: {', '.join(MODES)}")
@@ -155,7 +159,7 @@ class SamplerConfig(GroupConfig):
         if self.projections_option == "table":
             return "table"
         n = 1 << max(0, spp - 1).bit_length()
-        limit = DeviceTable.PREFIX_LIMIT * (2 if self.randomize == "digits" else 1)
+        limit = DeviceTable.PREFIX_LIMIT * (2 if self.randomize != "none" else 1)
         used = [self.progressive_table] + ([self.table] if self.mode == "tiled" else [])
         if all(t.size * n <= limit for t in used):
             return AUTO_PROJECTIONS if self.projections_option == "auto" else self.projections_option
@@ -172,7 +176,7 @@ class SamplerConfig(GroupConfig):
         ``art_multiclass`` plugin names), whose light count then defaults to auto."""
         known = {"sample_count": 4, "seed": 0, "table": _DEFAULTS["table"], "mode": mode or "progressive",
                  "light_samples": 0 if mode else 1, "light_dimension": -1, "samples_per_pass": 0,
-                 "index_scramble": "permute", "randomize": "digits", "projections": "auto"}
+                 "index_scramble": "permute", "randomize": "owen", "projections": "auto"}
         if mode == "multiclass" and "table" not in props:
             known["table"] = None  # the multi-class table matching sample_count
         values = cls.parse(props, known)

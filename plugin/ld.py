@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["sobol_bits_np", "owen_np", "sobol_bits", "owen", "laine_karras", "to_unit"]
+__all__ = ["sobol_bits_np", "owen_np", "owen_digits_np", "sobol_bits", "owen", "owen_digits", "laine_karras", "to_unit"]
 
 _LK = (0x6C50B47C, 0xB82F1E52, 0xC7AFE638, 0x8D22F6E6)
 _M32 = 0xFFFFFFFF
@@ -55,6 +55,35 @@ def owen_np(bits, seed) -> np.ndarray:
     for c in _LK:
         x ^= (x * np.uint64(c)) & _M32
     return _brev_np(x)
+
+
+def _digit_mask(first: int, last: int) -> int:
+    """The 32-bit mask of binary digits ``first .. last-1`` (digit 0 the leading one)."""
+    if not 0 <= int(first) <= 32 or not 0 <= int(last) <= 32:
+        raise ValueError(f"digits must be in [0, 32], got {first}, {last}")
+    top = lambda d: (_M32 << (32 - int(d))) & _M32
+    return top(last) & ~top(first) & _M32
+
+
+def owen_digits_np(bits, first: int, last: int, seed) -> np.ndarray:
+    """:func:`owen_np` on the digits ``first .. last-1`` of 32-bit ``bits`` alone: the
+    others stay, and the flip of each scrambled digit is nested on the whole prefix
+    above it.  For a uniform 32-bit ``seed`` the scrambled digits are uniform whatever
+    ``bits`` is, and values that share their first ``d`` digits still do (every
+    stratum, and so every net, survives).
+
+    >>> int(owen_digits_np(0xC0000000, 2, 8, 12345)) >> 30     # the first two digits stay
+    3
+    """
+    b = np.asarray(bits, dtype=np.uint64) & _M32
+    mask = np.uint64(_digit_mask(first, last))
+    return (b & ~mask & np.uint64(_M32)) | (owen_np(b, seed) & mask)
+
+
+def owen_digits(bits, first: int, last: int, seed):
+    """Dr.Jit :func:`owen_digits_np`."""
+    mask = _digit_mask(first, last)
+    return (bits & (_M32 ^ mask)) | (owen(bits, seed) & mask)
 
 
 def sobol_bits(index, dim: int, nbits: int = 32):

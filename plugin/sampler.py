@@ -15,10 +15,11 @@ from __future__ import annotations
 
 from art_core.device import ONE_MINUS
 
-from .config import LDConfig, SamplerConfig
+from .config import SHARED_SHIFT_DIGITS, LDConfig, SamplerConfig
 
 #: Hash inputs that separate the per-pixel group keys from the per-dimension ones.
 _WINDOW_KEY, _GROUP_KEY = 0x7A11ED5, 0x6E0C1A55
+_OWEN_X, _OWEN_Y = 0x3C6EF372, 0xA54FF53A  # salts of the nested-scramble seeds
 
 
 def make_classes(mi, dr):
@@ -271,11 +272,19 @@ def make_classes(mi, dr):
              pixel sample takes the same sample of every window tile.
          * - randomize
            - |string|
-           - ``digits`` (default): a random digital shift (XOR) of the binary
-             digits below the level at which the sample is already uniform, shared by a
-             whole sequence or light group -- every sample is uniformly distributed
-             (unbiased estimates) and every stratum at or above that level keeps
-             its one point per sub-tile.  ``none``: the table's points as they are
+           - ``owen`` (default): a random digital shift (XOR) of the binary
+             digits below the level at which the sample is already uniform, except
+             that the digits from the third below that level down to the 1D strata
+             of the *N* samples (log2 *N* digits; none for *N* <= 64) take a nested uniform (Owen) scramble instead, each
+             flip keyed by the digits above it (Burley's hash); key and seed shared
+             by a whole sequence or light group.  Every sample is uniformly
+             distributed (unbiased estimates); every stratum at or above the
+             uniform level keeps its one point per sub-tile; nets, 1D strata and
+             the offsets within them survive; smooth functions converge at the
+             scrambled-net rate (Gaussians at 1024 samples: 0.9x Owen-Sobol's MSE,
+             against 2-3x with the shift alone).  ``digits``: the shift alone
+             (identical up to 64 samples; at 1024 the spacing is wider, normalized
+             min distance 0.19 instead of 0.17).  ``none``: the table's points as they are
              (a finite set: biased; for point-set studies).
          * - projections
            - |string|
@@ -289,7 +298,7 @@ def make_classes(mi, dr):
              Every sub-tile keeps its points.  In mode ``multiclass`` each tile's
              class points likewise (*N* the class count).  ``auto`` (default):
              ``nets`` while the precomputed sets fit (``sample_count`` <= 1024 for
-             the shipped tables with ``randomize=digits``), ``table`` beyond.
+             the shipped tables when randomized), ``table`` beyond.
          * - samples_per_pass
            - |int|
            - Must equal the integrator's ``samples_per_pass`` when that (deprecated)
@@ -306,7 +315,9 @@ def make_classes(mi, dr):
         points can fill) -- so
         the cell of a sample is uniform; the digital shift of the digits below
         *b* with a uniform key is a uniform bijection of each cell onto itself, so
-        the position within it is uniform too.  In the light group the window
+        the position within it is uniform too (with ``owen`` the scrambled digits
+        come from a hash of the digits above them plus a uniform 32-bit seed:
+        uniform whatever the point).  In the light group the window
         cell is uniform (a random cyclic shift per pixel of which dimension takes
         which cell) and the same argument holds within the cell, its tile drawn
         as the periodic environment holds them.  1D
@@ -423,13 +434,22 @@ def make_classes(mi, dr):
             # the shift replaces every digit below `bits` <= 16: 16 stored digits suffice
             X, Y = sample_fixed(table, h0 % table.size, j, depth=depth, check=False, digits=self._digits(bits),
                                 count=n, projections=cfg.projections)
-            p = to_unit(X, Y, h1 & 7, kx, ky)
+            p = to_unit(X, Y, h1 & 7, kx, ky, self._scramble(bits, n.bit_length() - 1, h0, h3))
             return mi.Point2f(p.x, p.y)
 
         def _digits(self, bits):
             """Table digits the retrieval must deliver: 16 when the digital shift
             randomizes everything below ``bits <= 16`` (half the memory traffic)."""
-            return 16 if self.cfg.randomize == "digits" and bits <= 16 else 32
+            return 16 if self.cfg.randomize != "none" and bits <= 16 else 32
+
+        def _scramble(self, uniform, strata, kx, ky):
+            """With ``randomize='owen'``: the nested scramble of digits ``uniform + 3 ..
+            strata - 1`` of both axes, seeded from the sequence's keys (else None)."""
+            first = uniform + SHARED_SHIFT_DIGITS
+            if self.cfg.randomize != "owen" or first >= strata:
+                return None
+            sx, sy = _mix(kx ^ _OWEN_X), _mix(ky ^ _OWEN_Y)
+            return lambda X, Y: (ld.owen_digits(X, first, strata, sx), ld.owen_digits(Y, first, strata, sy))
 
         def _group_point(self, q):
             """Emitter sample ``q`` (a Python int or a UInt32) of the pixel's light group:
@@ -455,13 +475,15 @@ def make_classes(mi, dr):
                 X, Y = dev.fixed(wtile, dr.minimum(self.m_sample_index, table.classes - 1), cfg.projections)
             # The window's symmetry on the cell and the point within it, after the shift
             sym_w, kx, ky = ox & 7, self.m_group.z, self.m_group.w
+            gbits, g0, g1 = self._shift_bits(), self.m_group.x, self.m_group.y
+            m = _pow2(cfg.sample_count).bit_length() - 1   # a tile's 1D strata: 2^m
             b = i.bit_length() - 1
             if i == 1 << b:  # i = 2^b: the cell's digits lead the point's, all exact
                 if b > 0:
                     X, Y = (mi.UInt32(wx) << (32 - b)) | (X >> b), (mi.UInt32(wy) << (32 - b)) | (Y >> b)
-                p = to_unit(X, Y, sym_w, kx >> b, ky >> b)
+                p = to_unit(X, Y, sym_w, kx >> b, ky >> b, self._scramble(b + gbits, b + m, g0, g1))
                 return mi.Point2f(p.x, p.y)
-            local = to_unit(X, Y, sym_w, kx, ky)
+            local = to_unit(X, Y, sym_w, kx, ky, self._scramble(gbits, m, g0, g1))
             # otherwise (c + local) / i in float, clamped into the cell (rounding must not cross its edge)
             cx, cy = apply_symmetry(mi.Float(wx), mi.Float(wy), sym_w, extent=float(i - 1))
             return mi.Point2f(_in_cell(cx, local.x, i), _in_cell(cy, local.y, i))

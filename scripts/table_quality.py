@@ -7,8 +7,9 @@
 
 For every table and N in ``--N`` (default 4 16 64 256 1024): the first N samples of ``--tiles``
 random top-level tiles with random symmetries, as the table holds them and as the ``art``
-sampler delivers them (net projections, a digital shift below the level at which a sample
-is uniform), next to Owen-scrambled Sobol, one pixel of Mitsuba's ``multijitter`` and jittered sampling (square N):
+sampler delivers them (net projections; ``randomize=owen``, the default, and ``digits``: a
+digital shift below the level at which a sample is uniform, with or without the nested
+scramble of the digits down to the 1D strata), next to Owen-scrambled Sobol, one pixel of Mitsuba's ``multijitter`` and jittered sampling (square N):
 integration MSE of half-planes (the shadow-edge proxy), Gaussians and linear ramps (the same
 functions for every sampler), the fraction of filled 1D strata, and the mean normalized minimum
 distance (non-toroidal).  Per table also the normalized minimum distance of the level-0 tiling
@@ -39,6 +40,8 @@ from art_core.lattice import environment_points  # noqa: E402
 from art_core.sequence import sample_np  # noqa: E402
 
 NS = (4, 16, 64, 256, 1024)
+DEFAULT_ROW = "ART (sampler: nets, randomize=owen)"           # what the art sampler delivers by default
+DIGITS_ROW = "ART (sampler: nets, randomize=digits)"
 KINDS = ("halfplane", "gaussian", "ramp")
 #: The point-set bars of the unbiased low-discrepancy ART issue (for the shipped default).
 BARS = {"occupancy": 1.0, "halfplane_vs_sobol": 1.1, "gaussian_vs_sobol": 1.25, "ramp_vs_multijitter": 1.25,
@@ -53,17 +56,28 @@ def sequences(table, N, tiles, rng):
     return sample_np(table, tile[:, None], np.arange(N)[None, :], sym[:, None]), tile, sym
 
 
-def randomized(table, N, tile, sym, rng, projections="nets"):
-    """What the ``art`` sampler delivers (``projections='nets'``, ``randomize='digits'``) for the
-    same tiles and symmetries: each tile's projected N-set (``prefix_np``), the symmetry, and
-    each axis digitally shifted below the level at which a sample is uniform (``uniform_bits``)."""
-    from art_core.device import digit_shift_np
+def randomized(table, N, tile, sym, rng, projections="nets", randomize="owen"):
+    """What the ``art`` sampler delivers (``projections='nets'``) for the same tiles and
+    symmetries: each tile's projected N-set (``prefix_np``), the symmetry, and each axis
+    digitally shifted below the level at which a sample is uniform (``uniform_bits``); with
+    ``randomize='owen'`` the digits from the third shifted one to the 1D strata then
+    nested-scrambled (``mitsuba_art.ld.owen_digits_np``), as the sampler does."""
     from art_core.sequence import apply_symmetry_digits_np, prefix_np, uniform_bits
-    bits = uniform_bits(table, N, projections=projections)
+    from mitsuba_art import ld
+    from mitsuba_art.config import SHARED_SHIFT_DIGITS
+    bits, m = uniform_bits(table, N, projections=projections), N.bit_length() - 1
     P = prefix_np(table, N, projections)[tile]
-    X, Y = (v / 2.0**32 for v in apply_symmetry_digits_np(P[..., 0], P[..., 1], sym[:, None]))
-    keys = rng.integers(0, 2**32, size=(len(tile), 1, 2), dtype=np.uint64)
-    return np.stack([digit_shift_np(v, bits, keys[..., a]) for a, v in enumerate((X, Y))], -1).astype(np.float64)
+    XY = apply_symmetry_digits_np(P[..., 0], P[..., 1], sym[:, None])
+    keys = rng.integers(0, 2**32, size=(len(tile), 1, 2), dtype=np.uint64) & np.uint64(0xFFFFFFFF >> bits)
+    if randomize == "owen":
+        seeds = rng.integers(0, 2**32, size=(len(tile), 1, 2), dtype=np.uint64)
+    out = []
+    for a, V in enumerate(XY):
+        W = V.astype(np.uint64) ^ keys[..., a]
+        if randomize == "owen":
+            W = ld.owen_digits_np(W, min(bits + SHARED_SHIFT_DIGITS, m), m, seeds[..., a])
+        out.append((W >> np.uint64(8)).astype(np.float64) * 2.0**-24)   # the sampler's 24 digits, truncated
+    return np.stack(out, -1)
 
 
 def multijitter(N, sets, seed=0):
@@ -90,7 +104,8 @@ def evaluate(table, Ns=NS, tiles=128, n_functions=256, seed=0):
     rows = []
     for N in Ns:
         raw, tile, sym = sequences(table, N, tiles, rng)
-        sets = {"ART (table points)": raw, "ART (sampler: nets, digital shift)": randomized(table, N, tile, sym, rng),
+        sets = {"ART (table points)": raw, DEFAULT_ROW: randomized(table, N, tile, sym, rng, randomize="owen"),
+                DIGITS_ROW: randomized(table, N, tile, sym, rng, randomize="digits"),
                 "Owen-Sobol": analysis.sobol_owen(N, rng=rng, n_sets=tiles),
                 "multijitter (Mitsuba)": multijitter(N, tiles, seed)}
         if math.isqrt(N) ** 2 == N:
@@ -131,7 +146,7 @@ def environment_before(table):
     return env.unit_points(points)
 
 
-def bars(rows, env_after, sampler="ART (sampler: nets, digital shift)"):
+def bars(rows, env_after, sampler=DEFAULT_ROW):
     """Each bar of the issue, for the randomized sequences the sampler delivers: met?, value, limit."""
     out = []
     for N in sorted({r["N"] for r in rows}):
@@ -167,10 +182,11 @@ def markdown(name, table, rows, env, checks):
                      f"{r['min_distance']:.3f} |")
     lines += ["", "Level-0 environment tiling, normalized min distance (toroidal): "
               + ", ".join(f"{k} {_f(v, '.3f')}" for k, v in env.items()), ""]
-    missed = [c for c in checks if not c["met"]]
-    lines.append(f"Bars (the sampler's randomized sequences): {len(checks) - len(missed)}/{len(checks)} met"
-                 + ("" if not missed else "; missed: " + "; ".join(
-                     f"{c['bar']} ({c['value']:.3f} vs {c['limit']:.3g})" for c in missed)))
+    for label, c in checks.items():
+        missed = [x for x in c if not x["met"]]
+        lines.append(f"Bars ({label}): {len(c) - len(missed)}/{len(c)} met"
+                     + ("" if not missed else "; missed: " + "; ".join(
+                         f"{x['bar']} ({x['value']:.3f} vs {x['limit']:.3g})" for x in missed)))
     return "\n".join(lines) + "\n"
 
 
@@ -205,9 +221,12 @@ def main(argv=None) -> int:
             env["last build iteration before its snap"] = analysis.normalized_min_distance(
                 e.unit_points(u), toroidal=True)
         env["after snapping (table)"] = analysis.normalized_min_distance(after, toroidal=True)
-        checks = bars(rows, env["after snapping (table)"])
+        checks = {"the sampler's default randomized sequences": bars(rows, env["after snapping (table)"]),
+                  "randomize=digits": bars(rows, env["after snapping (table)"], DIGITS_ROW)}
         md.append(markdown(table.name, table, rows, env, checks))
-        report[table.name] = {"rows": rows, "environment_min_distance": env, "bars": checks,
+        report[table.name] = {"rows": rows, "environment_min_distance": env,
+                              "bars": checks["the sampler's default randomized sequences"],
+                              "bars_digits": checks["randomize=digits"],
                               "provenance_seed": table.provenance.get("seed")}
         all_rows += rows
         if not args.no_figures:

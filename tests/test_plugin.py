@@ -86,7 +86,7 @@ def test_load_from_xml_and_dict(tpath):
     (dict(mode="tiled", light_samples=-1), "'light_samples' must be in [0, 65536]"),
     (dict(light_dimension=0), "'light_dimension' must be in [1, 4]"),
     (dict(light_dimension=100), "'light_dimension' must be in [1, 4]"),
-    (dict(randomize="cp"), "unknown 'randomize' 'cp'; accepted values: digits, none"),
+    (dict(randomize="cp"), "unknown 'randomize' 'cp'; accepted values: owen, digits, none"),
     (dict(seed=2.7), "'seed' must be an integer"),
     (dict(table="no_such_table"), "parameter 'table'"),
     (dict(sample_count=0), "'sample_count' must be in"),
@@ -164,7 +164,7 @@ def test_passes_continue_the_sequence(tpath):
     spp, pixels = 8, 5
     one = capture(load(sample_count=spp, table=tpath), pixels * spp, ["2d", "2d"])
     s = load(sample_count=spp, samples_per_pass=2, table=tpath)
-    assert s.cfg.randomize == "digits"  # passes continue the randomized sequence too
+    assert s.cfg.randomize == "owen"  # passes continue the randomized sequence too
     s.seed(0, pixels * 2)
     passes = []
     for k in range(4):

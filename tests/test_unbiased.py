@@ -36,6 +36,7 @@ def moments_ok(x, n_eff):
     ({"type": "art"}, 4, 1), ({"type": "art"}, 16, 1), ({"type": "art", "index_scramble": "xor"}, 8, 1),
     ({"type": "art", "index_scramble": "none"}, 4, 1), ({"type": "art_tiled"}, 4, 16),
     ({"type": "art_tiled"}, 16, 4), ({"type": "art_multiclass"}, 4, 4), ({"type": "art_multiclass"}, 2, 9),
+    ({"type": "art", "randomize": "owen"}, 256, 1), ({"type": "art_tiled", "randomize": "owen"}, 128, 4),
     ({"type": "ld_grouped"}, 4, 16), ({"type": "ld_grouped", "scramble": "xor"}, 4, 4)])
 def test_one_sample_is_uniform_including_the_edge_bands(desc, p, k):
     """Each light dimension and pixel sample on its own: uniform over pixels and seeds
@@ -115,6 +116,42 @@ def test_uniform_bits_are_exact_and_the_test_sees_one_too_many(p, monkeypatch):
     monkeypatch.setattr(sequence, "_enumerate_uniform_bits", lambda *args: real(*args) + 1)
     pts = light_samples({"type": "art"}, p, 1, pixels=pixels, seed=7)[:, 0, 0]
     assert chi2_fine_cells(pts, fine)[0] > dof + 5 * np.sqrt(2 * dof)
+
+
+@pytest.mark.parametrize("mode,p,k", [("art", 256, 1), ("art_tiled", 256, 4)])
+def test_owen_randomization_is_uniform_in_the_scrambled_digits(mode, p, k, monkeypatch):
+    """randomize='owen', 256 samples: the digits from three below the uniform level to
+    the 1D strata come from the nested scramble.  One sample is uniform over the 1D
+    strata (chi-square, both axes), and a scramble that dropped those digits is caught."""
+    pixels = 1 << 13
+    i = int(np.sqrt(k))
+    bins = p * i                                      # the strata of a window cell, over the unit square
+    desc = {"type": mode, "randomize": "owen"}
+
+    def chi2s():
+        pts = light_samples(desc, p, k, pixels=pixels, seed=11)[:, 0, 0]
+        counts = [np.bincount((pts[:, a] * bins).astype(int), minlength=bins) for a in (0, 1)]
+        return [((c - pixels / bins) ** 2 / (pixels / bins)).sum() for c in counts]
+    limit = bins - 1 + 5 * np.sqrt(2 * (bins - 1))
+    assert max(chi2s()) < limit
+    monkeypatch.setattr(ld, "owen_digits", lambda bits, first, last, seed: bits & (0xFFFFFFFF ^ ld._digit_mask(first, last)))
+    assert min(chi2s()) > limit
+
+
+def test_owen_digits_matches_numpy_keeps_the_rest_and_is_nested():
+    rng = np.random.default_rng(5)
+    bits = rng.integers(0, 2**32, size=4096, dtype=np.uint64)
+    bits[1::2] = bits[::2] ^ rng.integers(0, 2**20, size=2048, dtype=np.uint64)   # pairs sharing 12 digits
+    for first, last in ((0, 32), (3, 10), (12, 20), (5, 5)):
+        mask = np.uint64(ld._digit_mask(first, last))
+        for seed in (0, 0xDEADBEEF):
+            a = ld.owen_digits_np(bits, first, last, seed)
+            b = ld.owen_digits(mi.UInt32(bits.astype(np.uint32)), first, last, mi.UInt32(seed))
+            assert np.array_equal(a.astype(np.uint32), np.asarray(b))
+            assert np.array_equal(a & ~mask & np.uint64(0xFFFFFFFF), bits & ~mask)      # other digits kept
+            assert np.array_equal(a[::2] >> np.uint64(20), a[1::2] >> np.uint64(20))    # shared prefixes kept
+            assert len(np.unique(a)) == len(np.unique(bits))                          # a bijection
+    assert not np.array_equal(ld.owen_digits_np(bits, 3, 10, 1), ld.owen_digits_np(bits, 3, 10, 2))
 
 
 @pytest.mark.parametrize("table_seed", [0, 1, 3, 4, 6, 11])
@@ -275,12 +312,14 @@ def test_projections_parameter_is_validated():
     assert mi.load_dict({"type": "art", "sample_count": 16, "projections": "rooks"}).cfg.projections == "rooks"
 
 
-@pytest.mark.parametrize("mode,p,k", [("art", 16, 1), ("art", 64, 1), ("art_tiled", 16, 4)])
-def test_delivered_pixel_sets_are_nets(mode, p, k):
+@pytest.mark.parametrize("mode,p,k,randomize", [("art", 16, 1, "digits"), ("art", 64, 1, "digits"),
+                                                ("art_tiled", 16, 4, "digits"), ("art", 256, 1, "owen"),
+                                                ("art_tiled", 16, 4, "owen")])
+def test_delivered_pixel_sets_are_nets(mode, p, k, randomize):
     """What a render receives: with the default net projections and the shared digital shift,
     a pixel's p samples of a light dimension (tiled: of one window tile, in its cell) fill
     every elementary interval 2^-a x 2^-(m-a) once -- a (0, m, 2)-net."""
-    pts = light_samples({"type": mode}, p, k, pixels=32, seed=9)        # (pixels, p, k, 2)
+    pts = light_samples({"type": mode, "randomize": randomize}, p, k, pixels=32, seed=9)  # (pixels, p, k, 2)
     i = int(np.sqrt(k))
     local = pts * i - np.floor(pts * i)
     m = p.bit_length() - 1
