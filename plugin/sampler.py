@@ -275,9 +275,10 @@ def make_classes(mi, dr):
            - ``owen`` (default): a random digital shift (XOR) of the binary
              digits below the level at which the sample is already uniform, except
              that the digits from the third below that level down to the 1D strata
-             of the *N* samples (log2 *N* digits; none for *N* <= 64) take a nested uniform (Owen) scramble instead, each
-             flip keyed by the digits above it (Burley's hash); key and seed shared
-             by a whole sequence or light group.  Every sample is uniformly
+             of the *N* samples (log2 *N* digits; none for *N* <= 64) take a
+             nested uniform (Owen) scramble instead, each flip keyed by the digits
+             above it (Burley's hash); key and seed shared by a whole sequence or
+             light group.  Every sample is uniformly
              distributed (unbiased estimates); every stratum at or above the
              uniform level keeps its one point per sub-tile; nets, 1D strata and
              the offsets within them survive; smooth functions converge at the

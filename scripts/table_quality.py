@@ -9,7 +9,8 @@ For every table and N in ``--N`` (default 4 16 64 256 1024): the first N samples
 random top-level tiles with random symmetries, as the table holds them and as the ``art``
 sampler delivers them (net projections; ``randomize=owen``, the default, and ``digits``: a
 digital shift below the level at which a sample is uniform, with or without the nested
-scramble of the digits down to the 1D strata), next to Owen-scrambled Sobol, one pixel of Mitsuba's ``multijitter`` and jittered sampling (square N):
+scramble of the digits down to the 1D strata), next to Owen-scrambled Sobol, one pixel of
+Mitsuba's ``multijitter`` and jittered sampling (square N):
 integration MSE of half-planes (the shadow-edge proxy), Gaussians and linear ramps (the same
 functions for every sampler), the fraction of filled 1D strata, and the mean normalized minimum
 distance (non-toroidal).  Per table also the normalized minimum distance of the level-0 tiling

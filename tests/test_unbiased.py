@@ -134,7 +134,8 @@ def test_owen_randomization_is_uniform_in_the_scrambled_digits(mode, p, k, monke
         return [((c - pixels / bins) ** 2 / (pixels / bins)).sum() for c in counts]
     limit = bins - 1 + 5 * np.sqrt(2 * (bins - 1))
     assert max(chi2s()) < limit
-    monkeypatch.setattr(ld, "owen_digits", lambda bits, first, last, seed: bits & (0xFFFFFFFF ^ ld._digit_mask(first, last)))
+    dropped = lambda bits, first, last, seed: bits & (0xFFFFFFFF ^ ld._digit_mask(first, last))  # noqa: E731
+    monkeypatch.setattr(ld, "owen_digits", dropped)
     assert min(chi2s()) > limit
 
 
