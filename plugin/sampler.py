@@ -282,10 +282,10 @@ def make_classes(mi, dr):
              distributed (unbiased estimates); every stratum at or above the
              uniform level keeps its one point per sub-tile; nets, 1D strata and
              the offsets within them survive; smooth functions converge at the
-             scrambled-net rate (Gaussians at 1024 samples: 0.9x Owen-Sobol's MSE,
-             against 2-3x with the shift alone).  ``digits``: the shift alone
+             scrambled-net rate (Gaussians at 1024 samples: 0.7-0.9x Owen-Sobol's
+             MSE, against 2-3x with the shift alone).  ``digits``: the shift alone
              (identical up to 64 samples; at 1024 the spacing is wider, normalized
-             min distance 0.19 instead of 0.17).  ``none``: the table's points as they are
+             min distance 0.20 instead of 0.16).  ``none``: the table's points as they are
              (a finite set: biased; for point-set studies).
          * - projections
            - |string|

@@ -70,8 +70,7 @@ def randomized(table, N, tile, sym, rng, projections="nets", randomize="owen"):
     P = prefix_np(table, N, projections)[tile]
     XY = apply_symmetry_digits_np(P[..., 0], P[..., 1], sym[:, None])
     keys = rng.integers(0, 2**32, size=(len(tile), 1, 2), dtype=np.uint64) & np.uint64(0xFFFFFFFF >> bits)
-    if randomize == "owen":
-        seeds = rng.integers(0, 2**32, size=(len(tile), 1, 2), dtype=np.uint64)
+    seeds = rng.integers(0, 2**32, size=(len(tile), 1, 2), dtype=np.uint64)
     out = []
     for a, V in enumerate(XY):
         W = V.astype(np.uint64) ^ keys[..., a]
@@ -105,8 +104,10 @@ def evaluate(table, Ns=NS, tiles=128, n_functions=256, seed=0):
     rows = []
     for N in Ns:
         raw, tile, sym = sequences(table, N, tiles, rng)
-        sets = {"ART (table points)": raw, DEFAULT_ROW: randomized(table, N, tile, sym, rng, randomize="owen"),
-                DIGITS_ROW: randomized(table, N, tile, sym, rng, randomize="digits"),
+        keys = int(rng.integers(2**63))  # the same shift keys for both: identical where no digit is scrambled
+        sets = {"ART (table points)": raw,
+                DEFAULT_ROW: randomized(table, N, tile, sym, np.random.default_rng(keys), randomize="owen"),
+                DIGITS_ROW: randomized(table, N, tile, sym, np.random.default_rng(keys), randomize="digits"),
                 "Owen-Sobol": analysis.sobol_owen(N, rng=rng, n_sets=tiles),
                 "multijitter (Mitsuba)": multijitter(N, tiles, seed)}
         if math.isqrt(N) ** 2 == N:
