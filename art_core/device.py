@@ -87,6 +87,18 @@ class DeviceTable:
             self._prefix[key] = pre
         return self._prefix[key]
 
+    def windows(self, p, i):
+        """:func:`~art_core.sequence.window_sequences_np` of ``p`` samples and ``i x i``
+        windows as 32-bit fractions, x and y side by side (one packet gather per sample)."""
+        key = ("windows", p, i)
+        if key not in self._prefix:
+            import drjit as dr
+
+            from .sequence import window_sequences_np
+            self._prefix[key] = self.UInt(window_sequences_np(self._table(), p, i).ravel())
+            dr.make_opaque(self._prefix[key])
+        return self._prefix[key]
+
     def periodic(self, length):
         """``periodic_ids`` repeated to ``length`` entries: the column IDs of ``x`` and of
         ``x + d`` for ``x`` below the period and ``x + d < length``, without a modulo."""

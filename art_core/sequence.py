@@ -37,7 +37,8 @@ from .table import Table, load_table
 from .validate import integer
 
 __all__ = ["sample_np", "sample", "sample_fixed", "depth_for", "uniform_bits", "prefix_np", "stratify_projections",
-           "class_points_np", "ART", "apply_symmetry_np", "apply_symmetry_digits_np"]
+           "sequence_projections", "window_sequences_np", "window_uniform_bits", "class_points_np", "ART",
+           "apply_symmetry_np", "apply_symmetry_digits_np", "SOBOL2"]
 
 from .device import ONE_MINUS as _ONE_MINUS  # largest float32 below 1
 
@@ -152,42 +153,146 @@ def stratify_projections(F, nets: bool = False) -> np.ndarray:
     m = N.bit_length() - 1
     if N < 2 or N != 1 << m or m > 16:
         return F
-    def rank(v):  # position of every entry in its set's stable sort order
-        order = np.argsort(v, axis=-1, kind="stable")
-        r = np.empty(v.shape, dtype=np.uint64)
-        np.put_along_axis(r, order, np.arange(v.shape[-1], dtype=np.uint64), axis=-1)
-        return r
-
     out = np.empty_like(F)
-    hi, mid = np.uint64(32 - m), np.uint64(32 - 2 * m)       # m <= 16: both digit groups fit
     for a in (0, 1):
         X = F[..., a].astype(np.uint64)
-        lo = X & np.uint64((1 << (32 - m)) - 1)
-        lo = (rank(lo) << mid) | (lo & np.uint64((1 << (32 - 2 * m)) - 1))
-        out[..., a] = ((rank(X) << hi) | lo).astype(np.uint32)
+        out[..., a] = ((_rank(X) << np.uint64(32 - m)) | _ranked_offsets(X, m)).astype(np.uint32)
     if nets:  # x's leading digits from the net; its offsets, already ranked, stay
-        out[..., 0] = _net_digits(out[..., 0].astype(np.uint64), out[..., 1].astype(np.uint64), m).astype(np.uint32)
+        X, Y = out[..., 0].astype(np.uint64), out[..., 1].astype(np.uint64)
+        lead = _closest_owen(_brev(Y >> np.uint64(32 - m), m), X >> np.uint64(32 - m), m)
+        out[..., 0] = ((lead << np.uint64(32 - m)) | (X & np.uint64((1 << (32 - m)) - 1))).astype(np.uint32)
     return out
 
 
-def _net_digits(X, Y, m):
-    """x digits of a (0, m, 2)-net with the y of ``Y`` (N-rooks), closest to ``X`` digit by digit."""
-    Yt = Y >> np.uint64(32 - m)
-    base = np.zeros_like(Yt)
-    for b in range(m):  # bit reversal of the m leading digits: (reverse(y), y) is a net
-        base |= ((Yt >> np.uint64(b)) & np.uint64(1)) << np.uint64(m - 1 - b)
-    Xt, new = X >> np.uint64(32 - m), np.zeros_like(Yt)
-    sets = np.arange(int(np.prod(X.shape[:-1])), dtype=np.uint64).reshape(X.shape[:-1] + (1,))
-    for d in range(m):  # Owen flips, top down: a flip per node keeps the net
+def _rank(v):
+    """Position of every entry in its set's (last axis) stable sort order, uint64."""
+    order = np.argsort(v, axis=-1, kind="stable")
+    r = np.empty(v.shape, dtype=np.uint64)
+    np.put_along_axis(r, order, np.broadcast_to(np.arange(v.shape[-1], dtype=np.uint64), v.shape), axis=-1)
+    return r
+
+
+def _ranked_offsets(X, m):
+    """The digits below the ``m`` leading ones of 32-bit ``X`` (uint64), the next ``m`` of them
+    replaced by their rank in the set: the offsets inside the strata become a permutation."""
+    lo = X & np.uint64((1 << (32 - m)) - 1)
+    return (_rank(lo) << np.uint64(32 - 2 * m)) | (lo & np.uint64((1 << (32 - 2 * m)) - 1))
+
+
+def _brev(v, bits):
+    """The ``bits`` low bits of ``v`` (uint64) reversed."""
+    out = np.zeros_like(v)
+    for b in range(bits):
+        out |= ((v >> np.uint64(b)) & np.uint64(1)) << np.uint64(bits - 1 - b)
+    return out
+
+
+def _closest_owen(base, want, m):
+    """An Owen scramble of the ``m``-digit values ``base`` (uint64, sets along the last
+    axis) with the flip of every node chosen, top down, to agree with most of the
+    digits of ``want`` there: nested flips keep every net and stratum of ``base``."""
+    sets = np.arange(int(np.prod(base.shape[:-1])), dtype=np.uint64).reshape(base.shape[:-1] + (1,))
+    new = np.zeros_like(base)
+    for d in range(m):
         sh = np.uint64(m - 1 - d)
-        cand, want = (base >> sh) & np.uint64(1), (Xt >> sh) & np.uint64(1)
-        node = np.broadcast_to((sets << np.uint64(d)) | (new >> np.uint64(m - d) if d else np.uint64(0)), X.shape)
+        cand, goal = (base >> sh) & np.uint64(1), (want >> sh) & np.uint64(1)
+        node = np.broadcast_to((sets << np.uint64(d)) | (new >> np.uint64(m - d) if d else np.uint64(0)), base.shape)
         node = node.astype(np.int64).ravel()
-        agree = np.bincount(node, weights=(cand == want).ravel(), minlength=int(sets.size) << d)
+        agree = np.bincount(node, weights=(cand == goal).ravel(), minlength=int(sets.size) << d)
         count = np.bincount(node, minlength=int(sets.size) << d)
-        flip = (2 * agree < count).astype(np.uint64)[node].reshape(X.shape)
+        flip = (2 * agree < count).astype(np.uint64)[node].reshape(base.shape)
         new |= (cand ^ flip) << sh
-    return (new << np.uint64(32 - m)) | (X & np.uint64((1 << (32 - m)) - 1))
+    return new
+
+
+def _sobol2_columns():
+    v, out = 1 << 31, []
+    for _ in range(32):
+        out.append(v)
+        v ^= v >> 1
+    return tuple(out)
+
+
+#: Generator columns of the second Sobol dimension (32-bit; the first is the bit reversal).
+SOBOL2 = _sobol2_columns()
+
+
+def sequence_projections(F, blocks: int) -> np.ndarray:
+    """Point sets made the first ``M = 2^m`` points of a scrambled (0, 2)-sequence.
+
+    ``F``: ``(..., M, 2)`` uint32 binary fractions, ``M = 2^m``, in ``blocks = 2^c``
+    consecutive blocks of ``M / blocks`` points.  Returned: the same points with
+    their leading ``m`` digits those of an Owen-scrambled pair of the first two
+    Sobol dimensions -- point ``n`` at ``(reverse(n), C n)`` --, where the points
+    of block ``j`` take the indices ``n`` of block ``j`` (so every block is a (0,
+    m-c, 2)-net and all ``M`` a (0, m, 2)-net), ordered within the block by their
+    x, and every flip of the two scrambles chosen, top down, to keep most of the
+    points' own digits; then the next ``m`` digits of each axis from the rank of the
+    rest, as in :func:`stratify_projections`.  A window of the light group's cells
+    (one block per pixel sample) becomes what a (0, 2)-sequence gives p x k
+    samples, its points moved as little as these choices allow.
+
+    >>> F = fixed_np(np.random.default_rng(0).random((16, 2)))
+    >>> G = sequence_projections(F, 4) >> 30            # 4 blocks of 4: each fills the 2 x 2 cells
+    >>> [len({(int(a), int(b)) for a, b in G[4 * j:4 * j + 4]}) for j in range(4)]
+    [4, 4, 4, 4]
+    """
+    F = np.asarray(F, dtype=np.uint32)
+    M = F.shape[-2]
+    m, c = M.bit_length() - 1, int(blocks).bit_length() - 1
+    if M != 1 << m or m > 16 or blocks != 1 << c or c > m:
+        raise ValueError(f"sequence_projections needs 2^m <= 2^16 points in 2^c <= 2^m blocks, "
+                         f"got {M} points, {blocks} blocks")
+    S = M >> c
+    X, Y = F[..., 0].astype(np.uint64), F[..., 1].astype(np.uint64)
+    j = np.arange(M, dtype=np.uint64) // np.uint64(S)                 # block of each point
+    q = _rank(X.reshape(X.shape[:-1] + (1 << c, S))).reshape(X.shape)  # x order within its block
+    n = _brev(q, m - c) | (j << np.uint64(m - c))                     # x = reverse(n): its strata in that order
+    ybase = np.zeros_like(n)
+    for b in range(m):
+        ybase ^= np.where((n >> np.uint64(b)) & np.uint64(1), np.uint64(SOBOL2[b] >> (32 - m)), np.uint64(0))
+    hi = np.uint64(32 - m)
+    xt, yt = _closest_owen(_brev(n, m), X >> hi, m), _closest_owen(ybase, Y >> hi, m)
+    return np.stack([(xt << hi) | _ranked_offsets(X, m), (yt << hi) | _ranked_offsets(Y, m)], -1).astype(np.uint32)
+
+
+_window_cache = weakref.WeakKeyDictionary()  # Table -> {(p, i): digits}
+
+
+def window_sequences_np(table: Table, p: int, i: int) -> np.ndarray:
+    """The light group's sets of every window of the periodic environment, as one
+    scrambled (0, 2)-sequence each: ``(P, P, p, i*i, 2)`` uint32 (read-only, cached).
+
+    Entry ``[oy, ox, j, q]`` is sample ``j`` in cell ``q = wy * i + wx`` of the ``i x i``
+    window at origin ``(ox, oy)``, in the window's unit square (the cell's digits
+    lead): the first ``p`` samples of the cells' tiles through
+    :func:`sequence_projections`, one block per sample index ``j``, each block's
+    points then listed by the cell they fall in.  So the ``i^2`` points of every pixel sample form
+    a (0, 2 log2 i, 2)-net, all ``p i^2`` a (0, log2(p i^2), 2)-net, and each cell
+    holds one point of every pixel sample.  ``p`` and ``i`` powers of two.
+    """
+    p, i = integer("p", p, 1), integer("i", i, 1)
+    if p & (p - 1) or i & (i - 1):
+        raise ValueError(f"window_sequences_np needs powers of two, got p={p}, i={i}")
+    cache = _window_cache.setdefault(table, {})
+    if (p, i) not in cache:
+        P, b, k = table.period, i.bit_length() - 1, i * i
+        ids = np.resize(table.periodic_ids.astype(np.int64), P + i)
+        wy, wx = np.divmod(np.arange(k), i)
+        oy, ox = np.divmod(np.arange(P * P), P)
+        tile = ids[oy[:, None] + wy[None]] * table.m + ids[ox[:, None] + wx[None]]      # (P*P, k)
+        pts = prefix_np(table, p).astype(np.uint64)[tile].transpose(0, 2, 1, 3)           # (P*P, p, k, 2)
+        cell = lambda w: (w.astype(np.uint64) << np.uint64(32 - b)) if b else np.uint64(0)  # noqa: E731
+        F = np.stack([cell(wx)[None, None] | (pts[..., 0] >> np.uint64(b)),
+                      cell(wy)[None, None] | (pts[..., 1] >> np.uint64(b))], -1).astype(np.uint32)
+        F = sequence_projections(F.reshape(P * P, p * k, 2), p).reshape(P * P, p, k, 2)
+        if b:  # points may change cells: entry q of every block is its point in cell q again
+            cell = (F[..., 1] >> np.uint32(32 - b)).astype(np.int64) * i + (F[..., 0] >> np.uint32(32 - b))
+            F = np.take_along_axis(F, np.argsort(cell, axis=-1)[..., None], axis=2)
+        F = np.ascontiguousarray(F.reshape(P, P, p, k, 2))
+        F.flags.writeable = False
+        cache[(p, i)] = F
+    return cache[(p, i)]
 
 
 _prefix_cache = weakref.WeakKeyDictionary()  # Table -> {(count, projections): digits}
@@ -258,6 +363,28 @@ def uniform_bits(table: Table, index_range: int, environment: bool = False, per_
                          for c in range(table.classes))
         else:
             cache[key] = _enumerate_uniform_bits(table, index_range, environment, None, projections, count)
+    return cache[key]
+
+
+def window_uniform_bits(table: Table, p: int, i: int, index_range: int) -> int:
+    """:func:`uniform_bits` of the light group's sample read from
+    :func:`window_sequences_np`: over a uniform window origin, cell, symmetry and
+    index ``0 .. index_range-1``, the largest ``b`` at which every ``2^-b x 2^-b``
+    cell of the window's unit square receives the same number of draws (counted on
+    the 32-bit digits; at least the cell's ``log2 i`` digits).  Cached per table."""
+    key = ("window", p, i, index_range)
+    cache = _uniform_cache.setdefault(table, {})
+    if key not in cache:
+        F = window_sequences_np(table, p, i)[:, :, :index_range].reshape(-1, 2)
+        images = [apply_symmetry_digits_np(F[:, 0], F[:, 1], sym) for sym in range(8)]
+        bits = 0
+        for b in range(1, 17):
+            counts = sum(np.bincount((X >> np.uint32(32 - b)).astype(np.int64) << b | (Y >> np.uint32(32 - b)),
+                                     minlength=1 << (2 * b)) for X, Y in images)
+            if counts.min() != counts.max():
+                break
+            bits = b
+        cache[key] = bits
     return cache[key]
 
 

@@ -24,8 +24,8 @@ _OWEN_X, _OWEN_Y = 0x3C6EF372, 0xA54FF53A  # salts of the nested-scramble seeds
 
 def make_classes(mi, dr):
     """``{'art': ARTSampler, 'ld_grouped': LDGroupedSampler}`` for the current variant."""
-    from art_core.device import DeviceTable, apply_symmetry, below, to_unit
-    from art_core.sequence import depth_for, sample_fixed, uniform_bits
+    from art_core.device import DeviceTable, apply_symmetry, below, gather_pair, to_unit
+    from art_core.sequence import depth_for, sample_fixed, uniform_bits, window_uniform_bits
 
     from . import ld
 
@@ -377,9 +377,23 @@ def make_classes(mi, dr):
             if self.cfg.grouped:
                 self._group_index()
 
+        def _windowed(self):
+            """Tiled mode with the net projections: the group reads its window as one
+            scrambled (0, 2)-sequence (:func:`art_core.sequence.window_sequences_np`)
+            where it fits: powers of two, at least 2 x 2 cells, within the prefix limit."""
+            c = self.cfg
+            n, i = _pow2(c.sample_count), c.window
+            return (c.mode == "tiled" and c.projections == "nets" and i >= 2 and i & (i - 1) == 0
+                    and c.table.period ** 2 * n * i * i <= DeviceTable.PREFIX_LIMIT)
+
         def _shift_bits(self):
-            """Digits a window tile's sample keeps: uniform over the periodic environment
-            (multiclass: over it and the symmetries, for every class)."""
+            """Digits a window tile's sample keeps below its cell's: uniform over the
+            periodic environment (multiclass: over it and the symmetries, for every
+            class; window sequences: over the windows)."""
+            if self._windowed():
+                b, r = self.cfg.window.bit_length() - 1, self._index_range()
+                n = _pow2(self.cfg.sample_count)
+                return window_uniform_bits(self.cfg.table, n, self.cfg.window, r) - b if r else 0
             return uniform_bits(self.cfg.table, self._index_range(), environment=True,
                                 per_class=self.cfg.mode == "multiclass", projections=self.cfg.projections,
                                 count=_pow2(self.cfg.sample_count))
@@ -461,24 +475,30 @@ def make_classes(mi, dr):
             # The random cyclic shift per pixel of which dimension takes which window cell
             # keeps every dimension uniform on its own.
             wx, wy = _add_mod(q % i, sx, i), _add_mod(q // i, sy, i)
+            dev = DeviceTable.get(table, mi.UInt32)
+            n = _pow2(cfg.sample_count)
+            m, b = n.bit_length() - 1, i.bit_length() - 1    # a tile's 1D strata: 2^m; cells: 2^b
+            sym_w, kx, ky = ox & 7, self.m_group.z, self.m_group.w
+            gbits, g0, g1 = self._shift_bits(), self.m_group.x, self.m_group.y
+            # One index map and one digital shift for the whole group: pixel sample j
+            # takes the same sample of every cell, and the group moves as one set.
+            if self._windowed():
+                # sample j of cell (wx, wy) of the window at (ox, oy), the window's digits (its
+                # 1D strata: 2^(m + 2b)), then the symmetry and the shift
+                j = (((oy * table.period + (ox >> 3)) * n + self.m_group_index) * i + wy) * i + wx
+                X, Y = gather_pair(dev.windows(n, i), j)
+                p = to_unit(X, Y, sym_w, kx >> b, ky >> b, self._scramble(b + gbits, m + 2 * b, g0, g1))
+                return mi.Point2f(p.x, p.y)
             # The window is cut from the periodic environment: for i <= 2*rho+1 its
             # columns and rows are factors of T, i.e. a window of the aperiodic lattice.
-            dev = DeviceTable.get(table, mi.UInt32)
             ids = dev.periodic(table.period + i)
             wtile = dr.gather(mi.UInt32, ids, oy + wy) * table.m + dr.gather(mi.UInt32, ids, (ox >> 3) + wx)
-            # One index map and one digital shift for the whole group: pixel sample j
-            # takes the same sample of every tile, and the group moves as one set.
             if cfg.mode == "tiled":
-                n = _pow2(cfg.sample_count)
                 X, Y = sample_fixed(table, wtile, self.m_group_index, depth=depth_for(table, n), check=False,
-                                    digits=self._digits(self._shift_bits()), count=n, projections=cfg.projections)
+                                    digits=self._digits(gbits), count=n, projections=cfg.projections)
             else:  # multiclass: class j's point of the window tile, level 0
                 X, Y = dev.fixed(wtile, dr.minimum(self.m_sample_index, table.classes - 1), cfg.projections)
             # The window's symmetry on the cell and the point within it, after the shift
-            sym_w, kx, ky = ox & 7, self.m_group.z, self.m_group.w
-            gbits, g0, g1 = self._shift_bits(), self.m_group.x, self.m_group.y
-            m = _pow2(cfg.sample_count).bit_length() - 1   # a tile's 1D strata: 2^m
-            b = i.bit_length() - 1
             if i == 1 << b:  # i = 2^b: the cell's digits lead the point's, all exact
                 if b > 0:
                     X, Y = (mi.UInt32(wx) << (32 - b)) | (X >> b), (mi.UInt32(wy) << (32 - b)) | (Y >> b)
