@@ -376,15 +376,7 @@ def window_uniform_bits(table: Table, p: int, i: int, index_range: int) -> int:
     cache = _uniform_cache.setdefault(table, {})
     if key not in cache:
         F = window_sequences_np(table, p, i)[:, :, :index_range].reshape(-1, 2)
-        images = [apply_symmetry_digits_np(F[:, 0], F[:, 1], sym) for sym in range(8)]
-        bits = 0
-        for b in range(1, 17):
-            counts = sum(np.bincount((X >> np.uint32(32 - b)).astype(np.int64) << b | (Y >> np.uint32(32 - b)),
-                                     minlength=1 << (2 * b)) for X, Y in images)
-            if counts.min() != counts.max():
-                break
-            bits = b
-        cache[key] = bits
+        cache[key] = _uniform_level(F, 0)
     return cache[key]
 
 
@@ -405,6 +397,12 @@ def _enumerate_uniform_bits(table, index_range, environment, cls=None, projectio
         F = prefix_np(table, count or index_range, projections)[tiles, :index_range].reshape(-1, 2)
     else:
         F = class_points_np(table, projections)[tiles, cls]
+    return _uniform_level(F, bits)
+
+
+def _uniform_level(F, bits):
+    """The largest ``b >= bits`` (at most 16) at which the points ``F`` ((n, 2) uint32) under
+    all 8 symmetries put the same count into every ``2^-b x 2^-b`` cell."""
     images = [apply_symmetry_digits_np(F[:, 0], F[:, 1], sym) for sym in range(8)]
     for b in range(bits + 1, 17):
         counts = sum(np.bincount((X >> np.uint32(32 - b)).astype(np.int64) << b | (Y >> np.uint32(32 - b)),

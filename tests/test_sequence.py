@@ -270,3 +270,50 @@ def test_net_projections_are_0m2_nets_that_keep_the_y_rooks(table4, rng):
         for axis in (0, 1):
             sub = (nets[..., axis] >> (32 - 2 * m)) & (N - 1)
             assert (np.sort(sub, axis=1) == np.arange(N)).all()
+
+
+def _is_net(F, m):
+    """Every set along axis -2 of 32-bit digits ``F`` fills every 2^-a x 2^-(m-a) box once."""
+    F = F.astype(np.int64)
+    for a in range(m + 1):
+        cell = (F[..., 0] >> (32 - a)) * (1 << (m - a)) + (F[..., 1] >> (32 - (m - a)))
+        if not all(len(np.unique(c)) == c.size for c in cell.reshape(-1, cell.shape[-1])):
+            return False
+    return True
+
+
+@pytest.mark.parametrize("M,blocks", [(16, 4), (64, 4), (64, 16), (256, 16), (32, 2)])
+def test_sequence_projections_blocks_and_union_are_nets(M, blocks, rng):
+    """sequence_projections: the M points are a (0, m, 2)-net, every block of M/blocks a
+    (0, m-c, 2)-net, the offsets inside the 1D strata a permutation; the input, not."""
+    from art_core.device import fixed_np
+    from art_core.sequence import sequence_projections
+    m, S = M.bit_length() - 1, M // blocks
+    F = fixed_np(rng.random((12, M, 2)))
+    G = sequence_projections(F, blocks)
+    assert not _is_net(F, m)
+    assert _is_net(G, m)
+    assert _is_net(G.reshape(12, blocks, S, 2), (S.bit_length() - 1))
+    for axis in (0, 1):
+        sub = (G[..., axis].astype(np.int64) >> (32 - 2 * m)) & (M - 1)
+        assert (np.sort(sub, axis=1) == np.arange(M)).all()
+    with pytest.raises(ValueError, match="2\\^m <= 2\\^16 points in 2\\^c <= 2\\^m blocks"):
+        sequence_projections(F[:, :12], 4)
+    with pytest.raises(ValueError, match="blocks"):
+        sequence_projections(F, 3)
+
+
+def test_window_sequences_list_one_point_per_cell_and_sample():
+    """Every window of the periodic environment: each sample's i*i points one per cell, in
+    cell order, each a (0, 2 log2 i, 2)-net, all p*i*i a net; uniform level counted."""
+    from art_core.sequence import window_sequences_np, window_uniform_bits
+    t = art_core.load_table(None)
+    p, i = 4, 4
+    W = window_sequences_np(t, p, i)
+    assert W.shape == (t.period, t.period, p, i * i, 2) and not W.flags.writeable
+    cell = (W[..., 1].astype(np.int64) >> 30) * i + (W[..., 0].astype(np.int64) >> 30)
+    assert (cell == np.arange(i * i)).all()
+    assert _is_net(W.reshape(-1, p, i * i, 2)[::37], 4) and _is_net(W.reshape(-1, p * i * i, 2)[::37], 6)
+    assert window_uniform_bits(t, p, i, p) == 3          # 64 points: as fine as a net can fill
+    with pytest.raises(ValueError, match="powers of two"):
+        window_sequences_np(t, 3, 4)

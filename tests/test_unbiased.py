@@ -330,3 +330,46 @@ def test_delivered_pixel_sets_are_nets(mode, p, k, randomize):
             for a in range(m + 1):
                 cells = np.floor(v[:, 0] * 2 ** a).astype(int) * 2 ** (m - a) + np.floor(v[:, 1] * 2 ** (m - a))
                 assert len(np.unique(cells)) == p, (px, q, a)
+
+
+def _nets(v, m):
+    """Is every set along axis -2 of points in [0, 1)^2 a (0, m, 2)-net?"""
+    for a in range(m + 1):
+        cells = np.floor(v[..., 0] * 2 ** a).astype(int) * 2 ** (m - a) + np.floor(v[..., 1] * 2 ** (m - a))
+        if not all(len(np.unique(c)) == c.size for c in cells.reshape(-1, cells.shape[-1])):
+            return False
+    return True
+
+
+@pytest.mark.parametrize("p,k,randomize", [(4, 4, "owen"), (4, 16, "owen"), (16, 4, "digits"), (2, 16, "none")])
+def test_tiled_window_is_a_02_sequence(p, k, randomize):
+    """Tiled mode: each pixel sample's k light samples are a (0, log2 k, 2)-net, the pixel's
+    p*k a (0, log2 pk, 2)-net, and light sample q of every pixel sample lies in one cell;
+    the per-tile projections (projections='rooks') give neither net."""
+    pts = light_samples({"type": "art_tiled", "randomize": randomize}, p, k, pixels=48, seed=5)  # (px, p, k, 2)
+    mk, mpk = k.bit_length() - 1, (p * k).bit_length() - 1
+    assert _nets(pts, mk) and _nets(pts.reshape(48, p * k, 2), mpk)
+    i = int(np.sqrt(k))
+    cells = np.floor(pts * i).astype(int)
+    assert (cells == cells[:, :1]).all()
+    rooks = light_samples({"type": "art_tiled", "projections": "rooks"}, p, k, pixels=48, seed=5)
+    assert not _nets(rooks, mk) and not _nets(rooks.reshape(48, p * k, 2), mpk)
+
+
+@pytest.mark.parametrize("p,k", [(4, 4), (4, 16)])
+def test_window_uniform_bits_are_exact_and_the_test_sees_one_too_many(p, k, monkeypatch):
+    """Tiled mode reading window sequences: one light sample falls uniformly into the 2D
+    cells one digit finer than the counted uniform level (chi-square); claiming that
+    digit too is caught at 4 x 4 (at 4 x 16 the 2^22 window draws miss uniformity there
+    by too little for 2^15 pixels to see)."""
+    from art_core import sequence
+    b = sequence.window_uniform_bits(art_core.load_table(None), p, int(np.sqrt(k)), p)
+    pixels = 1 << 15
+    chi2, dof = chi2_fine_cells(light_samples({"type": "art_tiled"}, p, k, pixels=pixels, seed=7)[:, 0, 0], b + 1)
+    assert chi2 < dof + 5 * np.sqrt(2 * dof), chi2
+    real = sequence._uniform_level
+    monkeypatch.setattr(sequence, "_uniform_cache", weakref.WeakKeyDictionary())
+    monkeypatch.setattr(sequence, "_uniform_level", lambda *args: real(*args) + 1)
+    if k == 4:
+        pts = light_samples({"type": "art_tiled"}, p, k, pixels=pixels, seed=7)[:, 0, 0]
+        assert chi2_fine_cells(pts, b + 1)[0] > dof + 5 * np.sqrt(2 * dof)
