@@ -245,9 +245,14 @@ def make_classes(mi, dr):
              sequence -- a random tile and symmetry from a hash of the seed.
              ``tiled`` (paper §5.1, Fig. 5d): the ``light_samples`` = *k* = *i*²
              emitter samples of pixel sample *j* come from an *i* × *i* window of
-             the ART lattice (random per pixel), the same sample of each tile:
-             each pixel sample gets one point per tile and the pixel's *p·k*
-             shadow samples are one blue-noise set.  ``multiclass`` (Fig. 5e): as
+             the ART lattice (random per pixel), sample *j* of each cell: each
+             pixel sample gets one point per cell and the pixel's *p·k* shadow
+             samples are one set.  With the net projections, for powers of two
+             within the precompute limit (P² p k <= 2^21: up to 4 x 16 and 16 x 4
+             with the shipped tables), every window is one scrambled
+             (0, 2)-sequence (:func:`art_core.sequence.window_sequences_np`): each
+             pixel sample's *k* points a net, all *p·k* a net; else each tile's own
+             net.  ``multiclass`` (Fig. 5e): as
              ``tiled`` with a multi-class table, pixel sample *j* taking class *j*
              (its other dimensions use the default single-class table).
          * - light_samples
