@@ -191,18 +191,19 @@ def _closest_owen(base, want, m):
     """An Owen scramble of the ``m``-digit values ``base`` (uint64, sets along the last
     axis) with the flip of every node chosen, top down, to agree with most of the
     digits of ``want`` there: nested flips keep every net and stratum of ``base``."""
-    sets = np.arange(int(np.prod(base.shape[:-1])), dtype=np.uint64).reshape(base.shape[:-1] + (1,))
-    new = np.zeros_like(base)
+    shape = base.shape
+    b, w = base.astype(np.int64).ravel(), want.astype(np.int64).ravel()
+    node = np.repeat(np.arange(b.size // shape[-1], dtype=np.int64), shape[-1])  # the set, then the new digits
+    new = np.zeros_like(b)
     for d in range(m):
-        sh = np.uint64(m - 1 - d)
-        cand, goal = (base >> sh) & np.uint64(1), (want >> sh) & np.uint64(1)
-        node = np.broadcast_to((sets << np.uint64(d)) | (new >> np.uint64(m - d) if d else np.uint64(0)), base.shape)
-        node = node.astype(np.int64).ravel()
-        agree = np.bincount(node, weights=(cand == goal).ravel(), minlength=int(sets.size) << d)
-        count = np.bincount(node, minlength=int(sets.size) << d)
-        flip = (2 * agree < count).astype(np.uint64)[node].reshape(base.shape)
-        new |= (cand ^ flip) << sh
-    return new
+        sh, nodes = m - 1 - d, (b.size // shape[-1]) << d
+        cand = (b >> sh) & 1
+        agree = np.bincount(node[cand == ((w >> sh) & 1)], minlength=nodes)
+        flip = (2 * agree < np.bincount(node, minlength=nodes)).astype(np.int64)
+        bit = cand ^ flip[node]
+        new |= bit << sh
+        node = 2 * node + bit
+    return new.reshape(shape).astype(np.uint64)
 
 
 def _sobol2_columns():
