@@ -326,7 +326,8 @@ def make_classes(mi, dr):
         uniform whatever the point).  In the light group the window
         cell is uniform (a random cyclic shift per pixel of which dimension takes
         which cell) and the same argument holds within the cell, its tile drawn
-        as the periodic environment holds them.  1D
+        as the periodic environment holds them (window sequences: the level
+        counted over the windows, :func:`art_core.sequence.window_uniform_bits`).  1D
         requests (``next_1d``) get a base-2 radical inverse of π(*j*) with a
         uniform 32-bit digital shift: uniform, and stratified for every
         power-of-two block.
