@@ -12,21 +12,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from art_core.sequence import SOBOL2
+
 __all__ = ["sobol_bits_np", "owen_np", "owen_digits_np", "sobol_bits", "owen", "owen_digits", "laine_karras", "to_unit"]
 
 _LK = (0x6C50B47C, 0xB82F1E52, 0xC7AFE638, 0x8D22F6E6)
 _M32 = 0xFFFFFFFF
 
 
-def _direction_numbers():
-    v, out = 1 << 31, []
-    for _ in range(32):
-        out.append(v)
-        v ^= v >> 1
-    return out
-
-
-_V1 = _direction_numbers()  # second Sobol dimension (first: the identity, bits reversed)
+_V1 = SOBOL2  # second Sobol dimension (first: the identity, bits reversed)
 
 
 def _brev_np(x):
