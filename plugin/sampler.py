@@ -301,8 +301,10 @@ def make_classes(mi, dr):
              digits), then the next *m* digits of each axis from the rank of the
              rest (:func:`art_core.sequence.stratify_projections`).  ``rooks``:
              only the per-axis ranks (N-rooks).  ``table``: the table's points.
-             Every sub-tile keeps its points.  In mode ``multiclass`` each tile's
-             class points likewise (*N* the class count).  ``auto`` (default):
+             Every sub-tile keeps its points.  In mode ``tiled`` ``nets`` reads the
+             window sequences where they fit (see ``mode``); in mode
+             ``multiclass`` each tile's class points are projected like a prefix
+             (*N* the class count).  ``auto`` (default):
              ``nets`` while the precomputed sets fit (``sample_count`` <= 1024 for
              the shipped tables when randomized), ``table`` beyond.
          * - samples_per_pass
