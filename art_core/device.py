@@ -87,15 +87,15 @@ class DeviceTable:
             self._prefix[key] = pre
         return self._prefix[key]
 
-    def windows(self, p, i):
+    def windows(self, p, i, stride):
         """:func:`~art_core.sequence.window_sequences_np` of ``p`` samples and ``i x i``
         windows as 32-bit fractions, x and y side by side (one packet gather per sample)."""
-        key = ("windows", p, i)
+        key = ("windows", p, i, stride)
         if key not in self._prefix:
             import drjit as dr
 
             from .sequence import window_sequences_np
-            self._prefix[key] = self.UInt(window_sequences_np(self._table(), p, i).ravel())
+            self._prefix[key] = self.UInt(window_sequences_np(self._table(), p, i, stride).ravel())
             dr.make_opaque(self._prefix[key])
         return self._prefix[key]
 

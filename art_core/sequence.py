@@ -37,8 +37,8 @@ from .table import Table, load_table
 from .validate import integer
 
 __all__ = ["sample_np", "sample", "sample_fixed", "depth_for", "uniform_bits", "prefix_np", "stratify_projections",
-           "sequence_projections", "window_sequences_np", "window_uniform_bits", "class_points_np", "ART",
-           "apply_symmetry_np", "apply_symmetry_digits_np", "SOBOL2"]
+           "sequence_projections", "window_sequences_np", "window_stride", "window_uniform_bits", "class_points_np",
+           "ART", "apply_symmetry_np", "apply_symmetry_digits_np", "SOBOL2"]
 
 from .device import ONE_MINUS as _ONE_MINUS  # largest float32 below 1
 
@@ -257,43 +257,62 @@ def sequence_projections(F, blocks: int) -> np.ndarray:
     return np.stack([(xt << hi) | _ranked_offsets(X, m), (yt << hi) | _ranked_offsets(Y, m)], -1).astype(np.uint32)
 
 
-_window_cache = weakref.WeakKeyDictionary()  # Table -> {(p, i): digits}
+_window_cache = weakref.WeakKeyDictionary()  # Table -> {(p, i, stride): digits}
+
+#: Most entries (points) :func:`window_stride` lets the window sequences hold, and the
+#: fewest windows: what keeps their one-time NumPy precompute within ~40 ms.
+WINDOW_ENTRIES, MIN_WINDOWS = 1 << 16, 1024
 
 
-def window_sequences_np(table: Table, p: int, i: int) -> np.ndarray:
-    """The light group's sets of every window of the periodic environment, as one
-    scrambled (0, 2)-sequence each: ``(P, P, p, i*i, 2)`` uint32 (read-only, cached).
+def window_stride(table: Table, p: int, i: int):
+    """The stride of the window origins :func:`window_sequences_np` precomputes for ``p``
+    samples and ``i x i`` windows: the least ``s`` with at most :data:`WINDOW_ENTRIES`
+    points in all, or None when that leaves fewer than :data:`MIN_WINDOWS` windows
+    (or ``p``, ``i`` are not powers of two, or ``i < 2``)."""
+    if p < 1 or p & (p - 1) or i < 2 or i & (i - 1):
+        return None
+    P, s = table.period, 1
+    while (-(-P // s)) ** 2 * p * i * i > WINDOW_ENTRIES:
+        s += 1
+    return s if (-(-P // s)) ** 2 >= MIN_WINDOWS else None
 
-    Entry ``[oy, ox, j, q]`` is sample ``j`` in cell ``q = wy * i + wx`` of the ``i x i``
-    window at origin ``(ox, oy)``, in the window's unit square (the cell's digits
-    lead): the first ``p`` samples of the cells' tiles through
+
+def window_sequences_np(table: Table, p: int, i: int, stride: int = 1) -> np.ndarray:
+    """The light group's sets of windows of the periodic environment, as one scrambled
+    (0, 2)-sequence each: ``(Q, Q, p, i*i, 2)`` uint32, ``Q = ceil(P / stride)``
+    (read-only, cached).
+
+    Entry ``[v, u, j, q]`` is sample ``j`` in cell ``q = wy * i + wx`` of the ``i x i``
+    window at origin ``(stride * u, stride * v)``, in the window's unit square (the
+    cell's digits lead): the first ``p`` samples of the cells' tiles through
     :func:`sequence_projections`, one block per sample index ``j``, each block's
     points then listed by the cell they fall in.  So the ``i^2`` points of every pixel sample form
     a (0, 2 log2 i, 2)-net, all ``p i^2`` a (0, log2(p i^2), 2)-net, and each cell
     holds one point of every pixel sample.  ``p`` and ``i`` powers of two.
     """
-    p, i = integer("p", p, 1), integer("i", i, 1)
+    p, i, stride = integer("p", p, 1), integer("i", i, 1), integer("stride", stride, 1)
     if p & (p - 1) or i & (i - 1):
         raise ValueError(f"window_sequences_np needs powers of two, got p={p}, i={i}")
     cache = _window_cache.setdefault(table, {})
-    if (p, i) not in cache:
+    if (p, i, stride) not in cache:
         P, b, k = table.period, i.bit_length() - 1, i * i
+        Q = -(-P // stride)
         ids = np.resize(table.periodic_ids.astype(np.int64), P + i)
         wy, wx = np.divmod(np.arange(k), i)
-        oy, ox = np.divmod(np.arange(P * P), P)
+        oy, ox = (stride * v for v in np.divmod(np.arange(Q * Q), Q))
         tile = ids[oy[:, None] + wy[None]] * table.m + ids[ox[:, None] + wx[None]]      # (P*P, k)
         pts = prefix_np(table, p).astype(np.uint64)[tile].transpose(0, 2, 1, 3)           # (P*P, p, k, 2)
         cell = lambda w: (w.astype(np.uint64) << np.uint64(32 - b)) if b else np.uint64(0)  # noqa: E731
         F = np.stack([cell(wx)[None, None] | (pts[..., 0] >> np.uint64(b)),
                       cell(wy)[None, None] | (pts[..., 1] >> np.uint64(b))], -1).astype(np.uint32)
-        F = sequence_projections(F.reshape(P * P, p * k, 2), p).reshape(P * P, p, k, 2)
+        F = sequence_projections(F.reshape(Q * Q, p * k, 2), p).reshape(Q * Q, p, k, 2)
         if b:  # points may change cells: entry q of every block is its point in cell q again
             cell = (F[..., 1] >> np.uint32(32 - b)).astype(np.int64) * i + (F[..., 0] >> np.uint32(32 - b))
             F = np.take_along_axis(F, np.argsort(cell, axis=-1)[..., None], axis=2)
-        F = np.ascontiguousarray(F.reshape(P, P, p, k, 2))
+        F = np.ascontiguousarray(F.reshape(Q, Q, p, k, 2))
         F.flags.writeable = False
-        cache[(p, i)] = F
-    return cache[(p, i)]
+        cache[(p, i, stride)] = F
+    return cache[(p, i, stride)]
 
 
 _prefix_cache = weakref.WeakKeyDictionary()  # Table -> {(count, projections): digits}
@@ -367,16 +386,16 @@ def uniform_bits(table: Table, index_range: int, environment: bool = False, per_
     return cache[key]
 
 
-def window_uniform_bits(table: Table, p: int, i: int, index_range: int) -> int:
+def window_uniform_bits(table: Table, p: int, i: int, index_range: int, stride: int = 1) -> int:
     """:func:`uniform_bits` of the light group's sample read from
-    :func:`window_sequences_np`: over a uniform window origin, cell, symmetry and
+    :func:`window_sequences_np` (``stride``): over a uniform window, cell, symmetry and
     index ``0 .. index_range-1``, the largest ``b`` at which every ``2^-b x 2^-b``
     cell of the window's unit square receives the same number of draws (counted on
     the 32-bit digits; at least the cell's ``log2 i`` digits).  Cached per table."""
-    key = ("window", p, i, index_range)
+    key = ("window", p, i, index_range, stride)
     cache = _uniform_cache.setdefault(table, {})
     if key not in cache:
-        F = window_sequences_np(table, p, i)[:, :, :index_range].reshape(-1, 2)
+        F = window_sequences_np(table, p, i, stride)[:, :, :index_range].reshape(-1, 2)
         cache[key] = _uniform_level(F, 0)
     return cache[key]
 

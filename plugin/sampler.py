@@ -25,7 +25,7 @@ _OWEN_X, _OWEN_Y = 0x3C6EF372, 0xA54FF53A  # salts of the nested-scramble seeds
 def make_classes(mi, dr):
     """``{'art': ARTSampler, 'ld_grouped': LDGroupedSampler}`` for the current variant."""
     from art_core.device import DeviceTable, apply_symmetry, below, gather_pair, to_unit
-    from art_core.sequence import depth_for, sample_fixed, uniform_bits, window_uniform_bits
+    from art_core.sequence import depth_for, sample_fixed, uniform_bits, window_stride, window_uniform_bits
 
     from . import ld
 
@@ -363,14 +363,15 @@ def make_classes(mi, dr):
                 return
             # Tiled modes, once per pixel: window origin, cell shift and symmetry (m_window);
             # the group's index key, rotation and digital-shift keys (m_group).
-            gbits = self._shift_bits()
-            P, i = self.cfg.table.period, self.cfg.window
+            gbits, stride = self._shift_bits(), self._windowed()
+            i = self.cfg.window
+            P = -(-self.cfg.table.period // stride) if stride else self.cfg.table.period  # window origins
 
             def make(seed):
                 w0, w1, g0, g1 = _hash4(seed, mi.UInt32(_WINDOW_KEY))
                 gx, gy = self._shift_keys(_mix(g0 ^ _GROUP_KEY), _mix(g1 ^ _GROUP_KEY), gbits)
-                # window origin in the periodic environment (x with the symmetry in its low bits)
-                # and the cyclic shift of the cells
+                # window origin in the periodic environment, or which precomputed window (x with
+                # the symmetry in its low bits), and the cyclic shift of the cells
                 return (mi.Vector4u((w0 >> 8) % P * 8 + (w0 & 7), (w1 >> 8) % P, (w0 >> 3) % i, (w1 >> 3) % i),
                         mi.Vector4u(g0, g1, gx, gy))
             self.m_window, self.m_group = self._per_pixel(make)
@@ -386,22 +387,24 @@ def make_classes(mi, dr):
                 self._group_index()
 
         def _windowed(self):
-            """Tiled mode with the net projections: the group reads its window as one
-            scrambled (0, 2)-sequence (:func:`art_core.sequence.window_sequences_np`)
-            where it fits: powers of two, at least 2 x 2 cells, within the prefix limit."""
+            """The stride of the window origins when the group reads its window as one
+            scrambled (0, 2)-sequence (:func:`art_core.sequence.window_sequences_np`):
+            tiled mode with the net projections, where :func:`~art_core.sequence.window_stride`
+            finds one; else None."""
             c = self.cfg
-            n, i = _pow2(c.sample_count), c.window
-            return (c.mode == "tiled" and c.projections == "nets" and i >= 2 and i & (i - 1) == 0
-                    and c.table.period ** 2 * n * i * i <= DeviceTable.PREFIX_LIMIT)
+            if c.mode != "tiled" or c.projections != "nets":
+                return None
+            return window_stride(c.table, _pow2(c.sample_count), c.window)
 
         def _shift_bits(self):
             """Digits a window tile's sample keeps below its cell's: uniform over the
             periodic environment (multiclass: over it and the symmetries, for every
             class; window sequences: over the windows)."""
-            if self._windowed():
+            stride = self._windowed()
+            if stride:
                 b, r = self.cfg.window.bit_length() - 1, self._index_range()
                 n = _pow2(self.cfg.sample_count)
-                return window_uniform_bits(self.cfg.table, n, self.cfg.window, r) - b if r else 0
+                return window_uniform_bits(self.cfg.table, n, self.cfg.window, r, stride) - b if r else 0
             return uniform_bits(self.cfg.table, self._index_range(), environment=True,
                                 per_class=self.cfg.mode == "multiclass", projections=self.cfg.projections,
                                 count=_pow2(self.cfg.sample_count))
@@ -490,11 +493,13 @@ def make_classes(mi, dr):
             gbits, g0, g1 = self._shift_bits(), self.m_group.x, self.m_group.y
             # One index map and one digital shift for the whole group: pixel sample j
             # takes the same sample of every cell, and the group moves as one set.
-            if self._windowed():
-                # sample j of cell (wx, wy) of the window at (ox, oy), the window's digits (its
-                # 1D strata: 2^(m + 2b)), then the symmetry and the shift
-                j = (((oy * table.period + (ox >> 3)) * n + self.m_group_index) * i + wy) * i + wx
-                X, Y = gather_pair(dev.windows(n, i), j)
+            stride = self._windowed()
+            if stride:
+                # sample j of cell (wx, wy) of window (ox, oy) of the precomputed ones, the window's
+                # digits (its 1D strata: 2^(m + 2b)), then the symmetry and the shift
+                Q = -(-table.period // stride)
+                j = (((oy * Q + (ox >> 3)) * n + self.m_group_index) * i + wy) * i + wx
+                X, Y = gather_pair(dev.windows(n, i, stride), j)
                 p = to_unit(X, Y, sym_w, kx >> b, ky >> b, self._scramble(b + gbits, m + 2 * b, g0, g1))
                 return mi.Point2f(p.x, p.y)
             # The window is cut from the periodic environment: for i <= 2*rho+1 its

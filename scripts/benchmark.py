@@ -177,13 +177,14 @@ def main(argv=None):
         # First render, tracing and compilation from an empty kernel cache, one process per sampler:
         # the worst ART mode against ldsampler (best of --rounds fresh processes each).
         for res, p, k in [(args.res, 16, 16), (args.res, 4, 16)]:
-            names = ["ldsampler", "art_multiclass"] if p == 4 else ["ldsampler", "art", "art_tiled", "ld_grouped"]
+            names = (["ldsampler", "art_multiclass", "art_tiled"] if p == 4
+                     else ["ldsampler", "art", "art_tiled", "ld_grouped"])
             for name in names:
                 fig[f"{name}_render_{res}_{p}x{k}_first_s"] = min(
                     first_render_subprocess(args, name, res, p, k) for _ in range(args.rounds))
         fig["first_render_ratio"] = max(
             fig[f"{name}_render_{args.res}_{p}x16_first_s"] / fig[f"ldsampler_render_{args.res}_{p}x16_first_s"]
-            for name, p in (("art", 16), ("art_tiled", 16), ("art_multiclass", 4)))
+            for name, p in (("art", 16), ("art_tiled", 16), ("art_multiclass", 4), ("art_tiled", 4)))
 
     # -- adaptive sampling (paper §5.2; the paper: 13 M/s on one Core i7 core) ----------
     if not args.skip_adaptive:

@@ -306,11 +306,16 @@ def test_sequence_projections_blocks_and_union_are_nets(M, blocks, rng):
 def test_window_sequences_list_one_point_per_cell_and_sample():
     """Every window of the periodic environment: each sample's i*i points one per cell, in
     cell order, each a (0, 2 log2 i, 2)-net, all p*i*i a net; uniform level counted."""
-    from art_core.sequence import window_sequences_np, window_uniform_bits
+    from art_core.sequence import window_sequences_np, window_stride, window_uniform_bits
     t = art_core.load_table(None)
     p, i = 4, 4
     W = window_sequences_np(t, p, i)
     assert W.shape == (t.period, t.period, p, i * i, 2) and not W.flags.writeable
+    s = window_stride(t, p, i)                            # origins every s-th cell: <= 2^16 points
+    assert s == 3 and window_sequences_np(t, p, i, s).shape[0] == 32
+    assert np.array_equal(window_sequences_np(t, p, i, s)[1, 2], W[3, 6])
+    assert window_stride(t, 16, 2) == 3 and window_stride(t, 4, 2) == 2 and window_stride(t, 16, 4) is None
+    assert window_stride(t, 4, 3) is None and window_stride(t, 3, 4) is None
     cell = (W[..., 1].astype(np.int64) >> 30) * i + (W[..., 0].astype(np.int64) >> 30)
     assert (cell == np.arange(i * i)).all()
     assert _is_net(W.reshape(-1, p, i * i, 2)[::37], 4) and _is_net(W.reshape(-1, p * i * i, 2)[::37], 6)

@@ -363,7 +363,8 @@ def test_window_uniform_bits_are_exact_and_the_test_sees_one_too_many(p, k, monk
     digit too is caught at 4 x 4 (at 4 x 16 the 2^22 window draws miss uniformity there
     by too little for 2^15 pixels to see)."""
     from art_core import sequence
-    b = sequence.window_uniform_bits(art_core.load_table(None), p, int(np.sqrt(k)), p)
+    t, i = art_core.load_table(None), int(np.sqrt(k))
+    b = sequence.window_uniform_bits(t, p, i, p, sequence.window_stride(t, p, i))   # the sampler's windows
     pixels = 1 << 15
     chi2, dof = chi2_fine_cells(light_samples({"type": "art_tiled"}, p, k, pixels=pixels, seed=7)[:, 0, 0], b + 1)
     assert chi2 < dof + 5 * np.sqrt(2 * dof), chi2
