@@ -247,12 +247,13 @@ def make_classes(mi, dr):
              emitter samples of pixel sample *j* come from an *i* × *i* window of
              the ART lattice (random per pixel), sample *j* of each cell: each
              pixel sample gets one point per cell and the pixel's *p·k* shadow
-             samples are one set.  With the net projections, for powers of two
-             within the precompute limit (P² p k <= 2^21: up to 4 x 16 and 16 x 4
-             with the shipped tables), every window is one scrambled
-             (0, 2)-sequence (:func:`art_core.sequence.window_sequences_np`): each
-             pixel sample's *k* points a net, all *p·k* a net; else each tile's own
-             net.  ``multiclass`` (Fig. 5e): as
+             samples are one set.  With the net projections, for a power-of-two
+             window and pixel-sample prefix where at least 1024 windows fit in
+             2^16 precomputed points (:func:`art_core.sequence.window_stride`; *p·k*
+             <= 64 with the shipped tables: 4 x 4, 4 x 16, 16 x 4), every window is
+             one scrambled (0, 2)-sequence
+             (:func:`art_core.sequence.window_sequences_np`): each pixel sample's *k*
+             points a net, all *p·k* a net; else each tile's own net.  ``multiclass`` (Fig. 5e): as
              ``tiled`` with a multi-class table, pixel sample *j* taking class *j*
              (its other dimensions use the default single-class table).
          * - light_samples
@@ -280,16 +281,18 @@ def make_classes(mi, dr):
            - ``owen`` (default): a random digital shift (XOR) of the binary
              digits below the level at which the sample is already uniform, except
              that the digits from the third below that level down to the 1D strata
-             of the *N* samples (log2 *N* digits; none for *N* <= 64) take a
+             of the *N* samples (log2 *N* digits; none for *N* <= 64, nor in the
+             window sequences of power-of-two sample counts) take a
              nested uniform (Owen) scramble instead, each flip keyed by the digits
              above it (Burley's hash); key and seed shared by a whole sequence or
-             light group.  Every sample is uniformly
-             distributed (unbiased estimates); every stratum at or above the
+             light group.  Every sample is uniformly distributed (unbiased
+             estimates; the hashes modelled as independent uniform draws, as for
+             the shift keys); every stratum at or above the
              uniform level keeps its one point per sub-tile; nets, 1D strata and
              the offsets within them survive; smooth functions converge at the
              scrambled-net rate (Gaussians at 1024 samples: 0.7-0.9x Owen-Sobol's
              MSE, against 2-3x with the shift alone).  ``digits``: the shift alone
-             (identical up to 64 samples; at 1024 the spacing is wider, normalized
+             (identical where no digit is scrambled; at 1024 the spacing is wider, normalized
              min distance 0.20 instead of 0.16).  ``none``: the table's points as they are
              (a finite set: biased; for point-set studies).
          * - projections

@@ -118,14 +118,14 @@ def test_uniform_bits_are_exact_and_the_test_sees_one_too_many(p, monkeypatch):
     assert chi2_fine_cells(pts, fine)[0] > dof + 5 * np.sqrt(2 * dof)
 
 
-@pytest.mark.parametrize("mode,p,k", [("art", 256, 1), ("art_tiled", 256, 4)])
-def test_owen_randomization_is_uniform_in_the_scrambled_digits(mode, p, k, monkeypatch):
-    """randomize='owen', 256 samples: the digits from three below the uniform level to
-    the 1D strata come from the nested scramble.  One sample is uniform over the 1D
-    strata (chi-square, both axes), and a scramble that dropped those digits is caught."""
+@pytest.mark.parametrize("mode,p,k,bins", [("art", 256, 1, 256), ("art_tiled", 256, 4, 512), ("art_tiled", 3, 16, 64)])
+def test_owen_randomization_is_uniform_in_the_scrambled_digits(mode, p, k, bins, monkeypatch):
+    """randomize='owen': the digits from three below the uniform level to the 1D strata
+    come from the nested scramble (256 spp; tiled 256 x 4: each tile's net; 3 x 16: the
+    window sequences, whose level three samples of four leave lower).  One sample is
+    uniform over those strata (``bins`` per axis over the unit square; chi-square, both
+    axes), and a scramble that dropped those digits is caught."""
     pixels = 1 << 13
-    i = int(np.sqrt(k))
-    bins = p * i                                      # the strata of a window cell, over the unit square
     desc = {"type": mode, "randomize": "owen"}
 
     def chi2s():
@@ -341,14 +341,15 @@ def _nets(v, m):
     return True
 
 
-@pytest.mark.parametrize("p,k,randomize", [(4, 4, "owen"), (4, 16, "owen"), (16, 4, "digits"), (2, 16, "none")])
+@pytest.mark.parametrize("p,k,randomize", [(4, 4, "owen"), (4, 16, "owen"), (16, 4, "digits"), (2, 16, "none"),
+                                           (3, 16, "owen")])
 def test_tiled_window_is_a_02_sequence(p, k, randomize):
     """Tiled mode: each pixel sample's k light samples are a (0, log2 k, 2)-net, the pixel's
-    p*k a (0, log2 pk, 2)-net, and light sample q of every pixel sample lies in one cell;
-    the per-tile projections (projections='rooks') give neither net."""
+    p*k a (0, log2 pk, 2)-net (p a power of two), and light sample q of every pixel sample
+    lies in one cell; the per-tile projections (projections='rooks') give neither net."""
     pts = light_samples({"type": "art_tiled", "randomize": randomize}, p, k, pixels=48, seed=5)  # (px, p, k, 2)
     mk, mpk = k.bit_length() - 1, (p * k).bit_length() - 1
-    assert _nets(pts, mk) and _nets(pts.reshape(48, p * k, 2), mpk)
+    assert _nets(pts, mk) and (p & (p - 1) or _nets(pts.reshape(48, p * k, 2), mpk))
     i = int(np.sqrt(k))
     cells = np.floor(pts * i).astype(int)
     assert (cells == cells[:, :1]).all()
