@@ -275,7 +275,8 @@ def make_classes(mi, dr):
              for powers of two, Kensler's otherwise --, so that dimensions pair up independently while
              each keeps its whole ART set; ``xor`` a random digital shift of *j*;
              ``none`` *j* itself.  The light group shares one permutation, so every
-             pixel sample takes the same sample of every window tile.
+             pixel sample takes the same sample of every window tile (of the
+             window's sequence, where one is read: the same block in every cell).
          * - randomize
            - |string|
            - ``owen`` (default): a random digital shift (XOR) of the binary
