@@ -259,9 +259,9 @@ def sequence_projections(F, blocks: int) -> np.ndarray:
 
 _window_cache = weakref.WeakKeyDictionary()  # Table -> {(p, i, stride): digits}
 
-#: Most entries (points) :func:`window_stride` lets the window sequences hold, and the
-#: fewest windows: what keeps their one-time NumPy precompute within ~40 ms.
-WINDOW_ENTRIES, MIN_WINDOWS = 1 << 16, 1024
+#: Most entries (points) :func:`window_stride` lets the window sequences hold -- their
+#: one-time NumPy precompute stays within ~40 ms -- and the fewest windows it accepts.
+WINDOW_ENTRIES, MIN_WINDOWS = 1 << 16, 256
 
 
 def window_stride(table: Table, p: int, i: int):

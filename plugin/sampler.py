@@ -248,9 +248,9 @@ def make_classes(mi, dr):
              the ART lattice (random per pixel), sample *j* of each cell: each
              pixel sample gets one point per cell and the pixel's *p·k* shadow
              samples are one set.  With the net projections, for a power-of-two
-             window and pixel-sample prefix where at least 1024 windows fit in
+             window and pixel-sample prefix where at least 256 windows fit in
              2^16 precomputed points (:func:`art_core.sequence.window_stride`; *p·k*
-             <= 64 with the shipped tables: 4 x 4, 4 x 16, 16 x 4), every window is
+             <= 256 with the shipped tables: 4 x 4 ... 16 x 16, 4 x 64, 64 x 4), every window is
              one scrambled (0, 2)-sequence
              (:func:`art_core.sequence.window_sequences_np`): each pixel sample's *k*
              points a net, all *p·k* a net; else each tile's own net.  ``multiclass`` (Fig. 5e): as

@@ -314,7 +314,8 @@ def test_window_sequences_list_one_point_per_cell_and_sample():
     s = window_stride(t, p, i)                            # origins every s-th cell: <= 2^16 points
     assert s == 3 and window_sequences_np(t, p, i, s).shape[0] == 32
     assert np.array_equal(window_sequences_np(t, p, i, s)[1, 2], W[3, 6])
-    assert window_stride(t, 16, 2) == 3 and window_stride(t, 4, 2) == 2 and window_stride(t, 16, 4) is None
+    assert window_stride(t, 16, 2) == 3 and window_stride(t, 4, 2) == 2 and window_stride(t, 16, 4) == 6
+    assert window_stride(t, 64, 4) is None                # 64 windows of 1024 points: too few
     assert window_stride(t, 4, 3) is None and window_stride(t, 3, 4) is None
     cell = (W[..., 1].astype(np.int64) >> 30) * i + (W[..., 0].astype(np.int64) >> 30)
     assert (cell == np.arange(i * i)).all()
