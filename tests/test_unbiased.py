@@ -341,8 +341,8 @@ def _nets(v, m):
     return True
 
 
-@pytest.mark.parametrize("p,k,randomize", [(4, 4, "owen"), (4, 16, "owen"), (16, 4, "digits"), (2, 16, "none"), (16, 16, "owen"),
-                                           (3, 16, "owen")])
+@pytest.mark.parametrize("p,k,randomize", [(4, 4, "owen"), (4, 16, "owen"), (16, 4, "digits"), (2, 16, "none"),
+                                           (16, 16, "owen"), (3, 16, "owen")])
 def test_tiled_window_is_a_02_sequence(p, k, randomize):
     """Tiled mode: each pixel sample's k light samples are a (0, log2 k, 2)-net, the pixel's
     p*k a (0, log2 pk, 2)-net (p a power of two), and light sample q of every pixel sample
