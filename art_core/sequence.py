@@ -159,7 +159,7 @@ def stratify_projections(F, nets: bool = False) -> np.ndarray:
         out[..., a] = ((_rank(X) << np.uint64(32 - m)) | _ranked_offsets(X, m)).astype(np.uint32)
     if nets:  # x's leading digits from the net; its offsets, already ranked, stay
         X, Y = out[..., 0].astype(np.uint64), out[..., 1].astype(np.uint64)
-        lead = _closest_owen(_brev(Y >> np.uint64(32 - m), m), X >> np.uint64(32 - m), m)
+        lead = _closest_owen(reverse_bits_np(Y >> np.uint64(32 - m), m), X >> np.uint64(32 - m), m)
         out[..., 0] = ((lead << np.uint64(32 - m)) | (X & np.uint64((1 << (32 - m)) - 1))).astype(np.uint32)
     return out
 
@@ -179,8 +179,9 @@ def _ranked_offsets(X, m):
     return (_rank(lo) << np.uint64(32 - 2 * m)) | (lo & np.uint64((1 << (32 - 2 * m)) - 1))
 
 
-def _brev(v, bits):
-    """The ``bits`` low bits of ``v`` (uint64) reversed."""
+def reverse_bits_np(v, bits: int = 32):
+    """The ``bits`` low bits of ``v`` reversed (uint64)."""
+    v = np.asarray(v, dtype=np.uint64)
     out = np.zeros_like(v)
     for b in range(bits):
         out |= ((v >> np.uint64(b)) & np.uint64(1)) << np.uint64(bits - 1 - b)
@@ -218,6 +219,18 @@ def _sobol2_columns():
 SOBOL2 = _sobol2_columns()
 
 
+def sobol_np(n, dim: int, bits: int = 32):
+    """The leading ``bits`` digits of point ``n < 2^bits`` of Sobol dimension ``dim``
+    (0: ``reverse(n)``, 1: ``C n``), as uint64 integers below ``2^bits``."""
+    n = np.asarray(n, dtype=np.uint64)
+    if dim == 0:
+        return reverse_bits_np(n, bits)
+    y = np.zeros_like(n)
+    for b in range(bits):
+        y ^= np.where((n >> np.uint64(b)) & np.uint64(1), np.uint64(SOBOL2[b] >> (32 - bits)), np.uint64(0))
+    return y
+
+
 def sequence_projections(F, blocks: int) -> np.ndarray:
     """Point sets made the first ``M = 2^m`` points of a scrambled (0, 2)-sequence.
 
@@ -248,12 +261,9 @@ def sequence_projections(F, blocks: int) -> np.ndarray:
     X, Y = F[..., 0].astype(np.uint64), F[..., 1].astype(np.uint64)
     j = np.arange(M, dtype=np.uint64) // np.uint64(S)                 # block of each point
     q = _rank(X.reshape(X.shape[:-1] + (1 << c, S))).reshape(X.shape)  # x order within its block
-    n = _brev(q, m - c) | (j << np.uint64(m - c))                     # x = reverse(n): its strata in that order
-    ybase = np.zeros_like(n)
-    for b in range(m):
-        ybase ^= np.where((n >> np.uint64(b)) & np.uint64(1), np.uint64(SOBOL2[b] >> (32 - m)), np.uint64(0))
+    n = reverse_bits_np(q, m - c) | (j << np.uint64(m - c))           # x = reverse(n): its strata in that order
     hi = np.uint64(32 - m)
-    xt, yt = _closest_owen(_brev(n, m), X >> hi, m), _closest_owen(ybase, Y >> hi, m)
+    xt, yt = _closest_owen(sobol_np(n, 0, m), X >> hi, m), _closest_owen(sobol_np(n, 1, m), Y >> hi, m)
     return np.stack([(xt << hi) | _ranked_offsets(X, m), (yt << hi) | _ranked_offsets(Y, m)], -1).astype(np.uint32)
 
 
@@ -295,16 +305,15 @@ def window_sequences_np(table: Table, p: int, i: int, stride: int = 1) -> np.nda
         raise ValueError(f"window_sequences_np needs powers of two, got p={p}, i={i}")
     cache = _window_cache.setdefault(table, {})
     if (p, i, stride) not in cache:
-        P, b, k = table.period, i.bit_length() - 1, i * i
-        Q = -(-P // stride)
-        ids = np.resize(table.periodic_ids.astype(np.int64), P + i)
+        from .lattice import cell_ids_np
+        b, k, Q = i.bit_length() - 1, i * i, -(-table.period // stride)
         wy, wx = np.divmod(np.arange(k), i)
         oy, ox = (stride * v for v in np.divmod(np.arange(Q * Q), Q))
-        tile = ids[oy[:, None] + wy[None]] * table.m + ids[ox[:, None] + wx[None]]      # (P*P, k)
-        pts = prefix_np(table, p).astype(np.uint64)[tile].transpose(0, 2, 1, 3)           # (P*P, p, k, 2)
-        cell = lambda w: (w.astype(np.uint64) << np.uint64(32 - b)) if b else np.uint64(0)  # noqa: E731
-        F = np.stack([cell(wx)[None, None] | (pts[..., 0] >> np.uint64(b)),
-                      cell(wy)[None, None] | (pts[..., 1] >> np.uint64(b))], -1).astype(np.uint32)
+        tile = cell_ids_np(table, ox[:, None] + wx, oy[:, None] + wy, periodic=True)     # (Q*Q, k)
+        pts = prefix_np(table, p).astype(np.uint64)[tile].transpose(0, 2, 1, 3)           # (Q*Q, p, k, 2)
+        lead = lambda w: (w.astype(np.uint64) << np.uint64(32 - b)) if b else np.uint64(0)  # noqa: E731
+        F = np.stack([lead(wx) | (pts[..., 0] >> np.uint64(b)),
+                      lead(wy) | (pts[..., 1] >> np.uint64(b))], -1).astype(np.uint32)
         F = sequence_projections(F.reshape(Q * Q, p * k, 2), p).reshape(Q * Q, p, k, 2)
         if b:  # points may change cells: entry q of every block is its point in cell q again
             cell = (F[..., 1] >> np.uint32(32 - b)).astype(np.int64) * i + (F[..., 0] >> np.uint32(32 - b))

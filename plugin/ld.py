@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from art_core.sequence import SOBOL2
+from art_core.sequence import SOBOL2, reverse_bits_np, sobol_np
 
 __all__ = ["sobol_bits_np", "owen_np", "owen_digits_np", "sobol_bits", "owen", "owen_digits", "laine_karras", "to_unit"]
 
@@ -24,22 +24,12 @@ _V1 = SOBOL2  # second Sobol dimension (first: the identity, bits reversed)
 
 
 def _brev_np(x):
-    x = np.asarray(x, dtype=np.uint64) & _M32
-    out = np.zeros_like(x)
-    for b in range(32):
-        out |= ((x >> np.uint64(b)) & np.uint64(1)) << np.uint64(31 - b)
-    return out
+    return reverse_bits_np(np.asarray(x, dtype=np.uint64) & _M32, 32)
 
 
 def sobol_bits_np(index, dim: int) -> np.ndarray:
     """32-bit fixed-point coordinates of points ``index`` of Sobol dimension 0 or 1."""
-    i = np.asarray(index, dtype=np.uint64)
-    if dim == 0:
-        return _brev_np(i)
-    y = np.zeros_like(i)
-    for b in range(32):
-        y ^= np.where((i >> np.uint64(b)) & np.uint64(1), np.uint64(_V1[b]), np.uint64(0))
-    return y
+    return sobol_np(index, dim)
 
 
 def owen_np(bits, seed) -> np.ndarray:
