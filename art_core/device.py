@@ -70,7 +70,7 @@ class DeviceTable:
         gather per sample -- or None above :attr:`PREFIX_LIMIT`.  With ``digits=16``
         the leading 16 digits of x and y share one UInt32 (x low, y high): half the
         memory, for callers that replace the digits below the 16th (a digital shift)."""
-        if self.size * count > self.PREFIX_LIMIT * (32 // digits) or self.classes > 1:
+        if not self.fits(self.size, count, digits) or self.classes > 1:
             return None
         key = (count, digits, projections)
         if key not in self._prefix:
@@ -86,6 +86,11 @@ class DeviceTable:
             dr.make_opaque(pre)
             self._prefix[key] = pre
         return self._prefix[key]
+
+    @classmethod
+    def fits(cls, size, count, digits=32):
+        """Whether :meth:`prefix` keeps ``count`` samples of ``size`` tiles (of ``digits``)."""
+        return size * count <= cls.PREFIX_LIMIT * (32 // digits)
 
     def windows(self, p, i, stride):
         """:func:`~art_core.sequence.window_sequences_np` of ``p`` samples and ``i x i``

@@ -159,13 +159,14 @@ class SamplerConfig(GroupConfig):
         if self.projections_option == "table":
             return "table"
         n = 1 << max(0, spp - 1).bit_length()
-        limit = DeviceTable.PREFIX_LIMIT * (2 if self.randomize != "none" else 1)
+        digits = 16 if self.randomize != "none" else 32            # what the sampler's retrieval reads
         used = [self.progressive_table] + ([self.table] if self.mode == "tiled" else [])
-        if all(t.size * n <= limit for t in used):
+        if all(DeviceTable.fits(t.size, n, digits) for t in used):
             return AUTO_PROJECTIONS if self.projections_option == "auto" else self.projections_option
         if self.projections_option != "auto":
             raise ValueError(f"art sampler: projections={self.projections_option!r} needs the first {n} samples of "
-                             f"every tile precomputed, more than the limit of {limit} samples in all for table "
+                             f"every tile precomputed, more than the limit of "
+                             f"{DeviceTable.PREFIX_LIMIT * 32 // digits} samples in all for table "
                              f"{self.progressive_table.name!r}; use projections='auto' ({AUTO_PROJECTIONS} up to "
                              f"that limit) or 'table'")
         return "table"
