@@ -327,21 +327,31 @@ def window_sequences_np(table: Table, p: int, i: int, stride: int = 1) -> np.nda
 _prefix_cache = weakref.WeakKeyDictionary()  # Table -> {(count, projections): digits}
 
 
-def prefix_np(table: Table, count: int, projections: str = "table") -> np.ndarray:
+def prefix_np(table: Table, count: int, projections: str = "table", spaced: bool = True) -> np.ndarray:
     """The first ``count`` samples of every tile as 32-bit digits, ``(size, count, 2)``
     uint32 (:func:`~art_core.device.fixed_np` of :func:`sample_np`); with
     ``projections="rooks"`` or ``"nets"`` each tile's set through
-    :func:`stratify_projections` (read-only, cached per table)."""
+    :func:`stratify_projections`, and with ``"nets"`` and ``spaced`` through the table's
+    spaced flips where it has them for ``count`` (:func:`art_core.nets.net_flips`).
+    Read-only, cached per table."""
     if projections not in PROJECTIONS:
         raise ValueError(f"projections must be one of {PROJECTIONS}, got {projections!r}")
     cache = _prefix_cache.setdefault(table, {})  # the sampler's device prefix and uniform_bits share it
-    if (count, projections) not in cache:
-        t, i = np.divmod(np.arange(table.size * count), count)
-        F = fixed_np(sample_np(table, t, i)).reshape(table.size, count, 2)
-        F = stratify_projections(F, nets=projections == "nets") if projections != "table" else F
+    key = (count, projections, bool(spaced) and projections == "nets")
+    if key not in cache:
+        if key[2]:
+            from .nets import net_flips
+            F = prefix_np(table, count, projections, spaced=False)
+            nf, m = net_flips(table), count.bit_length() - 1
+            if nf is not None and count == 1 << m and m in nf.flips:
+                F = nf.apply(F, m)
+        else:
+            t, i = np.divmod(np.arange(table.size * count), count)
+            F = fixed_np(sample_np(table, t, i)).reshape(table.size, count, 2)
+            F = stratify_projections(F, nets=projections == "nets") if projections != "table" else F
         F.flags.writeable = False
-        cache[(count, projections)] = F
-    return cache[(count, projections)]
+        cache[key] = F
+    return cache[key]
 
 
 def class_points_np(table: Table, projections: str = "table") -> np.ndarray:

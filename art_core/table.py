@@ -182,19 +182,24 @@ class Table:
     def save(self, path) -> Path:
         """Write a byte-reproducible ``.npz`` file (validates first)."""
         self.validate()
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
         meta = dict(self._meta(), checksum=self.checksum())
         entries = {a: getattr(self, a) for a in _ARRAYS}
         entries["meta"] = np.array(json.dumps(meta, sort_keys=True))
-        with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as z:
-            for key, arr in entries.items():
-                buf = io.BytesIO()
-                np.lib.format.write_array(buf, np.asarray(arr), allow_pickle=False)
-                info = zipfile.ZipInfo(key + ".npy", date_time=(1980, 1, 1, 0, 0, 0))
-                info.compress_type = zipfile.ZIP_DEFLATED
-                z.writestr(info, buf.getvalue())
-        return path
+        return write_npz(path, entries)
+
+
+def write_npz(path, entries: dict) -> Path:
+    """Write ``entries`` (name -> array) as a byte-reproducible ``.npz`` (fixed zip timestamps)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as z:
+        for key, arr in entries.items():
+            buf = io.BytesIO()
+            np.lib.format.write_array(buf, np.asarray(arr), allow_pickle=False)
+            info = zipfile.ZipInfo(key + ".npy", date_time=(1980, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_DEFLATED
+            z.writestr(info, buf.getvalue())
+    return path
 
 
 def load_table(table=None, *, validate: bool = True) -> Table:
@@ -240,16 +245,14 @@ _SHIPPED = {}  # shipped name -> Table
 
 def _read(path: Path, validate: bool) -> Table:
     """Read, checksum and (optionally) validate one table file; errors name the path."""
+    entries = read_npz(path)
+    missing = [a for a in _ARRAYS + ("meta",) if a not in entries]
+    if missing:
+        raise TableError(f"table file {path} lacks entries {missing}")
+    arrays = {a: entries[a] for a in _ARRAYS}
     try:
-        with np.load(path, allow_pickle=False) as z:
-            missing = [a for a in _ARRAYS + ("meta",) if a not in z.files]
-            if missing:
-                raise TableError(f"table file {path} lacks entries {missing}")
-            arrays = {a: z[a] for a in _ARRAYS}
-            meta = json.loads(str(z["meta"].ravel()[0]))
-    except TableError:
-        raise
-    except Exception as e:  # zipfile.BadZipFile, EOFError, ValueError, OSError, JSONDecodeError ...
+        meta = json.loads(str(entries["meta"].ravel()[0]))
+    except (ValueError, IndexError) as e:
         raise TableError(f"cannot read table file {path}: {type(e).__name__}: {e}") from None
     if meta.get("format") != FORMAT_VERSION:
         raise TableError(f"table file {path} has format {meta.get('format')!r}, this art_core reads {FORMAT_VERSION}")
@@ -266,6 +269,15 @@ def _read(path: Path, validate: bool) -> Table:
         if probs:
             raise TableError(f"table file {path} (table {t.name!r}) is invalid:\n  - " + "\n  - ".join(probs))
     return t
+
+
+def read_npz(path) -> dict:
+    """Every entry of an ``.npz`` file (no pickles); :class:`TableError` naming the path."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return {k: z[k] for k in z.files}
+    except Exception as e:  # zipfile.BadZipFile, EOFError, ValueError, OSError ...
+        raise TableError(f"cannot read table file {path}: {type(e).__name__}: {e}") from None
 
 
 def tables() -> list:

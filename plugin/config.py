@@ -4,6 +4,10 @@ from __future__ import annotations
 
 import math
 
+from art_core.nets import SHARED_SHIFT_DIGITS  # noqa: F401  (with randomize='owen': the digits below the
+
+# uniform level that the shared digital shift alone randomizes; a nested uniform scramble takes the
+# digits from there down to the 1D strata of the N samples, the shift again the offsets within them)
 from art_core.sequence import PROJECTIONS as CORE_PROJECTIONS
 from art_core.table import TableError, load_table, tables
 from art_core.validate import integer
@@ -13,10 +17,6 @@ MODES = ("progressive", "tiled", "multiclass")
 SCRAMBLES = ("permute", "xor", "none")
 #: How an ART sample is made uniform over the sampler's randomization.
 RANDOMIZE = ("owen", "digits", "none")
-#: With ``randomize='owen'``: digits below the uniform level that the shared digital
-#: shift alone randomizes; a nested uniform scramble takes the digits from there down to
-#: the 1D strata of the N samples (log2 N digits), the shift again the offsets within them.
-SHARED_SHIFT_DIGITS = 3
 #: What a pixel's N samples of a dimension are made: a net, N-rooks, or the table's own.
 PROJECTIONS = ("auto",) + CORE_PROJECTIONS
 #: What ``projections='auto'`` takes where the precomputed sets fit (chosen by the study).

@@ -303,9 +303,12 @@ def make_classes(mi, dr):
              digits from its rank, x's those of a net with that y (bit-reversed y,
              Owen-scrambled with every flip chosen to keep most of the points' own x
              digits), then the next *m* digits of each axis from the rank of the
-             rest (:func:`art_core.sequence.stratify_projections`).  ``rooks``:
-             only the per-axis ranks (N-rooks).  ``table``: the table's points.
-             Every sub-tile keeps its points.  In mode ``tiled`` ``nets`` reads the
+             rest (:func:`art_core.sequence.stratify_projections`); for N = 4, 16,
+             64, 256 and a table shipped with spaced flips (the default) the flips
+             of the digits the randomization keeps are chosen for spacing instead
+             (:mod:`art_core.nets`: still a net, the same 1D strata and offsets).
+             ``rooks``: only the per-axis ranks (N-rooks).  ``table``: the table's
+             points.  Every sub-tile keeps its share of points.  In mode ``tiled`` ``nets`` reads the
              window sequences where they fit (see ``mode``); in mode
              ``multiclass`` each tile's class points are projected like a prefix
              (*N* the class count).  ``auto`` (default):

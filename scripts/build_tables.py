@@ -5,11 +5,15 @@
     python scripts/build_tables.py --name art64_2x2     # one table
     python scripts/build_tables.py --check              # rebuild, compare with the shipped checksums
     python scripts/build_tables.py --name art64_4x4 --seed 7 --out /tmp/tables   # an experiment
+    python scripts/build_tables.py --nets               # the spaced net flips (art_core.nets), ~10 min
+    python scripts/build_tables.py --nets --check       # rebuild them, compare with the shipped checksums
 
 Tables go to ``art_core/tables/<name>.npz`` (``--out`` to change); a JSON report (timing,
 per-iteration jitter, spacing, checksum) and the unsnapped points of the last iteration
 (``<name>.unsnapped.npy``, for the before/after figures of ``table_quality.py``) go to
-``--report`` (default ``results/build_tables/``).
+``--report`` (default ``results/build_tables/``).  With ``--nets`` the script builds the
+spaced flips of the net projections instead (``art_core/tables/nets/<name>.npz``, for the
+tables of ``art_core.nets.SHIPPED_NETS``, from their recorded seeds) from the shipped tables.
 """
 
 from __future__ import annotations
@@ -30,6 +34,39 @@ from art_core.build import SHIPPED, build  # noqa: E402
 from art_core.table import TABLE_DIR, TableError  # noqa: E402
 
 
+def build_nets(names, check: bool, out: Path, report: Path, progress: bool) -> int:
+    """Spaced net flips of the shipped tables ``names`` (default: all of ``SHIPPED_NETS``)."""
+    from art_core import nets
+    failures = 0
+    for name in names or sorted(nets.SHIPPED_NETS):
+        if name not in nets.SHIPPED_NETS:
+            print(f"{name}: no spaced net flips are recorded (art_core.nets.SHIPPED_NETS: "
+                  f"{sorted(nets.SHIPPED_NETS)})")
+            failures += 1
+            continue
+        t0 = time.perf_counter()
+        built = nets.build_flips(load_table(name), progress=progress, **nets.SHIPPED_NETS[name])
+        wall = time.perf_counter() - t0
+        rep = {"name": name, "spec": nets.SHIPPED_NETS[name], "checksum": built.checksum(),
+               "wall_seconds": round(wall, 2)}
+        if check:
+            try:
+                shipped = nets.load_flips(nets.NETS_DIR / f"{name}.npz").checksum()
+            except TableError as e:
+                shipped = None
+                print(f"{name}: cannot load the shipped net flips: {e}")
+            ok = shipped == built.checksum()
+            failures += not ok
+            rep["check"] = {"ok": ok, "shipped": shipped}
+            print(f"{name} net flips: {'OK' if ok else 'MISMATCH'} checksum {built.checksum()[:16]} in {wall:.0f} s")
+        else:
+            path = built.save(Path(out) / "nets" / f"{name}.npz")
+            rep["file"] = {"path": str(path), "bytes": path.stat().st_size}
+            print(f"{name} net flips -> {path} ({path.stat().st_size / 1024:.0f} KiB) in {wall:.0f} s")
+        (report / f"{name}.nets.json").write_text(json.dumps(rep, indent=1, sort_keys=True))
+    return 1 if failures else 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--name", action="append", choices=sorted(SHIPPED),
@@ -42,7 +79,14 @@ def main(argv=None) -> int:
     ap.add_argument("--check", action="store_true",
                     help="rebuild and verify that the checksum equals the shipped file's (writes no table)")
     ap.add_argument("--no-progress", action="store_true", help="no progress bars")
+    ap.add_argument("--nets", action="store_true",
+                    help="build the spaced flips of the net projections of the shipped tables instead")
     args = ap.parse_args(argv)
+    if args.nets:
+        if args.seed is not None or args.iterations is not None:
+            ap.error("--nets builds the recorded configuration; it does not combine with --seed/--iterations")
+        args.report.mkdir(parents=True, exist_ok=True)
+        return build_nets(args.name, args.check, args.out, args.report, not args.no_progress)
     if args.check and (args.seed is not None or args.iterations is not None):
         ap.error("--check rebuilds the recorded configuration; it does not combine with --seed/--iterations")
 

@@ -9,7 +9,8 @@ For every table and N in ``--N`` (default 4 16 64 256 1024): the first N samples
 random top-level tiles with random symmetries, as the table holds them and as the ``art``
 sampler delivers them (net projections; ``randomize=owen``, the default, and ``digits``: a
 digital shift below the level at which a sample is uniform, with or without the nested
-scramble of the digits down to the 1D strata), next to Owen-scrambled Sobol, one pixel of
+scramble of the digits down to the 1D strata; and the default without the table's spaced net
+flips, ``closest flips``), next to Owen-scrambled Sobol, one pixel of
 Mitsuba's ``multijitter`` and jittered sampling (square N):
 integration MSE of half-planes (the shadow-edge proxy), Gaussians and linear ramps (the same
 functions for every sampler), the fraction of filled 1D strata, and the mean normalized minimum
@@ -43,6 +44,7 @@ from art_core.sequence import sample_np  # noqa: E402
 NS = (4, 16, 64, 256, 1024)
 DEFAULT_ROW = "ART (sampler: nets, randomize=owen)"           # what the art sampler delivers by default
 DIGITS_ROW = "ART (sampler: nets, randomize=digits)"
+CLOSEST_ROW = "ART (sampler: nets, closest flips)"              # the default without the spaced flips
 KINDS = ("halfplane", "gaussian", "ramp")
 #: The point-set bars of the unbiased low-discrepancy ART issue (for the shipped default).
 BARS = {"occupancy": 1.0, "halfplane_vs_sobol": 1.1, "gaussian_vs_sobol": 1.25, "ramp_vs_multijitter": 1.25,
@@ -57,17 +59,18 @@ def sequences(table, N, tiles, rng):
     return sample_np(table, tile[:, None], np.arange(N)[None, :], sym[:, None]), tile, sym
 
 
-def randomized(table, N, tile, sym, rng, projections="nets", randomize="owen"):
+def randomized(table, N, tile, sym, rng, projections="nets", randomize="owen", spaced=True):
     """What the ``art`` sampler delivers (``projections='nets'``) for the same tiles and
     symmetries: each tile's projected N-set (``prefix_np``), the symmetry, and each axis
     digitally shifted below the level at which a sample is uniform (``uniform_bits``); with
     ``randomize='owen'`` the digits from the third shifted one to the 1D strata then
-    nested-scrambled (``mitsuba_art.ld.owen_digits_np``), as the sampler does."""
+    nested-scrambled (``mitsuba_art.ld.owen_digits_np``), as the sampler does.  ``spaced``:
+    with the table's spaced net flips where it has them (``art_core.nets``)."""
     from art_core.sequence import apply_symmetry_digits_np, prefix_np, uniform_bits
     from mitsuba_art import ld
     from mitsuba_art.config import SHARED_SHIFT_DIGITS
     bits, m = uniform_bits(table, N, projections=projections), N.bit_length() - 1
-    P = prefix_np(table, N, projections)[tile]
+    P = prefix_np(table, N, projections, spaced=spaced)[tile]
     XY = apply_symmetry_digits_np(P[..., 0], P[..., 1], sym[:, None])
     keys = rng.integers(0, 2**32, size=(len(tile), 1, 2), dtype=np.uint64) & np.uint64(0xFFFFFFFF >> bits)
     seeds = rng.integers(0, 2**32, size=(len(tile), 1, 2), dtype=np.uint64)
@@ -108,6 +111,7 @@ def evaluate(table, Ns=NS, tiles=128, n_functions=256, seed=0):
         sets = {"ART (table points)": raw,
                 DEFAULT_ROW: randomized(table, N, tile, sym, np.random.default_rng(keys), randomize="owen"),
                 DIGITS_ROW: randomized(table, N, tile, sym, np.random.default_rng(keys), randomize="digits"),
+                CLOSEST_ROW: randomized(table, N, tile, sym, np.random.default_rng(keys), spaced=False),
                 "Owen-Sobol": analysis.sobol_owen(N, rng=rng, n_sets=tiles),
                 "multijitter (Mitsuba)": multijitter(N, tiles, seed)}
         if math.isqrt(N) ** 2 == N:
@@ -224,11 +228,13 @@ def main(argv=None) -> int:
                 e.unit_points(u), toroidal=True)
         env["after snapping (table)"] = analysis.normalized_min_distance(after, toroidal=True)
         checks = {"the sampler's default randomized sequences": bars(rows, env["after snapping (table)"]),
-                  "randomize=digits": bars(rows, env["after snapping (table)"], DIGITS_ROW)}
+                  "randomize=digits": bars(rows, env["after snapping (table)"], DIGITS_ROW),
+                  "closest flips": bars(rows, env["after snapping (table)"], CLOSEST_ROW)}
         md.append(markdown(table.name, table, rows, env, checks))
         report[table.name] = {"rows": rows, "environment_min_distance": env,
                               "bars": checks["the sampler's default randomized sequences"],
                               "bars_digits": checks["randomize=digits"],
+                              "bars_closest_flips": checks["closest flips"],
                               "provenance_seed": table.provenance.get("seed")}
         all_rows += rows
         if not args.no_figures:

@@ -102,11 +102,12 @@ def chi2_fine_cells(pts, b):
 def test_uniform_bits_are_exact_and_the_test_sees_one_too_many(p, monkeypatch):
     """The shift keeps the digits in which the (tile, symmetry, index) draws are
     uniform, counted exactly: one sample falls uniformly into the cells one digit
-    finer (chi-square); claiming that digit too is caught."""
+    finer (chi-square); claiming that digit too is caught.  (The spaced nets of 16 samples
+    are within 2.5 % of uniform one digit finer as well: the bias to catch is small.)"""
     from art_core import sequence
     table = art_core.load_table(None)
     assert sequence.uniform_bits(table, p) == {4: 1, 16: 2}[p]      # the guarantee: 0, 2
-    pixels = 1 << 15
+    pixels = {4: 1 << 15, 16: 1 << 19}[p]
     pts = light_samples({"type": "art"}, p, 1, pixels=pixels, seed=7)[:, 0, 0]
     fine = {4: 2, 16: 3}[p]
     chi2, dof = chi2_fine_cells(pts, fine)

@@ -1,0 +1,312 @@
+"""Blue-noise nets: the free flips of the net projections chosen for spacing (paper §4.4).
+
+The net projection (:func:`~art_core.sequence.stratify_projections` with ``nets``)
+makes the first ``N = 2^m`` samples of every tile a (0, m, 2)-net by nested (Owen)
+flips of the leading digits, each chosen to follow the table's own points.  Any nested
+flip keeps the net, its 1D strata and the ranked offsets inside them, so those of the
+digits the sampler keeps -- above the uniform level ``b = m / 2`` and the
+:data:`SHARED_SHIFT_DIGITS` below it that only a shared digital shift randomizes -- are
+free to serve spacing instead.  :func:`optimize` searches them locally: a move swaps the
+two halves of one dyadic interval of one axis (one node of the nested scramble) and is
+kept where it lowers the overlap energy ``sum max(0, r0 - |p_i - p_j|)^2`` of the set,
+averaged over digital shifts of the digits below ``b`` (what the sampler applies).
+
+Only even ``m`` (:data:`SPACED_M`): there a single net puts ``2^(m-2b)`` points in every
+``2^-b x 2^-b`` square, so the sampler's uniform level holds whatever the flips; odd ``m``
+owe one more level to the superposition of all tiles, which per-tile moves would break.
+
+The chosen flips are stored as the nested scramble that maps the closest-flip projection
+to the spaced one (:class:`NetFlips`, ``art_core/tables/nets/<table>.npz``), built by
+``scripts/build_tables.py --nets`` from a recorded seed, with a checksum of their own and
+their table's, both verified on load.  :func:`~art_core.sequence.prefix_np` applies them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import weakref
+from pathlib import Path
+
+import numpy as np
+
+from .table import TABLE_DIR, Table, TableError, read_npz, write_npz
+
+__all__ = ["NetFlips", "SPACED_M", "SWAP_M", "SHARED_SHIFT_DIGITS", "SHIPPED_NETS", "build_flips", "load_flips",
+           "net_flips", "free_depth", "optimize", "apply_flips", "flips_between", "apply_offsets",
+           "offsets_between"]
+
+NETS_DIR = TABLE_DIR / "nets"
+NETS_FORMAT = 1
+#: Digits below the uniform level that the sampler randomizes by one shared digital
+#: shift alone (``randomize='owen'`` scrambles the digits below these).
+SHARED_SHIFT_DIGITS = 3
+#: Prefix sizes ``2^m`` with spaced flips: the even ``m`` up to 256 samples.
+SPACED_M = (2, 4, 6, 8)
+#: ... and those whose in-stratum offsets are exchanged too (at 4 samples an offset
+#: spans a quarter of the square; beyond, the flips are most of the gain).
+SWAP_M = (2,)
+#: The shipped flips: table -> recorded build parameters.
+SHIPPED_NETS = {"art64_4x4_rooks": {"seed": 20261215, "sweeps": 2}}
+#: Shift keys the energy averages over, per ``m`` (fewer where the sets are larger).
+KEYS = {2: 512, 4: 32, 6: 8, 8: 4}
+#: Overlap radius of the energy, in units of the hexagonal spacing of N points.
+R0 = 0.9
+
+
+def free_depth(m: int) -> int:
+    """Leading digits per axis whose flips the sampler keeps for ``N = 2^m`` samples:
+    the uniform level ``m // 2`` and the shared-shift digits below it."""
+    return min(m, m // 2 + SHARED_SHIFT_DIGITS)
+
+
+def _keys(rng, K, b):
+    return rng.integers(0, 2**32, size=(K, 2), dtype=np.uint64) & np.uint64(0xFFFFFFFF >> b)
+
+
+def _energy(F, keys, m: int, r0) -> np.ndarray:
+    """(T,) overlap energy of the nets ``F`` (``(T, 2^m, 2)`` 32-bit digits, ``m`` even),
+    summed over the shift ``keys`` (``(K, 2)``).  A net has one point in every
+    ``2^-b x 2^-b`` square (``b = m / 2``) and ``r0`` is below that side, so each point
+    meets only the points of its 8 neighbouring squares."""
+    b = m // 2
+    G, N = 1 << b, F.shape[1]
+    W = F[None] ^ keys[:, None, None, :]                                           # (K, T, N, 2)
+    P = (W >> np.uint64(8)).astype(np.float32) * np.float32(2.0**-24)
+    cx, cy = ((W[..., a] >> np.uint64(32 - b)).astype(np.int64) + 1 for a in (0, 1))
+    K, T = W.shape[:2]
+    grid = np.full((K, T, G + 2, G + 2), -1, dtype=np.int64)                      # square -> its point
+    k, t = np.arange(K)[:, None, None], np.arange(T)[None, :, None]
+    grid[k, t, cy, cx] = np.arange(N)
+    E = np.zeros(T)
+    for dy, dx in ((0, 1), (1, -1), (1, 0), (1, 1)):                              # every pair once
+        j = grid[k, t, cy + dy, cx + dx]
+        Q = np.take_along_axis(P, np.maximum(j, 0)[..., None], 2)
+        d = np.sqrt(((P - Q) ** 2).sum(-1))
+        E += np.where(j >= 0, np.maximum(np.float32(0), r0 - d) ** 2, 0).sum((0, 2))
+    return E
+
+
+def optimize(F, m: int, keys, sweeps: int = 2, swaps: bool = False, progress: bool = False) -> np.ndarray:
+    """Local search over the free flips of the nets ``F`` (``(T, 2^m, 2)`` 32-bit digits, ``m`` even).
+
+    Every move flips digit ``d < free_depth(m)`` of one axis for the points whose leading
+    ``d`` digits of that axis are ``p`` (one node of a nested scramble: the net stays a net),
+    in every tile where it lowers the overlap energy summed over the shift ``keys``
+    (``(K, 2)`` XOR masks of the digits below the uniform level).  ``sweeps`` passes over
+    all nodes, depth by depth; with ``swaps`` each sweep then also tries every exchange of
+    the in-stratum offsets (the digits below ``m``) of two points along one axis, which
+    keeps them a permutation.  Returns the new digits (the input is not changed).
+    """
+    F = np.array(F, dtype=np.uint64)
+    T, N = F.shape[:2]
+    if m % 2 or N != 1 << m:
+        raise ValueError(f"optimize needs nets of 2^m points, m even, got {N} points, m={m}")
+    from .analysis import hexagonal_spacing
+    r0 = np.float32(R0 * hexagonal_spacing(N))
+    flips = [("flip", a, d, p) for a in (0, 1) for d in range(free_depth(m)) for p in range(1 << d)]
+    pairs = [("swap", a, i, j) for a in (0, 1) for i in range(N) for j in range(i + 1, N)] if swaps else []
+    moves = (flips + pairs) * sweeps
+    low = np.uint64((1 << (32 - m)) - 1)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=len(moves), desc=f"spaced nets N={N}", unit="move", leave=False)
+    E = _energy(F, keys, m, r0)
+    for kind, a, d, p in moves:
+        G = F.copy()
+        if kind == "flip":  # digit d of the points whose leading d digits are p
+            top = F[..., a] >> np.uint64(32 - d) if d else np.zeros((T, N), np.uint64)
+            G[..., a] ^= np.where(top == np.uint64(p), np.uint64(1 << (31 - d)), np.uint64(0))
+        else:               # the offsets of points d and p
+            G[:, d, a] = (F[:, d, a] & ~low) | (F[:, p, a] & low)
+            G[:, p, a] = (F[:, p, a] & ~low) | (F[:, d, a] & low)
+        E2 = _energy(G, keys, m, r0)
+        ok = E2 < E
+        F[ok], E[ok] = G[ok], E2[ok]
+        if bar is not None:
+            bar.update()
+    if bar is not None:
+        bar.close()
+    return F
+
+
+def flips_between(start, final, m: int, depth: int) -> np.ndarray:
+    """The nested scramble that maps the leading ``m`` digits of ``start`` to those of
+    ``final`` (``(T, N)`` 32-bit digits of one axis): ``(T, 2^depth - 1)`` bool, node
+    ``2^d - 1 + q`` flipping digit ``d`` of the points whose leading ``d`` digits are ``q``.
+    Raises ``ValueError`` when ``final`` is no such scramble of ``start``."""
+    s, f = (np.asarray(v, np.uint64) >> np.uint64(32 - m) for v in (start, final))
+    T = s.shape[0]
+    out = np.zeros((T, (1 << depth) - 1), dtype=bool)
+    rows = np.repeat(np.arange(T), s.shape[1]).reshape(s.shape)
+    for d in range(m):
+        node = (s >> np.uint64(m - d)).astype(np.int64) + (1 << d) - 1 if d else np.zeros(s.shape, np.int64)
+        flip = ((s ^ f) >> np.uint64(m - 1 - d)) & np.uint64(1)
+        if d >= depth:
+            if flip.any():
+                raise ValueError(f"digit {d} differs: not a scramble of depth {depth}")
+            continue
+        out[rows, node] = flip.astype(bool)
+        if (out[rows, node] != flip.astype(bool)).any():
+            raise ValueError(f"digit {d}: points of one node flip differently: not a nested scramble")
+    return out
+
+
+def apply_flips(V, flips, m: int) -> np.ndarray:
+    """``V`` (``(T, N)`` 32-bit digits, one axis) with its leading ``m`` digits through the
+    nested scramble ``flips`` (``(T, 2^depth - 1)`` bool, :func:`flips_between`)."""
+    V = np.asarray(V, dtype=np.uint64)
+    lead = V >> np.uint64(32 - m)
+    depth = (flips.shape[1] + 1).bit_length() - 1
+    out = V.copy()
+    for d in range(depth):
+        node = (lead >> np.uint64(m - d)).astype(np.int64) + (1 << d) - 1 if d else np.zeros(V.shape, np.int64)
+        out ^= np.take_along_axis(flips, node, 1).astype(np.uint64) << np.uint64(31 - d)
+    return out
+
+
+def offsets_between(start, final, m: int) -> np.ndarray:
+    """``(T, N)`` uint16: point ``i`` of ``final`` carries the in-stratum offset (digits
+    below ``m``) of point ``perm[:, i]`` of ``start`` (32-bit digits of one axis);
+    ``ValueError`` when ``final``'s offsets are no permutation of ``start``'s."""
+    low = np.uint64((1 << (32 - m)) - 1)
+    s, f = (np.asarray(v, np.uint64) & low for v in (start, final))
+    T, N = s.shape
+    order = np.argsort(s, axis=1)
+    row = (np.arange(T, dtype=np.uint64) << np.uint64(33))[:, None]   # one sorted run per set
+    flat = (np.take_along_axis(s, order, 1) + row).ravel()
+    k = np.minimum(np.searchsorted(flat, (f + row).ravel()), T * N - 1)
+    if not np.array_equal(flat[k], (f + row).ravel()):
+        raise ValueError("the offsets are not those of the start set")
+    perm = order.ravel()[k].reshape(T, N)
+    if not (np.sort(perm, 1) == np.arange(N)).all():
+        raise ValueError("the offsets are not a permutation of the start set's")
+    return perm.astype(np.uint16)
+
+
+def apply_offsets(V, perm, m: int) -> np.ndarray:
+    """``V`` (``(T, N)`` 32-bit digits, one axis) with point ``i`` given the offset of point
+    ``perm[:, i]`` (:func:`offsets_between`)."""
+    V = np.asarray(V, dtype=np.uint64)
+    low = np.uint64((1 << (32 - m)) - 1)
+    return (V & ~low & np.uint64(0xFFFFFFFF)) | (np.take_along_axis(V, perm.astype(np.int64), 1) & low)
+
+
+@dataclasses.dataclass(eq=False)
+class NetFlips:
+    """The spaced nets of one table, per ``m``: ``flips[m]`` ``(size, 2, 2^free_depth(m) - 1)``
+    bool (:func:`flips_between`) and, for ``m`` in :data:`SWAP_M`, ``offsets[m]``
+    ``(size, 2, 2^m)`` uint16 (:func:`offsets_between`)."""
+
+    table: str
+    table_checksum: str
+    flips: dict
+    offsets: dict
+    provenance: dict
+
+    def apply(self, F, m: int) -> np.ndarray:
+        """The closest-flip nets ``F`` (``(size, 2^m, 2)`` 32-bit digits) made the spaced ones."""
+        out = []
+        for a in (0, 1):
+            V = apply_flips(F[..., a], self.flips[m][:, a], m)
+            out.append(apply_offsets(V, self.offsets[m][:, a], m) if m in self.offsets else V)
+        return np.stack(out, -1).astype(np.uint32)
+
+    def _meta(self) -> dict:
+        return {"format": NETS_FORMAT, "table": self.table, "table_checksum": self.table_checksum,
+                "provenance": self.provenance, "m": sorted(self.flips), "offsets_m": sorted(self.offsets)}
+
+    def _arrays(self) -> dict:
+        out = {f"flips_m{m}": np.packbits(self.flips[m], axis=-1) for m in sorted(self.flips)}
+        out.update({f"offsets_m{m}": np.asarray(self.offsets[m], np.uint16) for m in sorted(self.offsets)})
+        return out
+
+    def checksum(self) -> str:
+        """SHA-256 over the stored arrays and the metadata."""
+        h = hashlib.sha256()
+        for k, arr in self._arrays().items():
+            h.update(f"{k}:{arr.dtype.str}:{arr.shape}".encode())
+            h.update(np.ascontiguousarray(arr).tobytes())
+        h.update(json.dumps(self._meta(), sort_keys=True).encode())
+        return h.hexdigest()
+
+    def save(self, path) -> Path:
+        """Write a byte-reproducible ``.npz`` file."""
+        entries = self._arrays()
+        entries["meta"] = np.array(json.dumps(dict(self._meta(), checksum=self.checksum()), sort_keys=True))
+        return write_npz(path, entries)
+
+
+def build_flips(table: Table, seed: int, sweeps: int = 2, ms=SPACED_M, tiles=None,
+                progress: bool = False) -> NetFlips:
+    """Spaced nets of ``table`` for the prefixes ``2^m``, ``m`` in ``ms`` (even):
+    :func:`optimize` from the closest-flip projection (offset exchanges too for ``m`` in
+    :data:`SWAP_M`), :data:`KEYS` shift keys drawn from ``(seed, m)``.  Every tile's set
+    is optimized on its own: ``tiles`` (indices) builds those rows alone, as the whole
+    build would."""
+    from .sequence import prefix_np
+    flips, offsets = {}, {}
+    rows = slice(None) if tiles is None else np.asarray(tiles)
+    for m in ms:
+        if m % 2 or not 2 <= m <= 16:
+            raise ValueError(f"spaced nets exist for even m in 2..16 (N = 4, 16, ...), got m={m}")
+        start = prefix_np(table, 1 << m, "nets", spaced=False)[rows]
+        keys = _keys(np.random.default_rng([seed, m]), KEYS.get(m, 4), m // 2)
+        final = optimize(start, m, keys, sweeps=sweeps, swaps=m in SWAP_M, progress=progress)
+        flips[m] = np.stack([flips_between(start[..., a], final[..., a], m, free_depth(m)) for a in (0, 1)], 1)
+        if m in SWAP_M:
+            offsets[m] = np.stack([offsets_between(start[..., a], final[..., a], m) for a in (0, 1)], 1)
+    return NetFlips(table.name, table.checksum(), flips, offsets,
+                    {"builder": "art_core.nets.build_flips", "seed": int(seed), "sweeps": int(sweeps), "R0": R0,
+                     "keys": {str(m): KEYS.get(m, 4) for m in ms}})
+
+
+def load_flips(path) -> NetFlips:
+    """Read and checksum a spaced-nets file (:class:`~art_core.table.TableError` naming the path)."""
+    entries = read_npz(path)
+    try:
+        meta = json.loads(str(entries.pop("meta").ravel()[0]))
+        if meta.get("format") != NETS_FORMAT:
+            raise TableError(f"spaced nets file {path} has format {meta.get('format')!r}, this art_core reads "
+                             f"{NETS_FORMAT}")
+        flips = {int(m): np.unpackbits(entries[f"flips_m{m}"], axis=-1, count=(1 << free_depth(int(m))) - 1)
+                 .astype(bool) for m in meta["m"]}
+        offsets = {int(m): entries[f"offsets_m{m}"] for m in meta["offsets_m"]}
+        nf = NetFlips(meta["table"], meta["table_checksum"], flips, offsets, meta.get("provenance", {}))
+    except TableError:
+        raise
+    except (KeyError, TypeError, ValueError, IndexError) as e:
+        raise TableError(f"spaced nets file {path} is malformed: {type(e).__name__}: {e}") from None
+    if nf.checksum() != meta.get("checksum"):
+        raise TableError(f"spaced nets file {path}: checksum mismatch (stored {meta.get('checksum')}, content "
+                         f"{nf.checksum()}): the file is corrupt or was edited")
+    return nf
+
+
+_flips_cache = weakref.WeakKeyDictionary()  # Table -> NetFlips or None
+
+
+def net_flips(table: Table):
+    """The :class:`NetFlips` shipped for ``table`` -- ``tables/nets/<name>.npz`` when that
+    file was built for a table with this one's checksum --, else None (the projection
+    keeps its closest flips)."""
+    if table not in _flips_cache:
+        path, nf = NETS_DIR / f"{table.name}.npz", None
+        if path.is_file():
+            nf = load_flips(path)
+            if nf.table_checksum != table.checksum():
+                nf = None
+            else:
+                for m in nf.flips:
+                    want = {"flips": (table.size, 2, (1 << free_depth(m)) - 1), "offsets": (table.size, 2, 1 << m)}
+                    for kind, arrays in (("flips", nf.flips), ("offsets", nf.offsets)):
+                        if m in arrays and arrays[m].shape != want[kind]:
+                            raise TableError(f"spaced nets file {path}: {kind} of m={m} have shape "
+                                             f"{arrays[m].shape}, table {table.name!r} needs {want[kind]}")
+                        if kind == "offsets" and m in arrays and \
+                                not (np.sort(arrays[m], -1) == np.arange(1 << m)).all():
+                            raise TableError(f"spaced nets file {path}: offsets of m={m} are not permutations")
+        _flips_cache[table] = nf
+    return _flips_cache[table]

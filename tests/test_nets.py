@@ -1,0 +1,129 @@
+"""Spaced nets: the free flips of the net projections, their file and what the sampler reads."""
+import numpy as np
+import pytest
+
+from art_core import load_table, nets
+from art_core.sequence import prefix_np, uniform_bits
+from art_core.table import TableError
+
+
+def _is_net(F, m):
+    """Every set along axis -2 of 32-bit digits ``F`` fills every 2^-a x 2^-(m-a) box once."""
+    F = F.astype(np.int64)
+    for a in range(m + 1):
+        cell = (F[..., 0] >> (32 - a)) * (1 << (m - a)) + (F[..., 1] >> (32 - (m - a)))
+        if not all(len(np.unique(c)) == c.size for c in cell.reshape(-1, cell.shape[-1])):
+            return False
+    return True
+
+
+def _energy(F, m, keys):
+    from art_core.analysis import hexagonal_spacing
+    return nets._energy(np.asarray(F, np.uint64), keys, m, np.float32(nets.R0 * hexagonal_spacing(1 << m)))
+
+
+def _brute_energy(F, m, keys, r0):
+    E = np.zeros(len(F))
+    for kx, ky in keys:
+        P = np.stack([F[..., 0] ^ kx, F[..., 1] ^ ky], -1).astype(np.float64) * 2.0**-32
+        d = np.sqrt(((P[:, :, None] - P[:, None]) ** 2).sum(-1))
+        iu = np.triu_indices(F.shape[1], 1)
+        E += (np.maximum(0, r0 - d[:, iu[0], iu[1]]) ** 2).sum(1)
+    return E
+
+
+@pytest.mark.parametrize("m", [2, 4, 6])
+def test_energy_counts_every_overlapping_pair_once(table4, m):
+    """The grid energy (8 neighbouring squares of a net) equals the all-pairs energy."""
+    from art_core.analysis import hexagonal_spacing
+    F = prefix_np(table4, 1 << m, "nets", spaced=False)[:40].astype(np.uint64)
+    keys = nets._keys(np.random.default_rng(m), 3, m // 2)
+    r0 = nets.R0 * hexagonal_spacing(1 << m)
+    np.testing.assert_allclose(_energy(F, m, keys), _brute_energy(F, m, keys, r0), rtol=2e-4, atol=1e-9)
+
+
+@pytest.mark.parametrize("m", [2, 4])
+def test_optimize_keeps_nets_and_lowers_every_sets_energy(table4, m):
+    F = prefix_np(table4, 1 << m, "nets", spaced=False)
+    keys = nets._keys(np.random.default_rng(1), 8, m // 2)
+    G = nets.optimize(F, m, keys, sweeps=1)
+    assert _is_net(G, m) and not np.array_equal(G, F)
+    e0, e1 = _energy(F, m, keys), _energy(G, m, keys)
+    assert (e1 <= e0).all() and e1.sum() < 0.9 * e0.sum()
+    # only the free digits move; the offsets inside the 1D strata stay with their points
+    free = np.uint64(((1 << nets.free_depth(m)) - 1) << (32 - nets.free_depth(m)))
+    assert np.array_equal(G.astype(np.uint64) & ~free & np.uint64(0xFFFFFFFF), F.astype(np.uint64) & ~free)
+
+
+def test_flips_offsets_and_their_inverses_round_trip(table4):
+    for m in (2, 4):
+        F = prefix_np(table4, 1 << m, "nets", spaced=False)
+        G = nets.optimize(F, m, nets._keys(np.random.default_rng(2), 4, m // 2), sweeps=1, swaps=True)
+        assert _is_net(G, m)
+        for a in (0, 1):
+            fl = nets.flips_between(F[..., a], G[..., a], m, nets.free_depth(m))
+            perm = nets.offsets_between(F[..., a], G[..., a], m)
+            assert fl.shape == (table4.size, (1 << nets.free_depth(m)) - 1) and perm.shape == (table4.size, 1 << m)
+            assert (np.sort(perm, 1) == np.arange(1 << m)).all()
+            assert np.array_equal(nets.apply_offsets(nets.apply_flips(F[..., a], fl, m), perm, m), G[..., a])
+    bad = F[..., 0].astype(np.uint64).copy()
+    bad[:, [0, 1]] = bad[:, [1, 0]]                      # two points exchanged: no nested scramble
+    with pytest.raises(ValueError, match="nested"):
+        nets.flips_between(F[..., 0], bad, m, m)
+    with pytest.raises(ValueError, match="offsets"):
+        nets.offsets_between(F[..., 0], F[..., 0] ^ np.uint32(1), m)
+
+
+def test_shipped_nets_belong_to_the_default_table_and_reproduce():
+    """The shipped file names its table by checksum, and what the recorded seed builds
+    for a sample of tiles (each tile's set is optimized on its own) is what it holds."""
+    t = load_table()
+    nf = nets.load_flips(nets.NETS_DIR / f"{t.name}.npz")
+    assert nf.table == t.name and nf.table_checksum == t.checksum()
+    assert sorted(nf.flips) == list(nets.SPACED_M) and sorted(nf.offsets) == list(nets.SWAP_M)
+    spec = nets.SHIPPED_NETS[t.name]
+    assert nf.provenance["seed"] == spec["seed"] and nf.provenance["sweeps"] == spec["sweeps"]
+    tiles = np.random.default_rng(0).choice(t.size, 24, replace=False)
+    again = nets.build_flips(t, tiles=tiles, **spec)
+    for m in nets.SPACED_M:
+        assert np.array_equal(again.flips[m], nf.flips[m][tiles]), m
+    for m in nets.SWAP_M:
+        assert np.array_equal(again.offsets[m], nf.offsets[m][tiles]), m
+
+
+def test_corrupt_flips_file_is_refused(tmp_path):
+    t = load_table()
+    src = nets.NETS_DIR / f"{t.name}.npz"
+    nf = nets.load_flips(src)
+    nf.offsets[2] = nf.offsets[2].copy()
+    nf.offsets[2][0, 0, [0, 1]] = nf.offsets[2][0, 0, [1, 0]]
+    entries = nf._arrays()
+    import json
+    meta = dict(nf._meta(), checksum=nets.load_flips(src).checksum())     # the old checksum, new content
+    entries["meta"] = np.array(json.dumps(meta, sort_keys=True))
+    from art_core.table import write_npz
+    path = write_npz(tmp_path / "x.npz", entries)
+    with pytest.raises(TableError, match="checksum mismatch"):
+        nets.load_flips(path)
+    (tmp_path / "y.npz").write_bytes(src.read_bytes()[:100])
+    with pytest.raises(TableError, match="cannot read"):
+        nets.load_flips(tmp_path / "y.npz")
+
+
+@pytest.mark.parametrize("N", [4, 16, 64, 256])
+def test_spaced_prefixes_are_nets_with_the_uniform_level_of_a_net(N):
+    """What the sampler reads: with the shipped flips every tile's prefix is still a
+    (0, m, 2)-net with ranked offsets, differs from the closest flips, and one sample
+    (random tile, symmetry, index) stays uniform at level m / 2."""
+    t, m = load_table(), N.bit_length() - 1
+    S, C = prefix_np(t, N, "nets"), prefix_np(t, N, "nets", spaced=False)
+    assert _is_net(S, m) and not np.array_equal(S, C)
+    for axis in (0, 1):
+        sub = (S[..., axis].astype(np.int64) >> max(0, 32 - 2 * m)) & (N - 1)
+        assert (np.sort(sub, axis=1) == np.arange(N)).all()
+    assert uniform_bits(t, N, projections="nets") >= m // 2
+
+
+def test_tables_without_flips_keep_the_closest_flips(table4):
+    assert nets.net_flips(table4) is None
+    assert np.array_equal(prefix_np(table4, 16, "nets"), prefix_np(table4, 16, "nets", spaced=False))
