@@ -33,9 +33,8 @@ import numpy as np
 
 from .table import TABLE_DIR, Table, TableError, read_npz, write_npz
 
-__all__ = ["NetFlips", "SPACED_M", "SWAP_M", "SHARED_SHIFT_DIGITS", "SHIPPED_NETS", "build_flips", "load_flips",
-           "net_flips", "free_depth", "optimize", "apply_flips", "flips_between", "apply_offsets",
-           "offsets_between"]
+__all__ = ["NetFlips", "SPACED_M", "SHARED_SHIFT_DIGITS", "SHIPPED_NETS", "build_flips", "load_flips",
+           "net_flips", "free_depth", "optimize", "apply_flips", "flips_between"]
 
 NETS_DIR = TABLE_DIR / "nets"
 NETS_FORMAT = 1
@@ -44,9 +43,6 @@ NETS_FORMAT = 1
 SHARED_SHIFT_DIGITS = 3
 #: Prefix sizes ``2^m`` with spaced flips: the even ``m`` up to 256 samples.
 SPACED_M = (2, 4, 6, 8)
-#: ... and those whose in-stratum offsets are exchanged too (at 4 samples an offset
-#: spans a quarter of the square; beyond, the flips are most of the gain).
-SWAP_M = (2,)
 #: The shipped flips: table -> recorded build parameters.
 SHIPPED_NETS = {"art64_4x4_rooks": {"seed": 20261215, "sweeps": 2}}
 #: Shift keys the energy averages over, per ``m`` (fewer where the sets are larger).
@@ -88,16 +84,14 @@ def _energy(F, keys, m: int, r0) -> np.ndarray:
     return E
 
 
-def optimize(F, m: int, keys, sweeps: int = 2, swaps: bool = False, progress: bool = False) -> np.ndarray:
+def optimize(F, m: int, keys, sweeps: int = 2, progress: bool = False) -> np.ndarray:
     """Local search over the free flips of the nets ``F`` (``(T, 2^m, 2)`` 32-bit digits, ``m`` even).
 
     Every move flips digit ``d < free_depth(m)`` of one axis for the points whose leading
     ``d`` digits of that axis are ``p`` (one node of a nested scramble: the net stays a net),
     in every tile where it lowers the overlap energy summed over the shift ``keys``
     (``(K, 2)`` XOR masks of the digits below the uniform level).  ``sweeps`` passes over
-    all nodes, depth by depth; with ``swaps`` each sweep then also tries every exchange of
-    the in-stratum offsets (the digits below ``m``) of two points along one axis, which
-    keeps them a permutation.  Returns the new digits (the input is not changed).
+    all nodes, depth by depth.  Returns the new digits (the input is not changed).
     """
     F = np.array(F, dtype=np.uint64)
     T, N = F.shape[:2]
@@ -105,23 +99,16 @@ def optimize(F, m: int, keys, sweeps: int = 2, swaps: bool = False, progress: bo
         raise ValueError(f"optimize needs nets of 2^m points, m even, got {N} points, m={m}")
     from .analysis import hexagonal_spacing
     r0 = np.float32(R0 * hexagonal_spacing(N))
-    flips = [("flip", a, d, p) for a in (0, 1) for d in range(free_depth(m)) for p in range(1 << d)]
-    pairs = [("swap", a, i, j) for a in (0, 1) for i in range(N) for j in range(i + 1, N)] if swaps else []
-    moves = (flips + pairs) * sweeps
-    low = np.uint64((1 << (32 - m)) - 1)
+    moves = [(a, d, p) for a in (0, 1) for d in range(free_depth(m)) for p in range(1 << d)] * sweeps
     bar = None
     if progress:
         from tqdm import tqdm
         bar = tqdm(total=len(moves), desc=f"spaced nets N={N}", unit="move", leave=False)
     E = _energy(F, keys, m, r0)
-    for kind, a, d, p in moves:
+    for a, d, p in moves:  # digit d of the points whose leading d digits (axis a) are p
+        top = F[..., a] >> np.uint64(32 - d) if d else np.zeros((T, N), np.uint64)
         G = F.copy()
-        if kind == "flip":  # digit d of the points whose leading d digits are p
-            top = F[..., a] >> np.uint64(32 - d) if d else np.zeros((T, N), np.uint64)
-            G[..., a] ^= np.where(top == np.uint64(p), np.uint64(1 << (31 - d)), np.uint64(0))
-        else:               # the offsets of points d and p
-            G[:, d, a] = (F[:, d, a] & ~low) | (F[:, p, a] & low)
-            G[:, p, a] = (F[:, p, a] & ~low) | (F[:, d, a] & low)
+        G[..., a] ^= np.where(top == np.uint64(p), np.uint64(1 << (31 - d)), np.uint64(0))
         E2 = _energy(G, keys, m, r0)
         ok = E2 < E
         F[ok], E[ok] = G[ok], E2[ok]
@@ -167,61 +154,26 @@ def apply_flips(V, flips, m: int) -> np.ndarray:
     return out
 
 
-def offsets_between(start, final, m: int) -> np.ndarray:
-    """``(T, N)`` uint16: point ``i`` of ``final`` carries the in-stratum offset (digits
-    below ``m``) of point ``perm[:, i]`` of ``start`` (32-bit digits of one axis);
-    ``ValueError`` when ``final``'s offsets are no permutation of ``start``'s."""
-    low = np.uint64((1 << (32 - m)) - 1)
-    s, f = (np.asarray(v, np.uint64) & low for v in (start, final))
-    T, N = s.shape
-    order = np.argsort(s, axis=1)
-    row = (np.arange(T, dtype=np.uint64) << np.uint64(33))[:, None]   # one sorted run per set
-    flat = (np.take_along_axis(s, order, 1) + row).ravel()
-    k = np.minimum(np.searchsorted(flat, (f + row).ravel()), T * N - 1)
-    if not np.array_equal(flat[k], (f + row).ravel()):
-        raise ValueError("the offsets are not those of the start set")
-    perm = order.ravel()[k].reshape(T, N)
-    if not (np.sort(perm, 1) == np.arange(N)).all():
-        raise ValueError("the offsets are not a permutation of the start set's")
-    return perm.astype(np.uint16)
-
-
-def apply_offsets(V, perm, m: int) -> np.ndarray:
-    """``V`` (``(T, N)`` 32-bit digits, one axis) with point ``i`` given the offset of point
-    ``perm[:, i]`` (:func:`offsets_between`)."""
-    V = np.asarray(V, dtype=np.uint64)
-    low = np.uint64((1 << (32 - m)) - 1)
-    return (V & ~low & np.uint64(0xFFFFFFFF)) | (np.take_along_axis(V, perm.astype(np.int64), 1) & low)
-
-
 @dataclasses.dataclass(eq=False)
 class NetFlips:
-    """The spaced nets of one table, per ``m``: ``flips[m]`` ``(size, 2, 2^free_depth(m) - 1)``
-    bool (:func:`flips_between`) and, for ``m`` in :data:`SWAP_M`, ``offsets[m]``
-    ``(size, 2, 2^m)`` uint16 (:func:`offsets_between`)."""
+    """The spaced nets of one table: per ``m`` the nested scramble ``flips[m]``
+    ``(size, 2, 2^free_depth(m) - 1)`` bool (:func:`flips_between`) of each tile's axes."""
 
     table: str
     table_checksum: str
     flips: dict
-    offsets: dict
     provenance: dict
 
     def apply(self, F, m: int) -> np.ndarray:
         """The closest-flip nets ``F`` (``(size, 2^m, 2)`` 32-bit digits) made the spaced ones."""
-        out = []
-        for a in (0, 1):
-            V = apply_flips(F[..., a], self.flips[m][:, a], m)
-            out.append(apply_offsets(V, self.offsets[m][:, a], m) if m in self.offsets else V)
-        return np.stack(out, -1).astype(np.uint32)
+        return np.stack([apply_flips(F[..., a], self.flips[m][:, a], m) for a in (0, 1)], -1).astype(np.uint32)
 
     def _meta(self) -> dict:
         return {"format": NETS_FORMAT, "table": self.table, "table_checksum": self.table_checksum,
-                "provenance": self.provenance, "m": sorted(self.flips), "offsets_m": sorted(self.offsets)}
+                "provenance": self.provenance, "m": sorted(self.flips)}
 
     def _arrays(self) -> dict:
-        out = {f"flips_m{m}": np.packbits(self.flips[m], axis=-1) for m in sorted(self.flips)}
-        out.update({f"offsets_m{m}": np.asarray(self.offsets[m], np.uint16) for m in sorted(self.offsets)})
-        return out
+        return {f"flips_m{m}": np.packbits(self.flips[m], axis=-1) for m in sorted(self.flips)}
 
     def checksum(self) -> str:
         """SHA-256 over the stored arrays and the metadata."""
@@ -242,23 +194,21 @@ class NetFlips:
 def build_flips(table: Table, seed: int, sweeps: int = 2, ms=SPACED_M, tiles=None,
                 progress: bool = False) -> NetFlips:
     """Spaced nets of ``table`` for the prefixes ``2^m``, ``m`` in ``ms`` (even):
-    :func:`optimize` from the closest-flip projection (offset exchanges too for ``m`` in
-    :data:`SWAP_M`), :data:`KEYS` shift keys drawn from ``(seed, m)``.  Every tile's set
+    :func:`optimize` from the closest-flip projection, :data:`KEYS` shift keys drawn
+    from ``(seed, m)``.  Every tile's set
     is optimized on its own: ``tiles`` (indices) builds those rows alone, as the whole
     build would."""
     from .sequence import prefix_np
-    flips, offsets = {}, {}
+    flips = {}
     rows = slice(None) if tiles is None else np.asarray(tiles)
     for m in ms:
         if m % 2 or not 2 <= m <= 16:
             raise ValueError(f"spaced nets exist for even m in 2..16 (N = 4, 16, ...), got m={m}")
         start = prefix_np(table, 1 << m, "nets", spaced=False)[rows]
         keys = _keys(np.random.default_rng([seed, m]), KEYS.get(m, 4), m // 2)
-        final = optimize(start, m, keys, sweeps=sweeps, swaps=m in SWAP_M, progress=progress)
+        final = optimize(start, m, keys, sweeps=sweeps, progress=progress)
         flips[m] = np.stack([flips_between(start[..., a], final[..., a], m, free_depth(m)) for a in (0, 1)], 1)
-        if m in SWAP_M:
-            offsets[m] = np.stack([offsets_between(start[..., a], final[..., a], m) for a in (0, 1)], 1)
-    return NetFlips(table.name, table.checksum(), flips, offsets,
+    return NetFlips(table.name, table.checksum(), flips,
                     {"builder": "art_core.nets.build_flips", "seed": int(seed), "sweeps": int(sweeps), "R0": R0,
                      "keys": {str(m): KEYS.get(m, 4) for m in ms}})
 
@@ -273,8 +223,7 @@ def load_flips(path) -> NetFlips:
                              f"{NETS_FORMAT}")
         flips = {int(m): np.unpackbits(entries[f"flips_m{m}"], axis=-1, count=(1 << free_depth(int(m))) - 1)
                  .astype(bool) for m in meta["m"]}
-        offsets = {int(m): entries[f"offsets_m{m}"] for m in meta["offsets_m"]}
-        nf = NetFlips(meta["table"], meta["table_checksum"], flips, offsets, meta.get("provenance", {}))
+        nf = NetFlips(meta["table"], meta["table_checksum"], flips, meta.get("provenance", {}))
     except TableError:
         raise
     except (KeyError, TypeError, ValueError, IndexError) as e:
@@ -299,14 +248,11 @@ def net_flips(table: Table):
             if nf.table_checksum != table.checksum():
                 nf = None
             else:
-                for m in nf.flips:
-                    want = {"flips": (table.size, 2, (1 << free_depth(m)) - 1), "offsets": (table.size, 2, 1 << m)}
-                    for kind, arrays in (("flips", nf.flips), ("offsets", nf.offsets)):
-                        if m in arrays and arrays[m].shape != want[kind]:
-                            raise TableError(f"spaced nets file {path}: {kind} of m={m} have shape "
-                                             f"{arrays[m].shape}, table {table.name!r} needs {want[kind]}")
-                        if kind == "offsets" and m in arrays and \
-                                not (np.sort(arrays[m], -1) == np.arange(1 << m)).all():
-                            raise TableError(f"spaced nets file {path}: offsets of m={m} are not permutations")
+                for m, f in nf.flips.items():
+                    want = (table.size, 2, (1 << free_depth(m)) - 1)
+                    if f.shape != want:
+                        raise TableError(f"spaced nets file {path}: flips of m={m} have shape {f.shape}, table "
+                                         f"{table.name!r} needs {want}")
+                    f.setflags(write=False)
         _flips_cache[table] = nf
     return _flips_cache[table]

@@ -55,23 +55,18 @@ def test_optimize_keeps_nets_and_lowers_every_sets_energy(table4, m):
     assert np.array_equal(G.astype(np.uint64) & ~free & np.uint64(0xFFFFFFFF), F.astype(np.uint64) & ~free)
 
 
-def test_flips_offsets_and_their_inverses_round_trip(table4):
+def test_flips_between_and_apply_flips_round_trip(table4):
     for m in (2, 4):
         F = prefix_np(table4, 1 << m, "nets", spaced=False)
-        G = nets.optimize(F, m, nets._keys(np.random.default_rng(2), 4, m // 2), sweeps=1, swaps=True)
-        assert _is_net(G, m)
+        G = nets.optimize(F, m, nets._keys(np.random.default_rng(2), 4, m // 2), sweeps=1)
         for a in (0, 1):
             fl = nets.flips_between(F[..., a], G[..., a], m, nets.free_depth(m))
-            perm = nets.offsets_between(F[..., a], G[..., a], m)
-            assert fl.shape == (table4.size, (1 << nets.free_depth(m)) - 1) and perm.shape == (table4.size, 1 << m)
-            assert (np.sort(perm, 1) == np.arange(1 << m)).all()
-            assert np.array_equal(nets.apply_offsets(nets.apply_flips(F[..., a], fl, m), perm, m), G[..., a])
+            assert fl.shape == (table4.size, (1 << nets.free_depth(m)) - 1)
+            assert np.array_equal(nets.apply_flips(F[..., a], fl, m), G[..., a])
     bad = F[..., 0].astype(np.uint64).copy()
     bad[:, [0, 1]] = bad[:, [1, 0]]                      # two points exchanged: no nested scramble
     with pytest.raises(ValueError, match="nested"):
         nets.flips_between(F[..., 0], bad, m, m)
-    with pytest.raises(ValueError, match="offsets"):
-        nets.offsets_between(F[..., 0], F[..., 0] ^ np.uint32(1), m)
 
 
 def test_shipped_nets_belong_to_the_default_table_and_reproduce():
@@ -80,23 +75,21 @@ def test_shipped_nets_belong_to_the_default_table_and_reproduce():
     t = load_table()
     nf = nets.load_flips(nets.NETS_DIR / f"{t.name}.npz")
     assert nf.table == t.name and nf.table_checksum == t.checksum()
-    assert sorted(nf.flips) == list(nets.SPACED_M) and sorted(nf.offsets) == list(nets.SWAP_M)
+    assert sorted(nf.flips) == list(nets.SPACED_M)
     spec = nets.SHIPPED_NETS[t.name]
     assert nf.provenance["seed"] == spec["seed"] and nf.provenance["sweeps"] == spec["sweeps"]
     tiles = np.random.default_rng(0).choice(t.size, 24, replace=False)
     again = nets.build_flips(t, tiles=tiles, **spec)
     for m in nets.SPACED_M:
         assert np.array_equal(again.flips[m], nf.flips[m][tiles]), m
-    for m in nets.SWAP_M:
-        assert np.array_equal(again.offsets[m], nf.offsets[m][tiles]), m
 
 
 def test_corrupt_flips_file_is_refused(tmp_path):
     t = load_table()
     src = nets.NETS_DIR / f"{t.name}.npz"
     nf = nets.load_flips(src)
-    nf.offsets[2] = nf.offsets[2].copy()
-    nf.offsets[2][0, 0, [0, 1]] = nf.offsets[2][0, 0, [1, 0]]
+    nf.flips[2] = nf.flips[2].copy()
+    nf.flips[2][0, 0, 0] ^= True
     entries = nf._arrays()
     import json
     meta = dict(nf._meta(), checksum=nets.load_flips(src).checksum())     # the old checksum, new content
