@@ -1,20 +1,11 @@
 """Spaced nets: the free flips of the net projections, their file and what the sampler reads."""
 import numpy as np
 import pytest
+from test_sequence import _is_net  # every set a (0, m, 2)-net
 
 from art_core import load_table, nets
 from art_core.sequence import prefix_np, uniform_bits
 from art_core.table import TableError
-
-
-def _is_net(F, m):
-    """Every set along axis -2 of 32-bit digits ``F`` fills every 2^-a x 2^-(m-a) box once."""
-    F = F.astype(np.int64)
-    for a in range(m + 1):
-        cell = (F[..., 0] >> (32 - a)) * (1 << (m - a)) + (F[..., 1] >> (32 - (m - a)))
-        if not all(len(np.unique(c)) == c.size for c in cell.reshape(-1, cell.shape[-1])):
-            return False
-    return True
 
 
 def _energy(F, m, keys):
