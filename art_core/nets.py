@@ -53,7 +53,11 @@ R0 = 0.9
 
 def free_depth(m: int) -> int:
     """Leading digits per axis whose flips the sampler keeps for ``N = 2^m`` samples:
-    the uniform level ``m // 2`` and the shared-shift digits below it."""
+    the uniform level ``m // 2`` and the shared-shift digits below it.
+
+    >>> [free_depth(m) for m in SPACED_M]              # below: the nested scramble's digits
+    [2, 4, 6, 7]
+    """
     return min(m, m // 2 + SHARED_SHIFT_DIGITS)
 
 
@@ -240,7 +244,14 @@ _flips_cache = weakref.WeakKeyDictionary()  # Table -> NetFlips or None
 def net_flips(table: Table):
     """The :class:`NetFlips` shipped for ``table`` -- ``tables/nets/<name>.npz`` when that
     file was built for a table with this one's checksum --, else None (the projection
-    keeps its closest flips)."""
+    keeps its closest flips).
+
+    >>> from art_core import load_table, random_table
+    >>> sorted(net_flips(load_table()).flips)          # N = 4, 16, 64, 256
+    [2, 4, 6, 8]
+    >>> net_flips(random_table()) is None
+    True
+    """
     if table not in _flips_cache:
         path, nf = NETS_DIR / f"{table.name}.npz", None
         if path.is_file():
