@@ -60,12 +60,13 @@ def test_flips_between_and_apply_flips_round_trip(table4):
         nets.flips_between(F[..., 0], bad, m, m)
 
 
-def test_shipped_nets_belong_to_the_default_table_and_reproduce():
+@pytest.mark.parametrize("name", sorted(nets.SHIPPED_NETS))
+def test_shipped_nets_belong_to_their_table_and_reproduce(name):
     """The shipped file names its table by checksum, and what the recorded seed builds
     for a sample of tiles (each tile's set is optimized on its own) is what it holds."""
-    t = load_table()
+    t = load_table(name)
     nf = nets.load_flips(nets.NETS_DIR / f"{t.name}.npz")
-    assert nf.table == t.name and nf.table_checksum == t.checksum()
+    assert nf.table == t.name and nf.table_checksum == t.checksum() and nets.net_flips(t) is not None
     assert sorted(nf.flips) == list(nets.SPACED_M)
     spec = nets.SHIPPED_NETS[t.name]
     assert nf.provenance["seed"] == spec["seed"] and nf.provenance["sweeps"] == spec["sweeps"]
