@@ -38,7 +38,7 @@ __all__ = ["Table", "TableError", "load_table", "tables", "random_table", "FORMA
 FORMAT_VERSION = 1
 TABLE_DIR = Path(__file__).with_name("tables")
 #: Name of the table used when none is given (first in :func:`tables`).
-DEFAULT_TABLE = "art64_4x4_rooks"  # chosen by the soft-shadow study over all scenes (README)
+DEFAULT_TABLE = "art64_4x4"  # ties the rook table in the study (spaced nets), keeps the environment's spacing (README)
 
 _ARRAYS = ("points", "children", "order", "periodic_ids")
 
