@@ -103,7 +103,7 @@ def test_uniform_bits_are_exact_and_the_test_sees_one_too_many(p, monkeypatch):
     """The shift keeps the digits in which the (tile, symmetry, index) draws are
     uniform, counted exactly: one sample falls uniformly into the cells one digit
     finer (chi-square); claiming that digit too is caught.  (The spaced nets of 16 samples
-    are within 2.5 % of uniform one digit finer as well: the bias to catch is small.)"""
+    are within 3.5 % of uniform one digit finer as well: the bias to catch is small.)"""
     from art_core import sequence
     table = art_core.load_table(None)
     assert sequence.uniform_bits(table, p) == {4: 1, 16: 2}[p]      # the guarantee: 0, 2
