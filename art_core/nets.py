@@ -110,7 +110,7 @@ def optimize(F, m: int, keys, sweeps: int = 2, progress: bool = False) -> np.nda
         bar = tqdm(total=len(moves), desc=f"spaced nets N={N}", unit="move", leave=False)
     E = _energy(F, keys, m, r0)
     for a, d, p in moves:  # digit d of the points whose leading d digits (axis a) are p
-        top = F[..., a] >> np.uint64(32 - d) if d else np.zeros((T, N), np.uint64)
+        top = F[..., a] >> np.uint64(32 - d)                     # values < 2^32: 0 at d = 0
         G = F.copy()
         G[..., a] ^= np.where(top == np.uint64(p), np.uint64(1 << (31 - d)), np.uint64(0))
         E2 = _energy(G, keys, m, r0)
@@ -123,6 +123,12 @@ def optimize(F, m: int, keys, sweeps: int = 2, progress: bool = False) -> np.nda
     return F
 
 
+def _node(lead, m: int, d: int) -> np.ndarray:
+    """Heap index ``2^d - 1 + q`` of the depth-``d`` node of ``m``-digit values ``lead``
+    (``q``: their leading ``d`` digits)."""
+    return (lead >> np.uint64(m - d)).astype(np.int64) + ((1 << d) - 1)
+
+
 def flips_between(start, final, m: int, depth: int) -> np.ndarray:
     """The nested scramble that maps the leading ``m`` digits of ``start`` to those of
     ``final`` (``(T, N)`` 32-bit digits of one axis): ``(T, 2^depth - 1)`` bool, node
@@ -133,7 +139,7 @@ def flips_between(start, final, m: int, depth: int) -> np.ndarray:
     out = np.zeros((T, (1 << depth) - 1), dtype=bool)
     rows = np.repeat(np.arange(T), s.shape[1]).reshape(s.shape)
     for d in range(m):
-        node = (s >> np.uint64(m - d)).astype(np.int64) + (1 << d) - 1 if d else np.zeros(s.shape, np.int64)
+        node = _node(s, m, d)
         flip = ((s ^ f) >> np.uint64(m - 1 - d)) & np.uint64(1)
         if d >= depth:
             if flip.any():
@@ -153,8 +159,7 @@ def apply_flips(V, flips, m: int) -> np.ndarray:
     depth = (flips.shape[1] + 1).bit_length() - 1
     out = V.copy()
     for d in range(depth):
-        node = (lead >> np.uint64(m - d)).astype(np.int64) + (1 << d) - 1 if d else np.zeros(V.shape, np.int64)
-        out ^= np.take_along_axis(flips, node, 1).astype(np.uint64) << np.uint64(31 - d)
+        out ^= np.take_along_axis(flips, _node(lead, m, d), 1).astype(np.uint64) << np.uint64(31 - d)
     return out
 
 
@@ -219,7 +224,7 @@ def build_flips(table: Table, seed: int, sweeps: int = 2, ms=SPACED_M, tiles=Non
 
 def load_flips(path) -> NetFlips:
     """Read and checksum a spaced-nets file (:class:`~art_core.table.TableError` naming the path)."""
-    entries = read_npz(path)
+    entries = read_npz(path, "spaced nets file")
     try:
         meta = json.loads(str(entries.pop("meta").ravel()[0]))
         if meta.get("format") != NETS_FORMAT:

@@ -339,16 +339,14 @@ def prefix_np(table: Table, count: int, projections: str = "table", spaced: bool
     cache = _prefix_cache.setdefault(table, {})  # the sampler's device prefix and uniform_bits share it
     key = (count, projections, bool(spaced) and projections == "nets")
     if key not in cache:
+        t, i = np.divmod(np.arange(table.size * count), count)
+        F = fixed_np(sample_np(table, t, i)).reshape(table.size, count, 2)
+        F = stratify_projections(F, nets=projections == "nets") if projections != "table" else F
         if key[2]:
             from .nets import net_flips
-            F = prefix_np(table, count, projections, spaced=False)
             nf, m = net_flips(table), count.bit_length() - 1
             if nf is not None and count == 1 << m and m in nf.flips:
                 F = nf.apply(F, m)
-        else:
-            t, i = np.divmod(np.arange(table.size * count), count)
-            F = fixed_np(sample_np(table, t, i)).reshape(table.size, count, 2)
-            F = stratify_projections(F, nets=projections == "nets") if projections != "table" else F
         F.flags.writeable = False
         cache[key] = F
     return cache[key]

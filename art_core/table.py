@@ -271,13 +271,13 @@ def _read(path: Path, validate: bool) -> Table:
     return t
 
 
-def read_npz(path) -> dict:
-    """Every entry of an ``.npz`` file (no pickles); :class:`TableError` naming the path."""
+def read_npz(path, what: str = "table file") -> dict:
+    """Every entry of an ``.npz`` file (no pickles); :class:`TableError` naming ``what`` and the path."""
     try:
         with np.load(path, allow_pickle=False) as z:
             return {k: z[k] for k in z.files}
     except Exception as e:  # zipfile.BadZipFile, EOFError, ValueError, OSError ...
-        raise TableError(f"cannot read table file {path}: {type(e).__name__}: {e}") from None
+        raise TableError(f"cannot read {what} {path}: {type(e).__name__}: {e}") from None
 
 
 def tables() -> list:

@@ -4,10 +4,6 @@ from __future__ import annotations
 
 import math
 
-from art_core.nets import SHARED_SHIFT_DIGITS  # noqa: F401  (with randomize='owen': the digits below the
-
-# uniform level that the shared digital shift alone randomizes; a nested uniform scramble takes the
-# digits from there down to the 1D strata of the N samples, the shift again the offsets within them)
 from art_core.sequence import PROJECTIONS as CORE_PROJECTIONS
 from art_core.table import TableError, load_table, tables
 from art_core.validate import integer

@@ -14,8 +14,9 @@ randomization.  Both treat ``light_samples`` consecutive 2D dimensions from
 from __future__ import annotations
 
 from art_core.device import ONE_MINUS
+from art_core.nets import SHARED_SHIFT_DIGITS
 
-from .config import SHARED_SHIFT_DIGITS, LDConfig, SamplerConfig
+from .config import LDConfig, SamplerConfig
 
 #: Hash inputs that separate the per-pixel group keys from the per-dimension ones.
 _WINDOW_KEY, _GROUP_KEY = 0x7A11ED5, 0x6E0C1A55

@@ -66,9 +66,9 @@ def randomized(table, N, tile, sym, rng, projections="nets", randomize="owen", s
     ``randomize='owen'`` the digits from the third shifted one to the 1D strata then
     nested-scrambled (``mitsuba_art.ld.owen_digits_np``), as the sampler does.  ``spaced``:
     with the table's spaced net flips where it has them (``art_core.nets``)."""
+    from art_core.nets import SHARED_SHIFT_DIGITS
     from art_core.sequence import apply_symmetry_digits_np, prefix_np, uniform_bits
     from mitsuba_art import ld
-    from mitsuba_art.config import SHARED_SHIFT_DIGITS
     bits, m = uniform_bits(table, N, projections=projections), N.bit_length() - 1
     P = prefix_np(table, N, projections, spaced=spaced)[tile]
     XY = apply_symmetry_digits_np(P[..., 0], P[..., 1], sym[:, None])
