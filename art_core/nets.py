@@ -41,14 +41,15 @@ NETS_FORMAT = 1
 #: Digits below the uniform level that the sampler randomizes by one shared digital
 #: shift alone (``randomize='owen'`` scrambles the digits below these).
 SHARED_SHIFT_DIGITS = 3
-#: Prefix sizes ``2^m`` with spaced flips: the even ``m`` up to 256 samples.
-SPACED_M = (2, 4, 6, 8)
+#: Prefix sizes ``2^m`` with spaced flips: the even ``m`` up to 1024 samples.
+SPACED_M = (2, 4, 6, 8, 10)
 #: The shipped flips: table -> recorded build parameters.
 SHIPPED_NETS = {"art64_4x4_rooks": {"seed": 20261215, "sweeps": 2}, "art64_4x4": {"seed": 20261216, "sweeps": 2}}
 #: Shift keys the energy averages over, per ``m`` (fewer where the sets are larger).
-KEYS = {2: 512, 4: 32, 6: 8, 8: 4}
-#: Overlap radius of the energy, in units of the hexagonal spacing of N points.
-R0 = 0.9
+KEYS = {2: 512, 4: 32, 6: 8, 8: 4, 10: 4}
+#: Overlap radius of the energy per ``m``, in units of the hexagonal spacing of N points
+#: (smaller at 1024, where the nested scramble's digits come closest to that spacing).
+R0 = {2: 0.9, 4: 0.9, 6: 0.9, 8: 0.9, 10: 0.7}
 
 
 def free_depth(m: int) -> int:
@@ -56,7 +57,7 @@ def free_depth(m: int) -> int:
     the uniform level ``m // 2`` and the shared-shift digits below it.
 
     >>> [free_depth(m) for m in SPACED_M]              # below: the nested scramble's digits
-    [2, 4, 6, 7]
+    [2, 4, 6, 7, 8]
     """
     return min(m, m // 2 + SHARED_SHIFT_DIGITS)
 
@@ -65,59 +66,130 @@ def _keys(rng, K, b):
     return rng.integers(0, 2**32, size=(K, 2), dtype=np.uint64) & np.uint64(0xFFFFFFFF >> b)
 
 
+def _positions(W):
+    """The sampler's 24 digits of the 32-bit digits ``W`` as float32 (exact)."""
+    return (W >> np.uint64(8)).astype(np.float32) * np.float32(2.0**-24)
+
+
+def _layout(F, keys, b: int):
+    """The shifted digits ``W`` ``(K, T, N, 2)``, float positions ``P`` (the sampler's 24
+    digits), the ``2^-b`` squares ``cx, cy`` (``(K, T, N)``, from 1) and the grid
+    ``(K, T, 2^b + 2, 2^b + 2)`` square -> its point (-1: none) of the nets ``F`` under
+    the shift ``keys``."""
+    G, N = 1 << b, F.shape[1]
+    W = F[None] ^ keys[:, None, None, :]
+    P = _positions(W)
+    cx, cy = ((W[..., a] >> np.uint64(32 - b)).astype(np.int64) + 1 for a in (0, 1))
+    K, T = W.shape[:2]
+    grid = np.full((K, T, G + 2, G + 2), -1, dtype=np.int64)
+    grid[np.arange(K)[:, None, None], np.arange(T)[None, :, None], cy, cx] = np.arange(N)
+    return W, P, cx, cy, grid
+
+
+def _overlap(P, Q, r0):
+    return np.maximum(np.float32(0), r0 - np.sqrt(((P - Q) ** 2).sum(-1))) ** 2
+
+
 def _energy(F, keys, m: int, r0) -> np.ndarray:
     """(T,) overlap energy of the nets ``F`` (``(T, 2^m, 2)`` 32-bit digits, ``m`` even),
     summed over the shift ``keys`` (``(K, 2)``).  A net has one point in every
     ``2^-b x 2^-b`` square (``b = m / 2``) and ``r0`` is below that side, so each point
     meets only the points of its 8 neighbouring squares."""
-    b = m // 2
-    G, N = 1 << b, F.shape[1]
-    W = F[None] ^ keys[:, None, None, :]                                           # (K, T, N, 2)
-    P = (W >> np.uint64(8)).astype(np.float32) * np.float32(2.0**-24)
-    cx, cy = ((W[..., a] >> np.uint64(32 - b)).astype(np.int64) + 1 for a in (0, 1))
-    K, T = W.shape[:2]
-    grid = np.full((K, T, G + 2, G + 2), -1, dtype=np.int64)                      # square -> its point
-    k, t = np.arange(K)[:, None, None], np.arange(T)[None, :, None]
-    grid[k, t, cy, cx] = np.arange(N)
-    E = np.zeros(T)
+    W, P, cx, cy, grid = _layout(F, keys, m // 2)
+    k, t = np.arange(W.shape[0])[:, None, None], np.arange(W.shape[1])[None, :, None]
+    E = np.zeros(W.shape[1])
     for dy, dx in ((0, 1), (1, -1), (1, 0), (1, 1)):                              # every pair once
         j = grid[k, t, cy + dy, cx + dx]
         Q = np.take_along_axis(P, np.maximum(j, 0)[..., None], 2)
-        d = np.sqrt(((P - Q) ** 2).sum(-1))
-        E += np.where(j >= 0, np.maximum(np.float32(0), r0 - d) ** 2, 0).sum((0, 2))
+        E += np.where(j >= 0, _overlap(P, Q, r0), 0).sum((0, 2))
     return E
 
 
-def optimize(F, m: int, keys, sweeps: int = 2, progress: bool = False) -> np.ndarray:
+_NEIGHBOURS = [(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dy or dx]
+
+
+def _deep_delta(L, F, keys, a: int, d: int, p: int, r0):
+    """Energy change, per tile, of flipping digit ``d`` (at or below the uniform level
+    ``b``: no point leaves its ``2^-b`` square) of axis ``a`` for the points whose leading
+    ``d`` digits are ``p``: only the pairs with a moved point change.  ``L``: the
+    :func:`_layout` of ``F``.  Returns the change and the moved points ``(T, n)``."""
+    W, P, cx, cy, grid = L
+    K, T, N = W.shape[:3]
+    moved = (F[..., a] >> np.uint64(32 - d)) == np.uint64(p)                      # (T, N): N / 2^d per tile
+    S = np.nonzero(moved)[1].reshape(T, -1)
+    k, t = np.arange(K)[:, None, None], np.arange(T)[None, :, None]
+    h = np.float32(2.0 ** -(d + 1))
+    step = lambda Wa: np.where((Wa >> np.uint64(31 - d)) & np.uint64(1), -h, h)  # noqa: E731  the flip, in x
+
+    def after(Pt, Wt):
+        out = Pt.copy()
+        out[..., a] += step(Wt[..., a])
+        return out
+
+    Ps, Ws = P[k, t, S], W[k, t, S]                                                 # (K, T, n, 2)
+    Ps2 = after(Ps, Ws)
+    delta = np.zeros(T)
+    for dy, dx in _NEIGHBOURS:
+        j = grid[k, t, cy[k, t, S] + dy, cx[k, t, S] + dx]                          # (K, T, n)
+        jj = np.maximum(j, 0)
+        Q, Wq = P[k, t, jj], W[k, t, jj]
+        both = moved[np.arange(T)[None, :, None], jj]
+        Q2 = np.where(both[..., None], after(Q, Wq), Q)
+        w = np.where(j < 0, np.float32(0), np.where(both, np.float32(0.5), np.float32(1)))
+        delta += (w * (_overlap(Ps2, Q2, r0) - _overlap(Ps, Q, r0))).sum((0, 2))
+    return delta, S
+
+
+def optimize(F, m: int, keys, sweeps: int = 2, progress: bool = False, chunk: int = 256) -> np.ndarray:
     """Local search over the free flips of the nets ``F`` (``(T, 2^m, 2)`` 32-bit digits, ``m`` even).
 
     Every move flips digit ``d < free_depth(m)`` of one axis for the points whose leading
     ``d`` digits of that axis are ``p`` (one node of a nested scramble: the net stays a net),
     in every tile where it lowers the overlap energy summed over the shift ``keys``
     (``(K, 2)`` XOR masks of the digits below the uniform level).  ``sweeps`` passes over
-    all nodes, depth by depth.  Returns the new digits (the input is not changed).
+    all nodes, depth by depth.  A move above the uniform level is scored on the whole
+    set, one below it on the pairs of the points it moves (:func:`_deep_delta`).  Each
+    tile's set is searched on its own, ``chunk`` tiles at a time.  Returns the new digits
+    (the input is not changed).
     """
     F = np.array(F, dtype=np.uint64)
     T, N = F.shape[:2]
     if m % 2 or N != 1 << m:
         raise ValueError(f"optimize needs nets of 2^m points, m even, got {N} points, m={m}")
     from .analysis import hexagonal_spacing
-    r0 = np.float32(R0 * hexagonal_spacing(N))
+    r0, b = np.float32(R0[m] * hexagonal_spacing(N)), m // 2
     moves = [(a, d, p) for a in (0, 1) for d in range(free_depth(m)) for p in range(1 << d)] * sweeps
     bar = None
     if progress:
         from tqdm import tqdm
-        bar = tqdm(total=len(moves), desc=f"spaced nets N={N}", unit="move", leave=False)
-    E = _energy(F, keys, m, r0)
-    for a, d, p in moves:  # digit d of the points whose leading d digits (axis a) are p
-        top = F[..., a] >> np.uint64(32 - d)                     # values < 2^32: 0 at d = 0
-        G = F.copy()
-        G[..., a] ^= np.where(top == np.uint64(p), np.uint64(1 << (31 - d)), np.uint64(0))
-        E2 = _energy(G, keys, m, r0)
-        ok = E2 < E
-        F[ok], E[ok] = G[ok], E2[ok]
-        if bar is not None:
-            bar.update()
+        bar = tqdm(total=len(moves) * T, desc=f"spaced nets N={N}", unit="tile-move", leave=False, unit_scale=True)
+    for lo in range(0, T, chunk):
+        Fc = F[lo:lo + chunk]
+        E, L = None, None
+        for a, d, p in moves:  # digit d of the points whose leading d digits (axis a) are p
+            bit = np.uint64(1 << (31 - d))
+            if d < b:  # whole squares move: score the set
+                E = _energy(Fc, keys, m, r0) if E is None else E
+                top = Fc[..., a] >> np.uint64(32 - d)                     # values < 2^32: 0 at d = 0
+                G = Fc.copy()
+                G[..., a] ^= np.where(top == np.uint64(p), bit, np.uint64(0))
+                E2 = _energy(G, keys, m, r0)
+                ok = E2 < E
+                Fc[ok], E[ok], L = G[ok], E2[ok], None
+            else:      # inside their squares: score the moved pairs
+                L = _layout(Fc, keys, b) if L is None else L
+                delta, S = _deep_delta(L, Fc, keys, a, d, p, r0)
+                ok = np.nonzero(delta < 0)[0]
+                if ok.size:
+                    rows, cols = ok[:, None], S[ok]
+                    Fc[rows, cols, a] ^= bit
+                    W, P = L[0], L[1]
+                    W[:, rows, cols, a] ^= bit
+                    P[:, rows, cols, a] = _positions(W[:, rows, cols, a])
+                E = None
+            if bar is not None:
+                bar.update(len(Fc))
+        F[lo:lo + chunk] = Fc
     if bar is not None:
         bar.close()
     return F
@@ -200,26 +272,41 @@ class NetFlips:
         return write_npz(path, entries)
 
 
+def _provenance(seed: int, sweeps: int, ms) -> dict:
+    return {"builder": "art_core.nets.build_flips", "seed": int(seed), "sweeps": int(sweeps),
+            "R0": {str(m): R0[m] for m in ms}, "keys": {str(m): KEYS[m] for m in ms}}
+
+
 def build_flips(table: Table, seed: int, sweeps: int = 2, ms=SPACED_M, tiles=None,
-                progress: bool = False) -> NetFlips:
+                progress: bool = False, reuse=None) -> NetFlips:
     """Spaced nets of ``table`` for the prefixes ``2^m``, ``m`` in ``ms`` (even):
     :func:`optimize` from the closest-flip projection, :data:`KEYS` shift keys drawn
-    from ``(seed, m)``.  Every tile's set
-    is optimized on its own: ``tiles`` (indices) builds those rows alone, as the whole
-    build would."""
+    from ``(seed, m)``.  Every tile's set is optimized on its own: ``tiles`` (indices)
+    builds those rows alone, as the whole build would.  ``reuse`` (a :class:`NetFlips`
+    of this table): its flips for the ``m`` it holds with this seed, sweeps, radius and
+    keys are taken instead of searched again -- each ``m`` is its own search, so the
+    result is the full build's."""
     from .sequence import prefix_np
     flips = {}
     rows = slice(None) if tiles is None else np.asarray(tiles)
     for m in ms:
-        if m % 2 or not 2 <= m <= 16:
-            raise ValueError(f"spaced nets exist for even m in 2..16 (N = 4, 16, ...), got m={m}")
+        if m not in KEYS:
+            raise ValueError(f"spaced nets exist for m in {sorted(KEYS)} (N = 4 ... 1024), got m={m}")
+        if reuse is not None and m in reuse.flips:
+            prov, want = reuse.provenance, _provenance(seed, sweeps, (m,))
+            r0 = prov.get("R0", {}).get(str(m)) if isinstance(prov.get("R0"), dict) else prov.get("R0")
+            if (reuse.table_checksum != table.checksum() or prov.get("seed") != want["seed"]
+                    or prov.get("sweeps") != want["sweeps"] or r0 != R0[m]
+                    or prov.get("keys", {}).get(str(m)) != KEYS[m]):
+                raise ValueError(f"reuse: the flips of m={m} were built for another table or configuration "
+                                 f"({prov}), this build is {want}")
+            flips[m] = reuse.flips[m][rows]
+            continue
         start = prefix_np(table, 1 << m, "nets", spaced=False)[rows]
-        keys = _keys(np.random.default_rng([seed, m]), KEYS.get(m, 4), m // 2)
+        keys = _keys(np.random.default_rng([seed, m]), KEYS[m], m // 2)
         final = optimize(start, m, keys, sweeps=sweeps, progress=progress)
         flips[m] = np.stack([flips_between(start[..., a], final[..., a], m, free_depth(m)) for a in (0, 1)], 1)
-    return NetFlips(table.name, table.checksum(), flips,
-                    {"builder": "art_core.nets.build_flips", "seed": int(seed), "sweeps": int(sweeps), "R0": R0,
-                     "keys": {str(m): KEYS.get(m, 4) for m in ms}})
+    return NetFlips(table.name, table.checksum(), flips, _provenance(seed, sweeps, ms))
 
 
 def load_flips(path) -> NetFlips:
@@ -252,8 +339,8 @@ def net_flips(table: Table):
     keeps its closest flips).
 
     >>> from art_core import load_table, random_table
-    >>> sorted(net_flips(load_table()).flips)          # N = 4, 16, 64, 256
-    [2, 4, 6, 8]
+    >>> sorted(net_flips(load_table()).flips)          # N = 4, 16, 64, 256, 1024
+    [2, 4, 6, 8, 10]
     >>> net_flips(random_table()) is None
     True
     """

@@ -385,7 +385,8 @@ def uniform_bits(table: Table, index_range: int, environment: bool = False, per_
     the index is not drawn: the least ``b`` over the classes.  ``projections`` and
     ``count`` (default ``index_range``) name the prefix the index reads
     (:func:`prefix_np`).  Enumerations
-    larger than :data:`UNIFORM_BITS_LIMIT` return the guarantee.  Cached per table.
+    larger than :data:`UNIFORM_BITS_LIMIT` return the guarantee (for a whole net
+    prefix ``2^m``, ``floor(m/2)``).  Cached per table.
 
     >>> uniform_bits(load_table("art64_4x4_rooks"), 64)   # the guarantee: 2 (16 divides 64)
     3
@@ -429,12 +430,21 @@ def _enumerate_uniform_bits(table, index_range, environment, cls=None, projectio
     else:
         tiles = np.arange(table.size)
     if max(len(tiles), table.size) * max(index_range, count or 0, 1) > UNIFORM_BITS_LIMIT:
-        return bits
+        return max(bits, _net_bits(index_range, count, projections)) if cls is None else bits
     if cls is None:
         F = prefix_np(table, count or index_range, projections)[tiles, :index_range].reshape(-1, 2)
     else:
         F = class_points_np(table, projections)[tiles, cls]
     return _uniform_level(F, bits)
+
+
+def _net_bits(index_range, count, projections) -> int:
+    """The level a (0, m, 2)-net guarantees when the index runs over the whole net
+    prefix ``2^m`` (``projections='nets'``): one point of every tile's set in every
+    ``2^-floor(m/2) x 2^-floor(m/2)`` square, under every symmetry.  0 otherwise."""
+    count = count or index_range
+    m = count.bit_length() - 1
+    return m // 2 if projections == "nets" and index_range == count == 1 << m and m <= 16 else 0
 
 
 def _uniform_level(F, bits):

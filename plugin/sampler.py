@@ -305,7 +305,7 @@ def make_classes(mi, dr):
              Owen-scrambled with every flip chosen to keep most of the points' own x
              digits), then the next *m* digits of each axis from the rank of the
              rest (:func:`art_core.sequence.stratify_projections`); for N = 4, 16,
-             64, 256 and a table shipped with spaced flips (the default) the flips
+             64, 256, 1024 and a table shipped with spaced flips (the default) the flips
              of the digits the randomization keeps are chosen for spacing instead
              (:mod:`art_core.nets`: still a net, the same 1D strata and offsets).
              ``rooks``: only the per-axis ranks (N-rooks).  ``table``: the table's

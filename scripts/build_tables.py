@@ -34,8 +34,9 @@ from art_core.build import SHIPPED, build  # noqa: E402
 from art_core.table import TABLE_DIR, TableError  # noqa: E402
 
 
-def build_nets(names, check: bool, out: Path, report: Path, progress: bool) -> int:
-    """Spaced net flips of the shipped tables ``names`` (default: all of ``SHIPPED_NETS``)."""
+def build_nets(names, check: bool, out: Path, report: Path, progress: bool, reuse: bool = False) -> int:
+    """Spaced net flips of the shipped tables ``names`` (default: all of ``SHIPPED_NETS``);
+    ``reuse``: keep the prefixes the shipped file holds with this configuration."""
     from art_core import nets
     failures = 0
     for name in names or sorted(nets.SHIPPED_NETS):
@@ -45,7 +46,8 @@ def build_nets(names, check: bool, out: Path, report: Path, progress: bool) -> i
             failures += 1
             continue
         t0 = time.perf_counter()
-        built = nets.build_flips(load_table(name), progress=progress, **nets.SHIPPED_NETS[name])
+        kept = nets.load_flips(nets.NETS_DIR / f"{name}.npz") if reuse else None
+        built = nets.build_flips(load_table(name), progress=progress, reuse=kept, **nets.SHIPPED_NETS[name])
         wall = time.perf_counter() - t0
         rep = {"name": name, "spec": nets.SHIPPED_NETS[name], "checksum": built.checksum(),
                "wall_seconds": round(wall, 2)}
@@ -81,12 +83,17 @@ def main(argv=None) -> int:
     ap.add_argument("--no-progress", action="store_true", help="no progress bars")
     ap.add_argument("--nets", action="store_true",
                     help="build the spaced flips of the net projections of the shipped tables instead")
+    ap.add_argument("--reuse", action="store_true",
+                    help="with --nets: keep the prefix sizes the shipped file already holds with the recorded "
+                         "configuration and search only the others (the same file as a full build)")
     args = ap.parse_args(argv)
+    if args.reuse and (not args.nets or args.check):
+        ap.error("--reuse goes with --nets and without --check (a check rebuilds every prefix)")
     if args.nets:
         if args.seed is not None or args.iterations is not None:
             ap.error("--nets builds the recorded configuration; it does not combine with --seed/--iterations")
         args.report.mkdir(parents=True, exist_ok=True)
-        return build_nets(args.name, args.check, args.out, args.report, not args.no_progress)
+        return build_nets(args.name, args.check, args.out, args.report, not args.no_progress, args.reuse)
     if args.check and (args.seed is not None or args.iterations is not None):
         ap.error("--check rebuilds the recorded configuration; it does not combine with --seed/--iterations")
 

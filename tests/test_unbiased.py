@@ -36,7 +36,8 @@ def moments_ok(x, n_eff):
     ({"type": "art"}, 4, 1), ({"type": "art"}, 16, 1), ({"type": "art", "index_scramble": "xor"}, 8, 1),
     ({"type": "art", "index_scramble": "none"}, 4, 1), ({"type": "art_tiled"}, 4, 16),
     ({"type": "art_tiled"}, 16, 4), ({"type": "art_multiclass"}, 4, 4), ({"type": "art_multiclass"}, 2, 9),
-    ({"type": "art", "randomize": "owen"}, 256, 1), ({"type": "art_tiled", "randomize": "owen"}, 128, 4),
+    ({"type": "art", "randomize": "owen"}, 256, 1), ({"type": "art"}, 1024, 1),   # 1024: the net's level, 5
+    ({"type": "art_tiled", "randomize": "owen"}, 128, 4),
     ({"type": "ld_grouped"}, 4, 16), ({"type": "ld_grouped", "scramble": "xor"}, 4, 4)])
 def test_one_sample_is_uniform_including_the_edge_bands(desc, p, k):
     """Each light dimension and pixel sample on its own: uniform over pixels and seeds
