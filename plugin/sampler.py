@@ -292,10 +292,10 @@ def make_classes(mi, dr):
              the shift keys); every stratum at or above the
              uniform level keeps its one point per sub-tile; nets, 1D strata and
              the offsets within them survive; smooth functions converge at the
-             scrambled-net rate (Gaussians at 1024 samples: 0.7-0.9x Owen-Sobol's
-             MSE, against 2-3x with the shift alone).  ``digits``: the shift alone
+             scrambled-net rate (Gaussians at 1024 samples: 1.0-1.2x Owen-Sobol's
+             MSE, against 2.2-2.8x with the shift alone).  ``digits``: the shift alone
              (identical where no digit is scrambled; at 1024 the spacing is wider, normalized
-             min distance 0.20 instead of 0.16).  ``none``: the table's points as they are
+             min distance 0.35 instead of 0.32).  ``none``: the table's points as they are
              (a finite set: biased; for point-set studies).
          * - projections
            - |string|
@@ -328,7 +328,8 @@ def make_classes(mi, dr):
         when the sampler is made (:func:`art_core.sequence.uniform_bits`; at least
         the level-*L* sub-tiles of Algorithm 2, which hold ``N / r^(2L)`` points
         each; with the net projections ``b = floor(log4 N)``, as fine as *N*
-        points can fill) -- so
+        points can fill, which past 256 samples is the net's guarantee rather
+        than a count) -- so
         the cell of a sample is uniform; the digital shift of the digits below
         *b* with a uniform key is a uniform bijection of each cell onto itself, so
         the position within it is uniform too (with ``owen`` the scrambled digits

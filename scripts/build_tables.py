@@ -5,7 +5,8 @@
     python scripts/build_tables.py --name art64_2x2     # one table
     python scripts/build_tables.py --check              # rebuild, compare with the shipped checksums
     python scripts/build_tables.py --name art64_4x4 --seed 7 --out /tmp/tables   # an experiment
-    python scripts/build_tables.py --nets               # the spaced net flips (art_core.nets), ~13 min
+    python scripts/build_tables.py --nets               # the spaced net flips (art_core.nets), ~20 min a table
+    python scripts/build_tables.py --nets --reuse       # only the prefix sizes the shipped files lack
     python scripts/build_tables.py --nets --check       # rebuild them, compare with the shipped checksums
 
 Tables go to ``art_core/tables/<name>.npz`` (``--out`` to change); a JSON report (timing,
