@@ -108,11 +108,11 @@ def _energy(F, keys, m: int, r0) -> np.ndarray:
 _NEIGHBOURS = [(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dy or dx]
 
 
-def _deep_delta(L, F, keys, a: int, d: int, p: int, r0):
+def _deep_delta(L, F, a: int, d: int, p: int, r0):
     """Energy change, per tile, of flipping digit ``d`` (at or below the uniform level
     ``b``: no point leaves its ``2^-b`` square) of axis ``a`` for the points whose leading
     ``d`` digits are ``p``: only the pairs with a moved point change.  ``L``: the
-    :func:`_layout` of ``F``.  Returns the change and the moved points ``(T, n)``."""
+    :func:`_layout` of ``F`` (under the shift keys).  Returns the change and the moved points ``(T, n)``."""
     W, P, cx, cy, grid = L
     K, T, N = W.shape[:3]
     moved = (F[..., a] >> np.uint64(32 - d)) == np.uint64(p)                      # (T, N): N / 2^d per tile
@@ -164,8 +164,8 @@ def optimize(F, m: int, keys, sweeps: int = 2, progress: bool = False, chunk: in
         from tqdm import tqdm
         bar = tqdm(total=len(moves) * T, desc=f"spaced nets N={N}", unit="tile-move", leave=False, unit_scale=True)
     for lo in range(0, T, chunk):
-        Fc = F[lo:lo + chunk]
-        E, L = None, None
+        Fc = F[lo:lo + chunk]                                         # a view: F changes in place
+        E, L = None, None                                             # the energy, the layout of Fc
         for a, d, p in moves:  # digit d of the points whose leading d digits (axis a) are p
             bit = np.uint64(1 << (31 - d))
             if d < b:  # whole squares move: score the set
@@ -178,7 +178,7 @@ def optimize(F, m: int, keys, sweeps: int = 2, progress: bool = False, chunk: in
                 Fc[ok], E[ok], L = G[ok], E2[ok], None
             else:      # inside their squares: score the moved pairs
                 L = _layout(Fc, keys, b) if L is None else L
-                delta, S = _deep_delta(L, Fc, keys, a, d, p, r0)
+                delta, S = _deep_delta(L, Fc, a, d, p, r0)
                 ok = np.nonzero(delta < 0)[0]
                 if ok.size:
                     rows, cols = ok[:, None], S[ok]
@@ -189,7 +189,6 @@ def optimize(F, m: int, keys, sweeps: int = 2, progress: bool = False, chunk: in
                 E = None
             if bar is not None:
                 bar.update(len(Fc))
-        F[lo:lo + chunk] = Fc
     if bar is not None:
         bar.close()
     return F

@@ -58,7 +58,7 @@ def test_a_move_inside_the_squares_is_scored_on_its_pairs(table4, m):
     for _ in range(6):
         a, d = int(rng.integers(2)), int(rng.integers(m // 2, nets.free_depth(m)))
         p = int(rng.integers(1 << d))
-        delta, S = nets._deep_delta(nets._layout(F, keys, m // 2), F, keys, a, d, p, r0)
+        delta, S = nets._deep_delta(nets._layout(F, keys, m // 2), F, a, d, p, r0)
         G = F.copy()
         G[np.arange(len(F))[:, None], S, a] ^= np.uint64(1 << (31 - d))
         assert ((G[..., a] >> np.uint64(32 - d)) == p).sum(1).tolist() == [S.shape[1]] * len(F)
