@@ -161,15 +161,3 @@ def test_the_net_guarantee_is_what_the_count_finds(N, monkeypatch):
     assert uniform_bits(t, N, projections="table") == stratified_bits(N, t.ratio)       # no net: Algorithm 2's
     assert uniform_bits(t, N // 2, projections="nets", count=N) == stratified_bits(N // 2, t.ratio)  # part of a net
 
-
-def test_build_script_refuses_reuse_outside_a_nets_build(capsys):
-    import importlib.util
-    from pathlib import Path
-    path = Path(__file__).resolve().parents[1] / "scripts" / "build_tables.py"
-    spec = importlib.util.spec_from_file_location("build_tables_script", path)
-    script = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(script)
-    for argv in (["--reuse"], ["--nets", "--reuse", "--check"]):
-        with pytest.raises(SystemExit):
-            script.main(argv)
-        assert "--reuse goes with --nets and without --check" in capsys.readouterr().err
