@@ -44,7 +44,8 @@ SHARED_SHIFT_DIGITS = 3
 #: Prefix sizes ``2^m`` with spaced flips: the even ``m`` up to 1024 samples.
 SPACED_M = (2, 4, 6, 8, 10)
 #: The shipped flips: table -> recorded build parameters.
-SHIPPED_NETS = {"art64_4x4_rooks": {"seed": 20261215, "sweeps": 2}, "art64_4x4": {"seed": 20261216, "sweeps": 2}}
+SHIPPED_NETS = {"art64_4x4_rooks": {"seed": 20261215, "sweeps": 2}, "art64_4x4": {"seed": 20261216, "sweeps": 2},
+                "art64_2x2": {"seed": 20261217, "sweeps": 2}, "art64_2x2_rooks": {"seed": 20261218, "sweeps": 2}}
 #: Shift keys the energy averages over, per ``m`` (fewer where the sets are larger).
 KEYS = {2: 512, 4: 32, 6: 8, 8: 4, 10: 4}
 #: Overlap radius of the energy per ``m``, in units of the hexagonal spacing of N points
