@@ -47,7 +47,8 @@ def build_nets(names, check: bool, out: Path, report: Path, progress: bool, reus
             failures += 1
             continue
         t0 = time.perf_counter()
-        kept = nets.load_flips(nets.NETS_DIR / f"{name}.npz") if reuse else None
+        shipped_file = nets.NETS_DIR / f"{name}.npz"
+        kept = nets.load_flips(shipped_file) if reuse and shipped_file.is_file() else None  # none yet: all
         built = nets.build_flips(load_table(name), progress=progress, reuse=kept, **nets.SHIPPED_NETS[name])
         wall = time.perf_counter() - t0
         rep = {"name": name, "spec": nets.SHIPPED_NETS[name], "checksum": built.checksum(),
