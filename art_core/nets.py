@@ -277,6 +277,11 @@ def _provenance(seed: int, sweeps: int, ms) -> dict:
             "R0": {str(m): R0[m] for m in ms}, "keys": {str(m): KEYS[m] for m in ms}}
 
 
+def _built_as(prov: dict, m: int) -> tuple:
+    """What the search for ``2^m`` depends on, from a provenance: seed, sweeps, radius, keys."""
+    return (prov.get("seed"), prov.get("sweeps"), prov.get("R0", {}).get(str(m)), prov.get("keys", {}).get(str(m)))
+
+
 def build_flips(table: Table, seed: int, sweeps: int = 2, ms=SPACED_M, tiles=None,
                 progress: bool = False, reuse=None) -> NetFlips:
     """Spaced nets of ``table`` for the prefixes ``2^m``, ``m`` in ``ms`` (even):
@@ -293,13 +298,10 @@ def build_flips(table: Table, seed: int, sweeps: int = 2, ms=SPACED_M, tiles=Non
         if m not in KEYS:
             raise ValueError(f"spaced nets exist for m in {sorted(KEYS)} (N = 4 ... 1024), got m={m}")
         if reuse is not None and m in reuse.flips:
-            prov, want = reuse.provenance, _provenance(seed, sweeps, (m,))
-            r0 = prov.get("R0", {}).get(str(m)) if isinstance(prov.get("R0"), dict) else prov.get("R0")
-            if (reuse.table_checksum != table.checksum() or prov.get("seed") != want["seed"]
-                    or prov.get("sweeps") != want["sweeps"] or r0 != R0[m]
-                    or prov.get("keys", {}).get(str(m)) != KEYS[m]):
+            want = _provenance(seed, sweeps, (m,))
+            if reuse.table_checksum != table.checksum() or _built_as(reuse.provenance, m) != _built_as(want, m):
                 raise ValueError(f"reuse: the flips of m={m} were built for another table or configuration "
-                                 f"({prov}), this build is {want}")
+                                 f"({reuse.provenance}), this build is {want}")
             flips[m] = reuse.flips[m][rows]
             continue
         start = prefix_np(table, 1 << m, "nets", spaced=False)[rows]
