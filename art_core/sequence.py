@@ -281,6 +281,8 @@ def window_stride(table: Table, p: int, i: int):
     (or ``p``, ``i`` are not powers of two, or ``i < 2``)."""
     if p < 1 or p & (p - 1) or i < 2 or i & (i - 1):
         return None
+    if p * i * i * MIN_WINDOWS > WINDOW_ENTRIES:  # not even the coarsest stride fits
+        return None
     P, s = table.period, 1
     while (-(-P // s)) ** 2 * p * i * i > WINDOW_ENTRIES:
         s += 1

@@ -274,6 +274,14 @@ def _read(path: Path, validate: bool) -> Table:
 def read_npz(path, what: str = "table file") -> dict:
     """Every entry of an ``.npz`` file (no pickles); :class:`TableError` naming ``what`` and the path."""
     try:
+        with open(path, "rb") as f:
+            magic = f.read(4)
+    except OSError as e:
+        raise TableError(f"cannot read {what} {path}: {type(e).__name__}: {e}") from None
+    if magic != b"PK\x03\x04":  # an .npz is a zip archive
+        raise TableError(f"{path} is not a {what}: not an .npz (zip) archive"
+                         + (" (the file is empty)" if not magic else ""))
+    try:
         with np.load(path, allow_pickle=False) as z:
             return {k: z[k] for k in z.files}
     except Exception as e:  # zipfile.BadZipFile, EOFError, ValueError, OSError ...

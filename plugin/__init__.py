@@ -42,15 +42,16 @@ def set_default_table(table=None):
     return old
 
 
-def check_variant(variant=None):
+def check_variant(variant=None, plugin="art"):
     """Raise ``RuntimeError`` if ``variant`` (default: Mitsuba's current one) cannot
-    run the ``art`` sampler: a scalar variant, or an ``llvm_*`` one with a broken LLVM."""
+    run the ``plugin`` sampler (one of :data:`SAMPLERS`): a scalar variant, or an
+    ``llvm_*`` one with a broken LLVM."""
     import mitsuba as mi
     variant = variant or mi.variant()
     if variant is None:
         raise RuntimeError("no Mitsuba variant is set: call mi.set_variant('llvm_ad_rgb') (or a cuda_* one)")
     if variant.startswith("scalar_"):
-        raise RuntimeError(f"the art sampler is vectorized and supports the llvm_* and cuda_* variants, "
+        raise RuntimeError(f"the {plugin} sampler is vectorized and supports the llvm_* and cuda_* variants, "
                            f"not {variant!r}")
     if variant.startswith("llvm_"):
         require_working_llvm()
@@ -65,18 +66,18 @@ def register(variant=None):
     if variant is None:
         return
 
-    def classes():
-        check_variant(variant)
+    def classes(plugin):
+        check_variant(variant, plugin)
         if variant not in _classes:
             from .sampler import make_classes
             _classes[variant] = make_classes(mi, dr)
         return _classes[variant]
 
     def art(mode):
-        return lambda props: classes()["art"](props, mode=mode)
+        return lambda props: classes(f"art_{mode}" if mode else "art")["art"](props, mode=mode)
 
     constructors = {"art": art(None), "art_tiled": art("tiled"), "art_multiclass": art("multiclass"),
-                    "ld_grouped": lambda props: classes()["ld_grouped"](props)}
+                    "ld_grouped": lambda props: classes("ld_grouped")["ld_grouped"](props)}
     for name in SAMPLERS:
         mi.register_sampler(name, constructors[name])
 

@@ -118,6 +118,11 @@ class SamplerConfig(GroupConfig):
             self.table = load_table(table)
         except TableError as e:
             raise ValueError(f"art sampler: parameter 'table': {e} (shipped tables: {tables()})") from None
+        if mode != "multiclass" and self.table.classes > 1:
+            raise ValueError(f"art sampler: parameter 'table': {self.table.name!r} is a multi-class table "
+                             f"({self.table.classes} classes), which mode {mode!r} cannot use: set "
+                             f"mode='multiclass' (plugin 'art_multiclass'), or a single-class table "
+                             f"({[n for n in tables() if load_table(n).classes == 1]})")
         if mode == "multiclass" and self.table.classes < 2:
             raise ValueError(f"art sampler: mode 'multiclass' needs a multi-class table; {self.table.name!r} has "
                              f"one class (shipped multi-class tables: "
@@ -147,6 +152,14 @@ class SamplerConfig(GroupConfig):
                     f"{self.table.classes} for table {self.table.name!r}, got {spp}")
         super().check_sample_count(spp)
         self.projections = self._projections(spp)
+        if self.projections == "nets":
+            # read (and checksum) the spaced-nets files now, not at the first render
+            from art_core.nets import net_flips
+            for t in {self.progressive_table, self.table}:
+                try:
+                    net_flips(t)
+                except TableError as e:
+                    raise ValueError(f"art sampler: table {t.name!r}: {e}") from None
 
     def _projections(self, spp):
         """The projections for ``spp`` pixel samples: projected sets come from the
@@ -160,11 +173,13 @@ class SamplerConfig(GroupConfig):
         if all(DeviceTable.fits(t.size, n, digits) for t in used):
             return AUTO_PROJECTIONS if self.projections_option == "auto" else self.projections_option
         if self.projections_option != "auto":
-            raise ValueError(f"art sampler: projections={self.projections_option!r} needs the first {n} samples of "
-                             f"every tile precomputed, more than the limit of "
-                             f"{DeviceTable.PREFIX_LIMIT * 32 // digits} samples in all for table "
-                             f"{self.progressive_table.name!r}; use projections='auto' ({AUTO_PROJECTIONS} up to "
-                             f"that limit) or 'table'")
+            most = 1
+            while all(DeviceTable.fits(t.size, 2 * most, digits) for t in used):
+                most *= 2
+            raise ValueError(f"art sampler: projections={self.projections_option!r} allows sample_count <= {most} "
+                             f"with table {self.progressive_table.name!r} (the first N samples of every tile are "
+                             f"precomputed, N the power of two >= sample_count), got sample_count={spp}; use "
+                             f"projections='auto' ({AUTO_PROJECTIONS} up to that count, 'table' beyond) or 'table'")
         return "table"
 
     @classmethod

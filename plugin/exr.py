@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -21,8 +22,14 @@ def write_exr(path, image, meta: dict | None = None) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage,
               META_KEY: json.dumps(meta or {}, sort_keys=True)}
-    with OpenEXR.File(header, {"RGB": img}) as f:
-        f.write(str(path))
+    # atomic: a reader (or a later run, after a kill mid-write) sees the old file or the new one
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp.exr")
+    try:
+        with OpenEXR.File(header, {"RGB": img}) as f:
+            f.write(str(tmp))
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
     return path
 
 

@@ -38,7 +38,8 @@ def make_classes(mi, dr):
             self.cfg = config
             super().set_sample_count(self.cfg.sample_count)
             self._pass = 0
-            self._seeded = False
+            self._seeded = self._drew = False
+            self._ended = None  # (trace, dimension) of the last pass before advance()
             self._trace = [0, None]  # trace-time dimension counter, kind of the last draw
             self._dim = 0  # the dimension while it is known at trace time, else None
             self.m_pixel_seed = mi.UInt32(0)
@@ -57,6 +58,8 @@ def make_classes(mi, dr):
 
         def seed(self, seed, wavefront_size=2**32 - 1):
             W = int(wavefront_size)
+            if W == 1:  # mi.render re-seeds to one lane once the render is done
+                self._check_trace()
             spw = self.cfg.samples_per_pass  # lane = pixel * spw + sample within the pass
             if W < 1:
                 raise ValueError(f"{self.cfg.plugin} sampler: seed(): 'wavefront_size' must be >= 1 (one lane per "
@@ -73,7 +76,7 @@ def make_classes(mi, dr):
             self._pass = 0
             self.m_sample_index = mi.UInt32(self.m_lane_sample)
             self.m_dimension = dr.opaque(mi.UInt32, 0)
-            self._trace, self._dim = [0, None], 0
+            self._trace, self._dim, self._ended = [0, None], 0, None
             self._seeded = True
             self._seed_group()
 
@@ -100,6 +103,7 @@ def make_classes(mi, dr):
         # via the trampoline; seed and set_sample_count are idempotent, advance and
         # schedule_state do not call the base, whose counters these samplers never read.)
         def advance(self):
+            self._ended = (self._trace, self._dim)  # the pass just traced, for _check_trace
             self._pass += 1
             self.m_sample_index = self.m_lane_sample + dr.opaque(mi.UInt32, self._pass * self.cfg.samples_per_pass)
             self.m_dimension = dr.opaque(mi.UInt32, 0)
@@ -122,6 +126,7 @@ def make_classes(mi, dr):
                     f"pixels x spp exceeds 2^32), give the sampler the same 'samples_per_pass'")
             if cfg.grouped:
                 self._check_group(kind)
+            self._drew = True
             dim = self.m_dimension
             if self._dim is not None and not dr.flag(dr.JitFlag.SymbolicScope):
                 # known while tracing: an opaque value, so that every dimension runs the same kernel
@@ -135,10 +140,13 @@ def make_classes(mi, dr):
         def _check_group(self, kind):
             """What the sampler can see of its integrator, checked while the kernel is
             traced: the light group must be k consecutive 2D draws, as the ``direct``
-            integrator's emitter samples are.  A 1D draw inside the group means
+            integrator's emitter samples are.  A 1D draw inside the group means fewer
+            emitter samples than ``light_samples`` (followed by a BSDF sample) or
             another integrator (``path`` draws BSDF and Russian-roulette samples
-            between its emitter samples); a 2D draw right after the group's last,
-            with no 1D between, means more emitter samples than ``light_samples``."""
+            between its emitter samples).  ``direct``'s BSDF samples may follow the
+            group (a 2D and a 1D draw each, in either order), but two 2D draws right
+            after it, with no 1D between, mean more emitter samples than
+            ``light_samples``; :meth:`_check_trace` catches the rest when the trace ends."""
             cfg = self.cfg
             d, last = self._trace
             self._trace = [d + 1, kind]
@@ -153,15 +161,46 @@ def make_classes(mi, dr):
             if kind == "1d" and a <= d < a + k and k > 1:
                 raise RuntimeError(
                     f"{cfg.plugin} sampler (mode '{cfg.mode}'): dimension {d} inside the light group "
-                    f"[{a}, {a + k}) was drawn as a 1D sample: the group supplies the {k} emitter samples of "
-                    f"the 'direct' integrator and cannot serve another integrator (e.g. 'path'); use "
-                    f"sampler 'art' (progressive) or light_samples=1")
-            if kind == "2d" and d == a + k and last == "2d":
+                    f"[{a}, {a + k}) was drawn as a 1D sample: either the 'direct' integrator has fewer "
+                    f"emitter_samples than light_samples={k} (set light_samples to its emitter_samples), or the "
+                    f"integrator is not 'direct' (e.g. 'path'), whose samples the group cannot serve: use sampler "
+                    f"'art' (progressive) or light_samples=1")
+            if kind == "2d" and d == a + k + 1 and last == "2d":
+                raise RuntimeError(self._too_many())
+
+        def _too_many(self):
+            cfg = self.cfg
+            return (f"{cfg.plugin} sampler (mode '{cfg.mode}'): the integrator draws more consecutive 2D samples "
+                    f"than light_samples={cfg.light_samples} from dimension {cfg.light_dimension}: set "
+                    f"light_samples to the 'direct' integrator's emitter_samples, and light_dimension to the "
+                    f"sensor's dimension count (mitsuba_art.load_file does both)")
+
+        def _check_trace(self):
+            """After a render (``mi.render`` re-seeds the sampler to one lane when it is
+            done): a sampler ``samples_per_pass`` the integrator followed (``advance``
+            between passes); the light
+            group was drawn whole, and not followed by one lone 2D draw (an emitter
+            sample more than ``light_samples``; ``direct``'s BSDF samples add a 1D)."""
+            cfg = self.cfg
+            drew, self._drew = self._drew, False
+            if not (self._seeded and drew):
+                return
+            if not cfg.samples_per_pass_auto and self._pass == 0 and cfg.samples_per_pass < cfg.sample_count:
                 raise RuntimeError(
-                    f"{cfg.plugin} sampler (mode '{cfg.mode}'): the integrator draws more consecutive 2D "
-                    f"samples than light_samples={k} from dimension {a}: set light_samples to the 'direct' "
-                    f"integrator's emitter_samples, and light_dimension to the sensor's dimension count "
-                    f"(mitsuba_art.load_file does both)")
+                    f"{cfg.plugin} sampler: 'samples_per_pass' is {cfg.samples_per_pass}, but the integrator "
+                    f"rendered all sample_count={cfg.sample_count} samples in one pass: remove samples_per_pass "
+                    f"from the sampler, or give the integrator the same samples_per_pass")
+            (d, last), dim = (self._trace, self._dim) if self._trace[0] or not self._ended else self._ended
+            if not (cfg.grouped and cfg.light_samples and dim is not None):
+                return
+            k, a = cfg.light_samples, cfg.light_dimension
+            if a < d < a + k:
+                raise RuntimeError(
+                    f"{cfg.plugin} sampler (mode '{cfg.mode}'): the integrator drew {d - a} of the light group's "
+                    f"light_samples={k} emitter samples (dimensions {a}..{a + k - 1}): set light_samples to the "
+                    f"'direct' integrator's emitter_samples (mitsuba_art.load_file does it)")
+            if d == a + k + 1 and last == "2d":
+                raise RuntimeError(self._too_many())
 
         def _group_position(self, dim):
             """Where dimension ``dim`` stands in the light group: ``q`` (a Python int) inside

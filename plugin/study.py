@@ -111,6 +111,10 @@ class StudyConfig:
     figure_res: int = 512
     visibility_spp: int = 64
 
+    def __post_init__(self):
+        # each sampler and budget once, in the order given
+        self.samplers, self.budgets = tuple(dict.fromkeys(self.samplers)), tuple(dict.fromkeys(self.budgets))
+
 
 # ---------------------------------------------------------------------------------
 # validation (before any rendering)
@@ -126,10 +130,16 @@ def plan(cfg: StudyConfig):
 
     import mitsuba_art  # noqa: F401  (registers art)
     from art_core.table import load_table
-    scene = Path(cfg.scene)
-    if not scene.is_file():
-        raise ValueError(f"scene {str(scene)!r} does not exist (scenes shipped: "
-                         f"{sorted(p.name for p in SCENES_DIR.glob('*.xml'))})")
+    check_scene_file(cfg.scene)
+    if cfg.variant.startswith("scalar_") or not cfg.variant.split("_")[0] in ("llvm", "cuda"):
+        raise ValueError(f"variant {cfg.variant!r}: the study's samplers are vectorized; use an llvm_* or cuda_* "
+                         f"variant (e.g. llvm_ad_rgb)")
+    if cfg.variant not in mi.variants():
+        raise ValueError(f"variant {cfg.variant!r} is not one of Mitsuba's variants {mi.variants()}")
+    if cfg.figures and cfg.figure_res < 16:
+        raise ValueError(f"figure_res must be >= 16 (the Fig. 9 renders), got {cfg.figure_res}")
+    for name in ("out", "cache"):
+        check_writable(getattr(cfg, name), name)
     unknown = [s for s in cfg.samplers if s not in ALL_SAMPLERS]
     if unknown:
         raise ValueError(f"unknown sampler(s) {unknown}; accepted: {', '.join(ALL_SAMPLERS)}")
@@ -170,6 +180,40 @@ def plan(cfg: StudyConfig):
                 note = f"{s} rounds p={b.p} to {actual}"
             cells.append((s, b, actual, note))
     return cells
+
+
+def check_scene_file(path):
+    """A study scene: an existing Mitsuba XML file whose sampler is ``$sampler``
+    (``ValueError`` saying what is wrong)."""
+    import xml.etree.ElementTree as ET
+    scene = Path(path)
+    shipped = sorted(p.name for p in SCENES_DIR.glob("*.xml"))
+    if scene.is_dir():
+        raise ValueError(f"scene {str(scene)!r} is a directory, not a scene file (scenes shipped: {shipped})")
+    if not scene.is_file():
+        raise ValueError(f"scene {str(scene)!r} does not exist (scenes shipped: {shipped})")
+    try:
+        root = ET.parse(scene).getroot()
+    except (ET.ParseError, UnicodeDecodeError) as e:
+        raise ValueError(f"scene {str(scene)!r} is not a Mitsuba XML scene file: {e}") from None
+    if root.tag != "scene":
+        raise ValueError(f"scene {str(scene)!r} is not a Mitsuba XML scene file (root element <{root.tag}>)")
+    if not any(s.get("type") == "$sampler" for s in root.iter("sampler")):
+        raise ValueError(f"scene {str(scene)!r} has no <sampler type=\"$sampler\">: the study renders one scene "
+                         f"file with every sampler it compares")
+
+
+def check_writable(folder, name="out"):
+    """``folder`` is, or can be made as, a folder that takes files (``ValueError`` naming
+    ``name``); nothing is created."""
+    import os
+    p = Path(folder).absolute()
+    while not p.exists():
+        p = p.parent
+    if not p.is_dir():
+        raise ValueError(f"{name} folder {str(folder)!r} cannot be made: {str(p)!r} is a file")
+    if not os.access(p, os.W_OK | os.X_OK):
+        raise ValueError(f"{name} folder {str(folder)!r} is not writable ({str(p)!r} is read-only)")
 
 
 def _multiclass_fits(cfg, p):
@@ -215,16 +259,63 @@ def _cache_path(cfg, kind, meta):
 
 
 def _cached(path, meta):
+    """The cached image at ``path`` if its parameters are ``meta``; None if there is none,
+    or if the file is unreadable (a truncated or garbage file is rendered anew)."""
     if path.is_file():
-        img, stored = read_exr(path)
+        try:
+            img, stored = read_exr(path)
+        except Exception as e:  # OpenEXR raises plain exceptions on damaged files
+            import warnings
+            warnings.warn(f"cached image {path} is unreadable ({e}); rendering it again")
+            return None
         if {k: stored.get(k) for k in meta} == meta:
             return img, stored
     return None
 
 
+def scene_files(path, params=None):
+    """Every file a Mitsuba XML scene loads, as ``{path: sha256}``: the scene, the files it
+    ``<include>``s (recursively), and every ``filename`` parameter (meshes, textures,
+    emitters' images), each resolved as Mitsuba does (relative to the including file's
+    folder, then the scene's); ``$name`` values from ``params`` and the ``<default>``
+    elements of the file and those that include it.  A file that cannot be found is listed as ``"missing"``."""
+    import xml.etree.ElementTree as ET
+    top = Path(path).resolve()
+    params = {k: str(v) for k, v in (params or {}).items()}
+    out = {}
+
+    def visit(file, inherited):
+        key = str(file)
+        if key in out:
+            return
+        if not file.is_file():
+            out[key] = "missing"
+            return
+        out[key] = _sha(file)
+        try:
+            root = ET.parse(file).getroot()
+        except (ET.ParseError, UnicodeDecodeError):
+            return  # a mesh or texture, or Mitsuba's own error at load time
+        values = {d.get("name"): d.get("value") for d in root.iter("default")} | inherited | params
+        for e in root.iter():
+            ref = e.get("filename") if e.tag == "include" else (e.get("value") if e.get("name") == "filename"
+                                                               else None)
+            if not ref:
+                continue
+            if ref.startswith("$"):
+                ref = values.get(ref[1:], ref)
+            cands = [file.parent / ref, top.parent / ref]
+            visit(next((c.resolve() for c in cands if c.is_file()), cands[0].resolve()), values)
+
+    visit(top, {})
+    return out
+
+
 def _scene_meta(cfg, res=None):
     import mitsuba as mi
-    return {"scene": str(Path(cfg.scene).resolve()), "scene_sha256": _sha(cfg.scene), "res": res or cfg.res,
+    files = scene_files(cfg.scene, {"res": res or cfg.res})
+    digest = hashlib.sha256(json.dumps(sorted(files.items())).encode()).hexdigest()
+    return {"scene": str(Path(cfg.scene).resolve()), "scene_sha256": digest, "res": res or cfg.res,
             "variant": cfg.variant, "mitsuba": mi.__version__}
 
 

@@ -56,9 +56,8 @@ def main(argv=None):
         else:
             rows, files = study.run(cfg)
             md, plot = Path(files["md"]).read_text(), files["plot"]
-    except ValueError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+    except ValueError as e:  # every argument is checked before the first render
+        ap.error(str(e))
     print(md)
     for k, v in files.items():
         if k != "scenes":

@@ -102,8 +102,11 @@ def test_load_rejects_truncated_file(table2, tmp_path):
     with pytest.raises(TableError, match="cannot read table file"):
         load_table(tmp_path / "cut.npz")
     (tmp_path / "junk.npz").write_bytes(b"not a zip at all")
-    with pytest.raises(TableError, match="cannot read table file"):
+    with pytest.raises(TableError, match="junk.npz is not a table file"):
         load_table(tmp_path / "junk.npz")
+    (tmp_path / "empty.npz").write_bytes(b"")
+    with pytest.raises(TableError, match="not a table file.*empty"):
+        load_table(tmp_path / "empty.npz")
 
 
 def test_load_rejects_edited_content(table2, tmp_path):
