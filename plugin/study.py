@@ -131,7 +131,7 @@ def plan(cfg: StudyConfig):
     import mitsuba_art  # noqa: F401  (registers art)
     from art_core.table import load_table
     check_scene_file(cfg.scene)
-    if cfg.variant.startswith("scalar_") or not cfg.variant.split("_")[0] in ("llvm", "cuda"):
+    if cfg.variant.startswith("scalar_") or cfg.variant.split("_")[0] not in ("llvm", "cuda"):
         raise ValueError(f"variant {cfg.variant!r}: the study's samplers are vectorized; use an llvm_* or cuda_* "
                          f"variant (e.g. llvm_ad_rgb)")
     if cfg.variant not in mi.variants():
