@@ -24,7 +24,7 @@ __all__ = ["set_default_table", "register", "check_variant", "check_scene", "loa
            "llvm_status", "require_working_llvm", "MODES", "SamplerConfig", "LDConfig", "SAMPLERS"]
 
 #: The plugin names this package registers.
-SAMPLERS = ("art", "art_tiled", "art_multiclass", "ld_grouped")
+SAMPLERS = ("art", "art_tiled", "art_multiclass", "ld_grouped", "ld_grouped_xor")
 
 _classes = {}
 
@@ -77,7 +77,8 @@ def register(variant=None):
         return lambda props: classes(f"art_{mode}" if mode else "art")["art"](props, mode=mode)
 
     constructors = {"art": art(None), "art_tiled": art("tiled"), "art_multiclass": art("multiclass"),
-                    "ld_grouped": lambda props: classes("ld_grouped")["ld_grouped"](props)}
+                    "ld_grouped": lambda props: classes("ld_grouped")["ld_grouped"](props),
+                    "ld_grouped_xor": lambda props: classes("ld_grouped_xor")["ld_grouped"](props, scramble="xor")}
     for name in SAMPLERS:
         mi.register_sampler(name, constructors[name])
 

@@ -216,7 +216,12 @@ class LDConfig(GroupConfig):
                              f"{self.sample_count} x {self.light_samples}")
 
     @classmethod
-    def from_properties(cls, props, spectral):
+    def from_properties(cls, props, spectral, scramble=None):
+        """``scramble`` presets the scramble (the ``ld_grouped_xor`` plugin name)."""
         known = {"sample_count": 4, "seed": 0, "light_samples": 0, "light_dimension": -1,
-                 "samples_per_pass": 0, "scramble": "owen"}
-        return cls(spectral=spectral, **cls.parse(props, known))
+                 "samples_per_pass": 0, "scramble": scramble or "owen"}
+        values = cls.parse(props, known)
+        if scramble and values["scramble"] != scramble:
+            raise ValueError(f"ld_grouped sampler: plugin 'ld_grouped_{scramble}' has scramble '{scramble}', got "
+                             f"scramble={values['scramble']!r}")
+        return cls(spectral=spectral, **values)

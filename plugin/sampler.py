@@ -629,9 +629,9 @@ def make_classes(mi, dr):
            - As for ``art``.
         """
 
-        def __init__(self, props=None, config=None):
+        def __init__(self, props=None, config=None, scramble=None):
             props = mi.Properties() if props is None else props
-            super().__init__(props, config or LDConfig.from_properties(props, mi.is_spectral))
+            super().__init__(props, config or LDConfig.from_properties(props, mi.is_spectral, scramble))
             self.m_group = mi.Vector2u(0)
 
         def _state(self):

@@ -36,10 +36,13 @@ from .exr import read_exr, write_exr
 
 MITSUBA_SAMPLERS = ("independent", "stratified", "multijitter", "orthogonal", "ldsampler")
 ART_SAMPLERS = ("art", "art_tiled", "art_multiclass")
-YARDSTICKS = ("ld_grouped",)
+#: The p x k yardstick: grouped (0,2)-sequences, Owen-scrambled or digitally shifted (the
+#: ``mse_vs_ld_grouped`` ratios compare with the stronger of the two at each budget).
+YARDSTICKS = ("ld_grouped", "ld_grouped_xor")
 ALL_SAMPLERS = ART_SAMPLERS + YARDSTICKS + MITSUBA_SAMPLERS
-DEFAULT_SAMPLERS = ("art", "art_tiled", "art_multiclass", "ld_grouped", "independent", "multijitter",
-                    "ldsampler")
+DEFAULT_SAMPLERS = ART_SAMPLERS + YARDSTICKS + MITSUBA_SAMPLERS
+#: Samplers of the ``path`` setting (the light groups serve ``direct`` only).
+PATH_SAMPLERS = ("art", "ld_grouped") + MITSUBA_SAMPLERS
 # Installed: the scenes ship inside the package; in a checkout they sit beside plugin/.
 SCENES_DIR = next(d for d in (Path(__file__).resolve().parent / "scenes",
                               Path(__file__).resolve().parents[1] / "scenes", Path("scenes")) if d.is_dir() or
@@ -92,9 +95,14 @@ def scenes():
 class StudyConfig:
     scene: str = str(SCENES_DIR / "bars.xml")
     samplers: tuple = DEFAULT_SAMPLERS
-    budgets: tuple = tuple(parse_budgets("4x1,4x4,4x16,16x1,64x1"))
+    # powers of two and prime squares (Mitsuba's orthogonal renders only the latter) at one
+    # light sample per pixel sample, and the Fig. 9 series 4 x k
+    budgets: tuple = tuple(parse_budgets("4x1,9x1,16x1,25x1,49x1,64x1,4x4,4x16"))
     res: int = 128
     seeds: int = 16
+    #: ``direct`` (the scene file's, emitter_samples = k) or ``path`` (max_depth, k = 1)
+    integrator: str = "direct"
+    max_depth: int = 5
     out: str = "results/softshadow"
     cache: str = "results/references"
     # The reference: the mean of ref_passes renders of Mitsuba's multijitter sampler (unbiased,
@@ -110,6 +118,12 @@ class StudyConfig:
     figures: bool = True
     figure_res: int = 512
     visibility_spp: int = 64
+    # the path setting of run_all: these shipped scenes (interreflection) under `path`
+    path_scenes: tuple = ("box_room",)
+    path_budgets: tuple = tuple(parse_budgets("4x1,9x1,16x1,25x1,49x1,64x1"))
+    path_res: int = 64
+    path_seeds: int = 8
+    path_ref_passes: int = 16
 
     def __post_init__(self):
         # each sampler and budget once, in the order given
@@ -152,6 +166,15 @@ def plan(cfg: StudyConfig):
         raise ValueError("ref_passes must be >= 2 (the reference's own noise is estimated from two halves)")
     if min(cfg.ref_spp, cfg.ref_light_samples, cfg.ref_passes) < 1 or cfg.ref_light_samples > 256:
         raise ValueError("ref_spp and ref_passes must be >= 1 and ref_light_samples in [1, 256]")
+    if cfg.integrator not in ("direct", "path"):
+        raise ValueError(f"integrator must be 'direct' or 'path', got {cfg.integrator!r}")
+    if cfg.integrator == "path":
+        if cfg.max_depth < 2:
+            raise ValueError(f"max_depth must be >= 2 under 'path', got {cfg.max_depth}")
+        bad = [str(b) for b in cfg.budgets if b.k != 1]
+        if bad or cfg.ref_light_samples != 1:
+            raise ValueError(f"the 'path' setting draws one light sample per bounce: budgets must be p x 1, got "
+                             f"{bad or ['ref_light_samples=' + str(cfg.ref_light_samples)]}")
     if not cfg.samplers or not cfg.budgets:
         raise ValueError(f"no samplers or no budgets given; samplers from: {', '.join(ALL_SAMPLERS)}")
     if mi.variant() != cfg.variant:
@@ -177,7 +200,8 @@ def plan(cfg: StudyConfig):
                 desc["table"] = cfg.table or (_multiclass_table(b.p) if s == "art_multiclass" else table.name)
             actual = mi.load_dict(desc).sample_count()
             if actual != b.p:
-                note = f"{s} rounds p={b.p} to {actual}"
+                # a sampler is compared only at the counts it renders
+                note = f"{s} renders p={b.p} as {actual}: left out at {b}"
             cells.append((s, b, actual, note))
     return cells
 
@@ -243,11 +267,19 @@ def _load(cfg, sampler, p, k, table=None):
         mitsuba_art.set_default_table(old)
 
 
-def render(scene, seed):
+def _integrator(cfg):
+    """The integrator that overrides the scene file's (``path``), or None (``direct``)."""
+    import mitsuba as mi
+    if cfg.integrator == "direct":
+        return None
+    return mi.load_dict({"type": "path", "max_depth": cfg.max_depth})
+
+
+def render(scene, seed, integrator=None):
     import drjit as dr
     import mitsuba as mi
     t = time.perf_counter()
-    img = mi.render(scene, seed=seed)
+    img = mi.render(scene, seed=seed, integrator=integrator)
     dr.eval(img)
     dr.sync_thread()
     return np.array(img, dtype=np.float32), time.perf_counter() - t
@@ -326,18 +358,20 @@ def reference(cfg: StudyConfig, progress=None):
     """The cached reference image of ``cfg.scene`` and its metadata (rendered if the
     cache has no file whose parameters match)."""
     meta = dict(_scene_meta(cfg), sampler=cfg.ref_sampler, spp=cfg.ref_spp, light_samples=cfg.ref_light_samples,
-                passes=cfg.ref_passes)
+                passes=cfg.ref_passes, integrator=cfg.integrator,
+                **({"max_depth": cfg.max_depth} if cfg.integrator != "direct" else {}))
     path = _cache_path(cfg, "reference", meta)
     hit = _cached(path, meta)
     if hit is not None:
         return hit[0], hit[1], path, True
     scene = _load(cfg, cfg.ref_sampler, cfg.ref_spp, cfg.ref_light_samples)
+    integrator = _integrator(cfg)
     halves = [[], []]
     it = range(cfg.ref_passes)
     if progress:
         it = progress(it, desc=f"reference {Path(cfg.scene).stem} ({cfg.ref_passes} passes)", leave=False)
     for i in it:
-        img, _ = render(scene, seed=REFERENCE_SEED + i)
+        img, _ = render(scene, seed=REFERENCE_SEED + i, integrator=integrator)
         halves[i % 2].append(img)
     img = np.mean(halves[0] + halves[1], 0)
     if halves[1]:
@@ -461,13 +495,17 @@ def run(cfg: StudyConfig):
     out = Path(cfg.out)
     (out / "renders").mkdir(parents=True, exist_ok=True)
     rows, first_images = [], {}
-    bar = tqdm(total=len(cells) * cfg.seeds, desc=f"renders {Path(cfg.scene).stem}", disable=not cfg.progress)
+    left_out = [note for _, b, actual, note in cells if actual != b.p]
+    cells = [c for c in cells if c[2] == c[1].p]
+    integrator = _integrator(cfg)
+    bar = tqdm(total=len(cells) * cfg.seeds, desc=f"renders {Path(cfg.scene).stem} ({cfg.integrator})",
+               disable=not cfg.progress)
     for sampler, b, actual, note in cells:
         table = cfg.table or (_multiclass_table(b.p) if sampler == "art_multiclass" else None)
         scene = _load(cfg, sampler, b.p, b.k, table)
         images, times = [], []
         for r in range(cfg.seeds):
-            img, dt = render(scene, seed=r + 1)
+            img, dt = render(scene, seed=r + 1, integrator=integrator)
             images.append(img)
             times.append(dt)
             bar.update()
@@ -482,34 +520,53 @@ def run(cfg: StudyConfig):
         write_exr(out / "renders" / f"{sampler}_{b}_var.exr", stack.var(0, ddof=1), dict(meta, seeds=seeds))
         warm = times[1:] if len(times) > 1 else times
         rows.append({
-            "scene": Path(cfg.scene).stem, "sampler": sampler, "p": actual, "k": b.k,
+            "scene": Path(cfg.scene).stem, "integrator": cfg.integrator, "sampler": sampler, "p": actual, "k": b.k,
             "shadow_samples": actual * b.k, "budget": str(b), "seeds": cfg.seeds,
             **error_stats(images, ref, noise, mask), "penumbra_fraction": float(mask.mean()),
             "rel_mse": float(np.mean((images[0] - ref) ** 2 / (ref ** 2 + 1e-2))),
             "time_first_s": times[0], "time_warm_s": float(np.median(warm)), "note": note})
     bar.close()
-    for base in ("independent", "ld_grouped"):
-        ref_mse = {r["budget"]: r["mse"] for r in rows if r["sampler"] == base}
-        for r in rows:
-            r[f"mse_vs_{base}"] = r["mse"] / ref_mse[r["budget"]] if r["budget"] in ref_mse else float("nan")
-    outputs = write_outputs(cfg, rows, ref, ref_meta, ref_path, reused, first_images)
+    add_ratios(rows)
+    outputs = write_outputs(cfg, rows, ref, ref_meta, ref_path, reused, first_images, left_out)
     if cfg.figures:
         outputs.update(figures(cfg, rows, progress))
     return rows, outputs
+
+
+def add_ratios(rows):
+    """Each row's MSE ratios at its budget: to ``independent``; to the stronger ``ld_grouped``
+    (Owen or XOR, whichever of them the study has is lower); to the best Mitsuba built-in
+    that renders the same count (``best_builtin`` names it)."""
+    groups = {
+        "independent": ("independent",),
+        "ld_grouped": YARDSTICKS,
+        "best_builtin": MITSUBA_SAMPLERS,
+    }
+    for key, names in groups.items():
+        best = {}
+        for r in rows:
+            if r["sampler"] in names and r["mse"] < best.get(r["budget"], (np.inf, ""))[0]:
+                best[r["budget"]] = (r["mse"], r["sampler"])
+        for r in rows:
+            mse, name = best.get(r["budget"], (np.nan, ""))
+            r[f"mse_vs_{key}"] = r["mse"] / mse
+            if key == "best_builtin":
+                r["best_builtin"] = name
 
 
 # ---------------------------------------------------------------------------------
 # outputs
 # ---------------------------------------------------------------------------------
 
-COLUMNS = ("scene", "sampler", "p", "k", "shadow_samples", "budget", "seeds", "mse", "mse_stderr",
+COLUMNS = ("scene", "integrator", "sampler", "p", "k", "shadow_samples", "budget", "seeds", "mse", "mse_stderr",
            "mse_corrected", "bias2", "bias2_stderr", "variance", "mse_penumbra", "penumbra_fraction",
-           "mse_vs_independent", "mse_vs_ld_grouped", "rel_mse", "time_first_s", "time_warm_s", "note")
+           "mse_vs_independent", "mse_vs_ld_grouped", "mse_vs_best_builtin", "best_builtin", "rel_mse",
+           "time_first_s", "time_warm_s", "note")
 
 
-def markdown(rows, ref_meta):
-    """Per scene: MSE ± standard error (ratio to ``independent``), then bias², variance
-    and penumbra MSE of every cell."""
+def markdown(rows, ref_meta, left_out=()):
+    """Per scene: MSE ± standard error (ratios to the best built-in at the same count and
+    to the stronger ``ld_grouped``), then bias², variance and penumbra MSE of every cell."""
     budgets = list(dict.fromkeys(r["budget"] for r in rows))
     samplers = list(dict.fromkeys(r["sampler"] for r in rows))
     cell = {(r["sampler"], r["budget"]): r for r in rows}
@@ -522,13 +579,14 @@ def markdown(rows, ref_meta):
             lines.append(f"| {s} | " + " | ".join(vals) + " |")
         return lines
 
-    lines = ["MSE ± standard error (ratio to `independent`, to `ld_grouped`):", ""]
-    lines += grid(lambda r: f"{r['mse']:.3g} ± {r['mse_stderr']:.1g} ({r['mse_vs_independent']:.2f}×, "
+    lines = ["MSE ± standard error (ratio to the best Mitsuba built-in that renders the count, to the "
+             "stronger `ld_grouped`):", ""]
+    lines += grid(lambda r: f"{r['mse']:.3g} ± {r['mse_stderr']:.1g} ({r['mse_vs_best_builtin']:.2f}×, "
                             f"{r['mse_vs_ld_grouped']:.2f}×)")
     lines += ["", "bias² ± standard error / variance of one render / MSE over the penumbra pixels:", ""]
     lines += grid(lambda r: f"{r['bias2']:.1e} ± {r['bias2_stderr']:.0e} / {r['variance']:.2e} / "
                             f"{r['mse_penumbra']:.2e}")
-    notes = sorted({r["note"] for r in rows if r["note"]})
+    notes = sorted({r["note"] for r in rows if r["note"]} | set(left_out))
     foot = [f"{rows[0]['seeds']} seeds per cell; reference: {ref_meta['samples_per_pixel']} samples/pixel, "
             f"its own noise {ref_meta['noise_mse']:.2g} (subtracted in bias²); penumbra: "
             f"{100 * rows[0]['penumbra_fraction']:.1f} % of the pixels."]
@@ -683,7 +741,7 @@ def _finish(fig, axes, title, path):
     return path
 
 
-def write_outputs(cfg, rows, ref, ref_meta, ref_path, reused, images):
+def write_outputs(cfg, rows, ref, ref_meta, ref_path, reused, images, left_out=()):
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     files = {}
@@ -695,12 +753,14 @@ def write_outputs(cfg, rows, ref, ref_meta, ref_path, reused, images):
     files["csv"] = out / "results.csv"
     meta = {"config": {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(cfg).items()
                        if k != "budgets"} | {"budgets": [str(b) for b in cfg.budgets]},
-            "reference": dict(ref_meta, path=str(ref_path), reused=reused), "rows": rows}
+            "reference": dict(ref_meta, path=str(ref_path), reused=reused), "rows": rows,
+            "left_out": list(left_out)}
     (out / "results.json").write_text(json.dumps(meta, indent=2))
     files["json"] = out / "results.json"
-    (out / "results.md").write_text(markdown(rows, ref_meta))
+    (out / "results.md").write_text(markdown(rows, ref_meta, left_out))
     files["md"] = out / "results.md"
-    files["plot"] = plot_mse(rows, out / "mse_vs_samples.png", f"{Path(cfg.scene).stem}, {cfg.res}², direct")
+    files["plot"] = plot_mse(rows, out / "mse_vs_samples.png",
+                             f"{Path(cfg.scene).stem}, {cfg.res}², {cfg.integrator}")
     files["fig9"] = fig9(rows, ref, images, out / "fig9_insets.png")
     files["error_maps"] = error_maps(rows, ref, images, out / "error_maps.png")
     write_exr(out / "reference.exr", ref, ref_meta)
@@ -769,23 +829,25 @@ def figures(cfg: StudyConfig, rows, progress=None):
 # all scenes
 # ---------------------------------------------------------------------------------
 
-SUMMARY_COLUMNS = ("sampler", "budget", "scenes", "gmean_mse_vs_independent", "gmean_mse_vs_ld_grouped",
-                   "bias2_share", "max_bias2_z")
+SUMMARY_COLUMNS = ("integrator", "sampler", "budget", "scenes", "gmean_mse_vs_best_builtin",
+                   "gmean_mse_vs_independent", "gmean_mse_vs_ld_grouped", "bias2_share", "max_bias2_z")
 
 
 def summarize(rows):
-    """Per (sampler, budget) over scenes: geometric means of the MSE ratios to
-    ``independent`` and to ``ld_grouped``, the mean share of bias² in the MSE, and the
-    largest bias² in standard errors (``max_bias2_z``: values below about 3 are noise)."""
+    """Per (integrator, sampler, budget) over scenes: geometric means of the MSE ratios to
+    the best built-in at the same count, to ``independent`` and to the stronger
+    ``ld_grouped``, the mean share of bias² in the MSE, and the largest bias² in standard
+    errors (``max_bias2_z``: values below about 3 are noise)."""
     out = []
-    keys = list(dict.fromkeys((r["sampler"], r["budget"]) for r in rows))
-    for s, b in keys:
-        rs = [r for r in rows if r["sampler"] == s and r["budget"] == b]
+    keys = list(dict.fromkeys((r.get("integrator", "direct"), r["sampler"], r["budget"]) for r in rows))
+    for integ, s, b in keys:
+        rs = [r for r in rows if (r.get("integrator", "direct"), r["sampler"], r["budget"]) == (integ, s, b)]
 
         def gmean(key):
             v = [r[key] for r in rs if np.isfinite(r[key]) and r[key] > 0]
             return float(np.exp(np.mean(np.log(v)))) if len(v) == len(rs) else float("nan")
-        out.append({"sampler": s, "budget": b, "scenes": len(rs),
+        out.append({"integrator": integ, "sampler": s, "budget": b, "scenes": len(rs),
+                    "gmean_mse_vs_best_builtin": gmean("mse_vs_best_builtin"),
                     "gmean_mse_vs_independent": gmean("mse_vs_independent"),
                     "gmean_mse_vs_ld_grouped": gmean("mse_vs_ld_grouped"),
                     "bias2_share": float(np.mean([max(r["bias2"], 0.0) / r["mse"] for r in rs])),
@@ -794,36 +856,61 @@ def summarize(rows):
 
 
 def summary_markdown(summary, scene_names):
-    budgets = list(dict.fromkeys(r["budget"] for r in summary))
-    samplers = list(dict.fromkeys(r["sampler"] for r in summary))
-    cell = {(r["sampler"], r["budget"]): r for r in summary}
-    lines = [f"Geometric mean over {len(scene_names)} scenes ({', '.join(scene_names)}) of the MSE ratio to "
-             f"`independent` / to `ld_grouped`, and the share of bias² in the MSE:", "",
-             "| sampler | " + " | ".join(f"{b} ({_total(b)} spp)" for b in budgets) + " |",
-             "|" + "---|" * (len(budgets) + 1)]
-    for s in samplers:
-        vals = []
-        for b in budgets:
-            r = cell.get((s, b))
-            vals.append("" if r is None else f"{r['gmean_mse_vs_independent']:.2f} / "
-                        f"{r['gmean_mse_vs_ld_grouped']:.2f} / {100 * r['bias2_share']:.1f} %")
-        lines.append(f"| {s} | " + " | ".join(vals) + " |")
-    return "\n".join(lines) + "\n"
+    """One table per integrator setting: ratio to the best built-in / to the stronger
+    ``ld_grouped`` / share of bias² in the MSE, geometric means over ``scene_names``
+    (``{integrator: [scene, ...]}``)."""
+    lines = []
+    for integ, names in scene_names.items():
+        rows = [r for r in summary if r["integrator"] == integ]
+        budgets = list(dict.fromkeys(r["budget"] for r in rows))
+        samplers = list(dict.fromkeys(r["sampler"] for r in rows))
+        cell = {(r["sampler"], r["budget"]): r for r in rows}
+        lines += [f"`{integ}`: geometric mean over {len(names)} scene(s) ({', '.join(names)}) of the MSE ratio to "
+                  f"the best Mitsuba built-in rendering the same count / to the stronger `ld_grouped`, and the "
+                  f"share of bias² in the MSE (blank: the sampler does not render that count):", "",
+                  "| sampler | " + " | ".join(f"{b} ({_total(b)} spp)" for b in budgets) + " |",
+                  "|" + "---|" * (len(budgets) + 1)]
+        for s in samplers:
+            vals = []
+            for b in budgets:
+                r = cell.get((s, b))
+                vals.append("" if r is None else f"{r['gmean_mse_vs_best_builtin']:.2f} / "
+                            f"{r['gmean_mse_vs_ld_grouped']:.2f} / {100 * r['bias2_share']:.1f} %")
+            lines.append(f"| {s} | " + " | ".join(vals) + " |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def path_config(cfg: StudyConfig, scene):
+    """The ``path`` setting of :func:`run_all` for one scene."""
+    return dataclasses.replace(
+        cfg, scene=scene, integrator="path", budgets=cfg.path_budgets, res=cfg.path_res, seeds=cfg.path_seeds,
+        ref_passes=cfg.path_ref_passes, ref_light_samples=1, figures=False,
+        samplers=tuple(x for x in cfg.samplers if x in PATH_SAMPLERS),
+        out=str(Path(cfg.out) / f"path_{Path(scene).stem}"))
 
 
 def run_all(cfg: StudyConfig, scene_paths=None):
-    """The study on every scene (default: all shipped ones), each in ``out/<scene>/``,
-    and the summary over scenes (``summary.csv``, ``summary.md``).  Returns
-    ``(rows of every scene, summary rows, files)``."""
+    """The study on every scene (default: all shipped ones) under ``direct``, each in
+    ``out/<scene>/``, then the ``path`` setting on ``cfg.path_scenes`` (in
+    ``out/path_<scene>/``), and the summary over scenes (``summary.csv``,
+    ``summary.md``).  Returns ``(rows of every scene, summary rows, files)``."""
     scene_paths = list(scene_paths or scenes())
-    for sc in scene_paths:  # validate every scene before rendering any
-        plan(dataclasses.replace(cfg, scene=sc))
-    all_rows, per_scene = [], {}
-    for sc in scene_paths:
-        stem = Path(sc).stem
-        rows, files = run(dataclasses.replace(cfg, scene=sc, out=str(Path(cfg.out) / stem)))
+    by_stem = {Path(p).stem: p for p in scenes()}
+    unknown = [n for n in cfg.path_scenes if n not in by_stem]
+    if unknown:
+        raise ValueError(f"path_scenes {unknown}: not shipped scenes ({sorted(by_stem)})")
+    configs = [dataclasses.replace(cfg, scene=sc, out=str(Path(cfg.out) / Path(sc).stem)) for sc in scene_paths]
+    configs += [path_config(cfg, by_stem[n]) for n in cfg.path_scenes]
+    for c in configs:  # validate every setting before rendering any
+        plan(c)
+    all_rows, per_scene, names = [], {}, {}
+    for c in configs:
+        rows, files = run(c)
         all_rows += rows
+        stem = Path(c.scene).stem if c.integrator == "direct" else f"path_{Path(c.scene).stem}"
         per_scene[stem] = files
+        names.setdefault(c.integrator, []).append(Path(c.scene).stem)
     summary = summarize(all_rows)
     out = Path(cfg.out)
     with open(out / "summary.csv", "w", newline="") as f:
@@ -835,7 +922,7 @@ def run_all(cfg: StudyConfig, scene_paths=None):
         w.writeheader()
         for r in all_rows:
             w.writerow({c: r.get(c) for c in COLUMNS})
-    md = summary_markdown(summary, list(per_scene))
+    md = summary_markdown(summary, names)
     md += "\n" + "\n".join(f"### {stem}\n\n" + Path(f["md"]).read_text() for stem, f in per_scene.items())
     (out / "summary.md").write_text(md)
     files = {"summary_csv": out / "summary.csv", "summary_md": out / "summary.md",

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Soft-shadow variance comparison: ART against Mitsuba's samplers (the main command).
 
-    python scripts/compare.py                         # default study: every scene, 128², 16 seeds
+    python scripts/compare.py                         # default study: every scene, 128², 16 seeds,
+                                                      # and box_room under path (64², 8 seeds)
     python scripts/compare.py --scene scenes/slanted.xml --samplers art,art_tiled,ldsampler \\
         --budgets 4x1,4x4,4x16 --res 64 --seeds 2 --out results/quick
 
@@ -24,8 +25,15 @@ def main(argv=None):
     ap.add_argument("--samplers", default=",".join(d.samplers),
                     help=f"comma-separated, from {', '.join(study.ALL_SAMPLERS)}")
     ap.add_argument("--budgets", default=",".join(map(str, d.budgets)),
-                    help="comma-separated PxK: p pixel samples x k light samples (default: the Fig. 9 "
-                         "series 4x{1,4,16,64} and the equal-budget series {16,64,256}x1)")
+                    help="comma-separated PxK: p pixel samples x k light samples (default: powers of two "
+                         "and prime squares at k = 1, and the Fig. 9 series 4 x k)")
+    ap.add_argument("--integrator", default=d.integrator, choices=("direct", "path"),
+                    help="with --scene FILE: the scene's direct integrator (k = its emitter_samples) or "
+                         "path (max_depth --max-depth, budgets p x 1)")
+    ap.add_argument("--max-depth", type=int, default=d.max_depth)
+    ap.add_argument("--path-scenes", default=",".join(d.path_scenes),
+                    help="with --scene all: shipped scenes also studied under path (comma-separated, or 'none')")
+    ap.add_argument("--path-budgets", default=",".join(map(str, d.path_budgets)))
     ap.add_argument("--res", type=int, default=d.res)
     ap.add_argument("--seeds", type=int, default=d.seeds, help="independent renders per cell")
     ap.add_argument("--out", default=d.out)
@@ -48,7 +56,11 @@ def main(argv=None):
                                 out=a.out, cache=a.cache, ref_sampler=a.ref_sampler, ref_spp=a.ref_spp,
                                 ref_light_samples=a.ref_light_samples,
                                 ref_passes=a.ref_passes, variant=a.variant, table=a.table,
-                                figures=not a.no_figures, figure_res=a.figure_res)
+                                figures=not a.no_figures, figure_res=a.figure_res,
+                                integrator=a.integrator, max_depth=a.max_depth,
+                                path_scenes=tuple(n.strip() for n in a.path_scenes.split(",")
+                                                  if n.strip() and n.strip() != "none"),
+                                path_budgets=tuple(study.parse_budgets(a.path_budgets)))
         if a.scene == "all":
             rows, summary, files = study.run_all(cfg)
             md = Path(files["summary_md"]).read_text()
