@@ -57,8 +57,11 @@ def test_study_numbers_recomputed_from_the_written_files(tmp_path, tpath):
     cfg = tiny(tmp_path, tpath, samplers=("art_tiled", "ld_grouped", "independent"), seeds=3)
     rows, files = study.run(cfg)
     ref, ref_meta = read_exr(files["reference"])
-    mask = study.penumbra_mask(read_exr(tmp_path / "out" / "visibility.exr")[0])
+    vis = read_exr(tmp_path / "out" / "visibility.exr")[0].astype(float)    # R: rays that reach, G: facing
+    lit = vis[..., 0] / np.where(vis[..., 1] > 0, vis[..., 1], 1)
+    mask = (vis[..., 1] > 0) & (lit > 0.02) & (lit < 0.98)                  # the light partly visible
     assert 0 < mask.mean() < 1
+    assert ((vis[..., 1] > 0) & (lit > 0.02) & (lit < 0.2)).any()           # faint penumbrae count too
     noise = ref_meta["noise_mse"]
     assert noise > 0                                    # the reference passes use distinct seeds
     assert len(set(ref_meta["seeds"])) == cfg.ref_passes
@@ -72,6 +75,10 @@ def test_study_numbers_recomputed_from_the_written_files(tmp_path, tpath):
         np.testing.assert_allclose(r["bias2"], ((M - ref) ** 2 - V / R).mean() - noise, rtol=1e-4, atol=1e-9)
         np.testing.assert_allclose(r["mse_corrected"], r["mse"] - noise, rtol=1e-6)
         np.testing.assert_allclose(r["mse_penumbra"], sq[mask].mean(), rtol=1e-5)
+        assert r["penumbra_fraction"] == pytest.approx(mask.mean())
+        d = ((M - ref) ** 2 - V / R).mean(-1)                                  # bias² per pixel
+        tiles = d.reshape(d.shape[0] // 8, 8, d.shape[1] // 8, 8).mean((1, 3))  # over 8 x 8 pixel tiles
+        np.testing.assert_allclose(r["bias2_stderr"], tiles.std(ddof=1) / np.sqrt(tiles.size), rtol=1e-3)
     base = {r["budget"]: r["mse"] for r in rows if r["sampler"] == "ld_grouped"}
     for r in rows:
         assert r["mse_vs_ld_grouped"] == pytest.approx(r["mse"] / base[r["budget"]])
@@ -87,6 +94,47 @@ def test_error_stats_separate_bias_from_variance():
     assert e["mse"] == pytest.approx(np.mean((imgs - ref) ** 2))
     unbiased = study.error_stats(ref + rng.normal(0, 0.05, (16, 64, 64, 3)), ref, 0.0)
     assert abs(unbiased["bias2"]) < 3 * unbiased["bias2_stderr"]
+
+
+def test_penumbra_mask_is_the_partly_lit_pixels():
+    """A synthetic visibility image with known fractions: R / G strictly between 2 % and
+    98 % is penumbra; unlit, fully lit and back-facing (G = 0) pixels are not."""
+    frac = np.array([0, 0.01, 0.019, 0.021, 0.05, 0.15, 0.199, 0.5, 0.9, 0.979, 0.981, 1])
+    want = np.array([0, 0, 0, 1, 1, 1, 1, 1, 1, 1, 0, 0], bool)
+    for facing in (1.0, 0.25):                                     # G: the share of samples facing the light
+        vis = np.stack([frac * facing, np.full_like(frac, facing), np.zeros_like(frac)], -1)[None]
+        assert np.array_equal(study.penumbra_mask(vis)[0], want), facing
+    assert not study.penumbra_mask(np.zeros((2, 3, 3))).any()      # nothing faces the light
+
+
+def _tile_field(rng, H, W, sd):
+    """A field constant on each 8 x 8 pixel tile (the same for all channels)."""
+    return np.kron(rng.normal(0, sd, (H // 8, W // 8)), np.ones((8, 8)))[..., None] * np.ones(3)
+
+
+def test_bias2_and_its_stderr_on_images_of_known_bias():
+    """bias² and its standard error over 8 x 8 pixel tiles, on synthetic renders whose
+    errors are correlated within tiles.  Identical renders: the exact answer.  Noisy
+    renders: bias² unbiased, and its standard error the spread of bias² over independent
+    sets of renders (a standard error over single pixels would be about 14 times too small)."""
+    rng = np.random.default_rng(1)
+    H = W = 64
+    ref = rng.random((H, W, 3))
+    b = _tile_field(rng, H, W, 0.02)                                    # the bias, per tile
+    e = study.error_stats(np.stack([ref + b] * 3), ref, 0.0)
+    tiles = b[::8, ::8, 0] ** 2
+    assert e["variance"] < 1e-30 and e["bias2"] == pytest.approx(tiles.mean(), rel=1e-9)
+    assert e["bias2_stderr"] == pytest.approx(tiles.std(ddof=1) / 8, rel=1e-9)      # 64 tiles
+    assert study.error_stats(np.stack([ref + b] * 3), ref, 1e-5)["bias2"] == pytest.approx(tiles.mean() - 1e-5)
+    b = 0.02 * np.sign(_tile_field(rng, H, W, 1))                      # bias² 4e-4 in every pixel
+    R, est, se = 4, [], []
+    for _ in range(100):
+        noise = np.stack([_tile_field(rng, H, W, 0.01) + rng.normal(0, 0.01, (H, W, 3)) for _ in range(R)])
+        e = study.error_stats(ref + b + noise, ref, 0.0)
+        est.append(e["bias2"])
+        se.append(e["bias2_stderr"])
+    assert abs(np.mean(est) - 4e-4) < 4 * np.std(est) / np.sqrt(len(est))
+    assert 0.75 < np.mean(se) / np.std(est, ddof=1) < 1.33, (np.mean(se), np.std(est))
 
 
 def test_reference_cache_reused_and_rebuilt(tmp_path, tpath):

@@ -13,6 +13,8 @@ from art_core.device import stratified_bits  # noqa: E402
 from mitsuba_art import ld  # noqa: E402
 from mitsuba_art.capture import light_samples  # noqa: E402
 
+from helpers import check_nested_scramble, chi2, chi2_limit, u32  # noqa: E402
+
 
 @pytest.fixture(scope="module", autouse=True)
 def variant():
@@ -141,20 +143,69 @@ def test_owen_randomization_is_uniform_in_the_scrambled_digits(mode, p, k, bins,
     assert min(chi2s()) > limit
 
 
-def test_owen_digits_matches_numpy_keeps_the_rest_and_is_nested():
+def _drjit(f):
+    """A Dr.Jit scramble ``f(bits, seed)`` on NumPy uint32 arrays."""
+    return lambda bits, seed: np.asarray(f(mi.UInt32(bits), mi.UInt32(seed))).astype(np.uint32)
+
+
+def _np(f):
+    return lambda bits, seed: f(bits, seed).astype(np.uint32)
+
+
+@pytest.mark.parametrize("first,last", [(0, 32), (3, 10), (12, 20)])
+def test_owen_scrambles_are_nested_and_uniform(first, last):
+    """Burley's hash-based Owen scramble, NumPy and Dr.Jit, whole and on a digit range:
+    the flip of a digit depends on the digits above it alone, and is uniform over the seed."""
+    scrambles = [lambda b, s: ld.owen_digits_np(b, first, last, s).astype(np.uint32),
+                 _drjit(lambda b, s: ld.owen_digits(b, first, last, s))]
+    if (first, last) == (0, 32):
+        scrambles += [_np(ld.owen_np), _drjit(ld.owen)]
+    for f in scrambles:
+        check_nested_scramble(f, first, last)
+
+
+@pytest.mark.parametrize("n", [2, 16, 256])
+def test_owen_index_scramble_is_nested_and_uniform(n):
+    """The art sampler's power-of-two index permutation: a nested uniform scramble of the
+    log2 n index digits (the index read as the fraction i / n)."""
+    from mitsuba_art.sampler import _owen_index
+    m = n.bit_length() - 1
+
+    def f(bits, seed):  # the index is the leading m digits; the rest stays zero
+        i = np.asarray(_owen_index(mi.UInt32(bits >> np.uint32(32 - m)), n, mi.UInt32(seed)))
+        return (i.astype(np.uint32) << np.uint32(32 - m)) | (bits & np.uint32(0xFFFFFFFF >> m))
+    check_nested_scramble(f, 0, m)
+
+
+def test_owen_digits_numpy_and_drjit_agree():
     rng = np.random.default_rng(5)
     bits = rng.integers(0, 2**32, size=4096, dtype=np.uint64)
-    bits[1::2] = bits[::2] ^ rng.integers(0, 2**20, size=2048, dtype=np.uint64)   # pairs sharing 12 digits
     for first, last in ((0, 32), (3, 10), (12, 20), (5, 5)):
-        mask = np.uint64(ld._digit_mask(first, last))
         for seed in (0, 0xDEADBEEF):
             a = ld.owen_digits_np(bits, first, last, seed)
             b = ld.owen_digits(mi.UInt32(bits.astype(np.uint32)), first, last, mi.UInt32(seed))
             assert np.array_equal(a.astype(np.uint32), np.asarray(b))
-            assert np.array_equal(a & ~mask & np.uint64(0xFFFFFFFF), bits & ~mask)      # other digits kept
-            assert np.array_equal(a[::2] >> np.uint64(20), a[1::2] >> np.uint64(20))    # shared prefixes kept
             assert len(np.unique(a)) == len(np.unique(bits))                          # a bijection
     assert not np.array_equal(ld.owen_digits_np(bits, 3, 10, 1), ld.owen_digits_np(bits, 3, 10, 2))
+
+
+@pytest.mark.parametrize("plugin", ["art", "ld_grouped"])
+@pytest.mark.parametrize("N", [3, 6, 16, 24, 64, 100])
+def test_index_permutation_is_uniform_for_every_pixel_sample(plugin, N):
+    """Pixel sample j's sequence index is a permutation of 0..N-1 per key and, over
+    random keys, uniform for every j (chi-square over 2^16 keys per j; at N = 24 Kensler's
+    hash alone is not: the random rotation after it makes the index uniform)."""
+    s = mi.load_dict({"type": plugin, "sample_count": N, "light_samples": 1})
+    K = 1 << 16
+    rng = np.random.default_rng(N)
+    key, rot = np.repeat(u32(rng, K), N), np.repeat(u32(rng, K), N)
+    j = np.tile(np.arange(N, dtype=np.uint32), K)
+    idx = np.asarray(s._index(mi.UInt32(key), mi.UInt32(rot), mi.UInt32(j))).reshape(K, N).astype(np.int64)
+    assert (np.sort(idx[:256], axis=1) == np.arange(N)).all()                   # a permutation per key
+    counts = np.zeros((N, N))
+    np.add.at(counts, (j.astype(np.int64), idx.ravel()), 1)                     # (j, index)
+    c, dof = chi2(counts)
+    assert c < chi2_limit(dof), (c, dof)
 
 
 @pytest.mark.parametrize("table_seed", [0, 1, 3, 4, 6, 11])
@@ -220,19 +271,18 @@ def test_progressive_prefix_keeps_its_strata_after_the_shift():
 # ---- ld_grouped -------------------------------------------------------------------------
 
 def test_owen_reference_matches_drjit_and_is_a_net():
-    import drjit as dr
     n = np.arange(256, dtype=np.uint64)
     for dim in (0, 1):
         for seed in (0, 12345, 0xDEADBEEF):
             a = ld.owen_np(ld.sobol_bits_np(n, dim), seed)
             b = ld.owen(ld.sobol_bits(mi.UInt32(n.astype(np.uint32)), dim, 8), mi.UInt32(seed))
             assert np.array_equal(a.astype(np.uint32), np.asarray(b))
-    x = ld.owen_np(ld.sobol_bits_np(n, 0), 7) / 2.0**32
-    y = ld.owen_np(ld.sobol_bits_np(n, 1), 99) / 2.0**32
-    for a in range(9):                                              # every 2^-a x 2^-(8-a) box once
-        boxes = {(int(u * 2 ** a), int(v * 2 ** (8 - a))) for u, v in zip(x, y)}
-        assert len(boxes) == 256
-    assert dr.width(mi.UInt32(n.astype(np.uint32))) == 256
+    for sx, sy in ((7, 99), (0, 0), (0xDEADBEEF, 12345)):
+        x = ld.owen_np(ld.sobol_bits_np(n, 0), sx) / 2.0**32
+        y = ld.owen_np(ld.sobol_bits_np(n, 1), sy) / 2.0**32
+        for a in range(9):                                          # every 2^-a x 2^-(8-a) box once
+            boxes = {(int(u * 2 ** a), int(v * 2 ** (8 - a))) for u, v in zip(x, y)}
+            assert len(boxes) == 256, (sx, sy, a)
 
 
 def test_ld_grouped_pixel_samples_take_consecutive_points():

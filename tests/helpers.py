@@ -1,0 +1,58 @@
+"""Checks shared by several test files: chi-square uniformity, nested scrambles, draws."""
+import numpy as np
+
+M32 = 0xFFFFFFFF
+
+
+def chi2_limit(dof):
+    """Five standard deviations above the mean of a chi-square with ``dof`` degrees of freedom."""
+    return dof + 5 * np.sqrt(2 * dof)
+
+
+def chi2(counts):
+    """Chi-square of ``counts`` (last axis: the cells) against equal counts, summed over
+    the other axes, and its degrees of freedom."""
+    counts = np.asarray(counts, dtype=np.float64)
+    expect = counts.sum(-1, keepdims=True) / counts.shape[-1]
+    return float(((counts - expect) ** 2 / expect).sum()), counts.size - counts.size // counts.shape[-1]
+
+
+def u32(rng, n):
+    return rng.integers(0, 1 << 32, size=n, dtype=np.uint64).astype(np.uint32)
+
+
+def top(d):
+    """Mask of the leading ``d`` of 32 binary digits."""
+    return np.uint32((M32 << (32 - d)) & M32)
+
+
+def check_nested_scramble(scramble, first=0, last=32, n=1 << 13, seed=0):
+    """``scramble(bits, seeds)`` (uint32 arrays) is a nested uniform scramble of digits
+    ``first .. last-1`` (digit 0 the leading one): the other digits stay; the flip of
+    digit d depends on the digits above d alone (not on d or those below), and on
+    them really (points with other prefixes get other flips); and over uniform seeds
+    every scrambled digit of a fixed point is uniform, the leading ones jointly."""
+    rng = np.random.default_rng(seed)
+    x, s = u32(rng, n), u32(rng, n)
+    out = scramble(x, s)
+    keep = ~(top(last) & ~top(first)) & np.uint32(M32)
+    assert np.array_equal(out & keep, x & keep), "digits outside the scrambled range changed"
+    flip = lambda v, o, d: (((v ^ o) >> np.uint32(31 - d)) & np.uint32(1)).astype(bool)  # noqa: E731
+    for d in range(first, last):
+        # the same digits above d, any digits from d on: the same flip of digit d
+        y = (x & top(d)) | (u32(rng, n) & ~top(d))
+        assert np.array_equal(flip(x, out, d), flip(y, scramble(y, s), d)), f"digit {d}: not nested"
+        if d > 0:  # any other prefix, the same seed: a flip of its own about half the time
+            z = u32(rng, n)
+            other = np.mean(flip(x, out, d) != flip(z, scramble(z, s), d))
+            assert abs(other - (1 - 2.0**-d) / 2) < 0.1, (d, other)
+    # one point, uniform seeds: each scrambled digit a fair coin, the first six uniform together
+    for v in (0, 0x9E3779B9, M32):
+        xs = np.full(n, v, dtype=np.uint32)
+        o = scramble(xs, s)
+        bits = np.stack([flip(xs, o, d) for d in range(first, last)])
+        assert np.all(np.abs(bits.mean(1) - 0.5) < 5 * 0.5 / np.sqrt(n)), (v, bits.mean(1))
+        w = min(6, last - first)
+        lead = ((o << np.uint32(first)) >> np.uint32(32 - w)).astype(np.int64) if w else np.zeros(n, np.int64)
+        c, dof = chi2(np.bincount(lead, minlength=1 << w))
+        assert c < chi2_limit(dof), (v, c)
