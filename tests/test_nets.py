@@ -147,17 +147,120 @@ def test_tables_without_flips_keep_the_closest_flips(table4):
     assert np.array_equal(prefix_np(table4, 16, "nets"), prefix_np(table4, 16, "nets", spaced=False))
 
 
-@pytest.mark.parametrize("N", [16, 64, 256])
-def test_the_net_guarantee_is_what_the_count_finds(N, monkeypatch):
-    """Above the enumeration limit (1024 samples and more) a whole net prefix claims
-    the net's level floor(m/2); where both can be had, the exact count reaches it."""
+def _uniform_at(F, b):
+    """Do the 32-bit points ``F`` ((n, 2)) under all 8 symmetries of the square put the same
+    number of points into every 2^-b x 2^-b square?"""
+    X, Y = F[:, 0].astype(np.uint64), F[:, 1].astype(np.uint64)
+    ones, counts = np.uint64(0xFFFFFFFF), 0
+    for swap in (False, True):
+        for mx in (False, True):
+            for my in (False, True):
+                x, y = (Y, X) if swap else (X, Y)
+                x, y = (x ^ ones if mx else x), (y ^ ones if my else y)
+                cell = (x >> np.uint64(32 - b)).astype(np.int64) << b | (y >> np.uint64(32 - b)).astype(np.int64)
+                counts = counts + np.bincount(cell, minlength=1 << (2 * b))
+    return counts.min() == counts.max()
+
+
+@pytest.mark.parametrize("N", [8, 16, 32, 64, 128])
+def test_the_claimed_uniform_level_holds_exactly_at_odd_and_even_m(N, monkeypatch):
+    """One sample (uniform tile, symmetry and index of a net prefix) puts the same number
+    of draws into every square of the level the sampler claims -- counted here on all of
+    them --, not into those one digit finer (the count's level is the largest); and the
+    guarantee claimed above the enumeration limit, floor(m/2), holds too, odd m included."""
     from art_core import sequence
     t, m = load_table(), N.bit_length() - 1
+    F = prefix_np(t, N, "nets").reshape(-1, 2)
     counted = uniform_bits(t, N, projections="nets")
+    assert _uniform_at(F, counted) and not _uniform_at(F, counted + 1)
     monkeypatch.setattr(sequence, "_uniform_cache", __import__("weakref").WeakKeyDictionary())
     monkeypatch.setattr(sequence, "UNIFORM_BITS_LIMIT", 1)
-    assert uniform_bits(t, N, projections="nets") == m // 2 <= counted
+    guarantee = uniform_bits(t, N, projections="nets")
+    assert guarantee == m // 2 <= counted and _uniform_at(F, guarantee)
     from art_core.device import stratified_bits
     assert uniform_bits(t, N, projections="table") == stratified_bits(N, t.ratio)       # no net: Algorithm 2's
     assert uniform_bits(t, N // 2, projections="nets", count=N) == stratified_bits(N // 2, t.ratio)  # part of a net
 
+
+def _apply_from_scratch(V, flips, m):
+    """Nested flips ``flips`` ((2^depth - 1,) bool, node 2^d - 1 + q flipping digit d of the
+    points whose leading d digits are q) applied to the 32-bit values ``V`` one by one."""
+    depth = (len(flips) + 1).bit_length() - 1
+    out = []
+    for v in (int(x) for x in V):
+        w = v
+        for d in range(depth):
+            if flips[(1 << d) - 1 + (v >> (32 - d) if d else 0)]:
+                w ^= 1 << (31 - d)
+        out.append(w)
+    return np.array(out, dtype=np.uint64)
+
+
+@pytest.mark.parametrize("name,ms", [(None, nets.SPACED_M), ("art64_2x2_rooks", (2, 6))])
+def test_spaced_sets_are_the_shipped_flips_of_each_axis(name, ms):
+    """What the projection delivers is the closest-flip net with the file's flips of axis 0
+    on x and of axis 1 on y, applied here point by point, on a sample of tiles (the
+    default table at every N, which the other tests here build too)."""
+    t = load_table(name)
+    nf = nets.load_flips(nets.NETS_DIR / f"{t.name}.npz")
+    tiles = np.random.default_rng(len(ms)).choice(t.size, 6, replace=False)
+    for m in ms:
+        S, C = prefix_np(t, 1 << m, "nets"), prefix_np(t, 1 << m, "nets", spaced=False)
+        swapped = 0
+        for tile in tiles:
+            for a in (0, 1):
+                want = _apply_from_scratch(C[tile, :, a], nf.flips[m][tile, a], m)
+                assert np.array_equal(S[tile, :, a].astype(np.uint64), want), (m, tile, a)
+                other = _apply_from_scratch(C[tile, :, a], nf.flips[m][tile, 1 - a], m)
+                swapped += not np.array_equal(other, want)
+        assert swapped, m                                           # the axes' flips differ: the test can tell
+
+
+@pytest.mark.parametrize("m", [2, 4, 6])
+def test_spaced_sets_beat_the_closest_flips_on_their_energy(m):
+    """The overlap energy (all pairs, float64) of the delivered spaced sets, under the build's
+    shift keys, is at most the closest flips' in every sampled tile and lower on the whole;
+    under fresh shift keys lower on the whole too."""
+    from art_core.analysis import hexagonal_spacing
+    t = load_table()
+    tiles = np.random.default_rng(m).choice(t.size, 32, replace=False)
+    S = prefix_np(t, 1 << m, "nets")[tiles].astype(np.uint64)
+    C = prefix_np(t, 1 << m, "nets", spaced=False)[tiles].astype(np.uint64)
+    r0 = nets.R0[m] * hexagonal_spacing(1 << m)
+    built = nets._keys(np.random.default_rng([nets.SHIPPED_NETS[t.name]["seed"], m]), nets.KEYS[m], m // 2)
+    eS, eC = _brute_energy(S, m, built, r0), _brute_energy(C, m, built, r0)
+    assert (eS <= eC * (1 + 1e-4) + 1e-12).all() and eS.sum() < 0.95 * eC.sum()
+    fresh = nets._keys(np.random.default_rng(99), 16, m // 2)
+    assert _brute_energy(S, m, fresh, r0).sum() < 0.95 * _brute_energy(C, m, fresh, r0).sum()
+
+
+def test_a_table_with_a_shipped_name_but_other_content_gets_no_flips():
+    import dataclasses
+    t = load_table("art64_2x2")
+    points = t.points.copy()
+    points[5, 0] = (points[5, 0] + 0.25) % 1.0                     # one tile's point moved
+    other = dataclasses.replace(t, points=points)
+    assert other.name == t.name and other.checksum() != t.checksum()
+    assert nets.net_flips(other) is None
+    assert np.array_equal(prefix_np(other, 16, "nets"), prefix_np(other, 16, "nets", spaced=False))
+    assert nets.net_flips(t) is not None
+
+
+@pytest.mark.parametrize("change", ["R0", "keys", "sweeps"])
+def test_reuse_refuses_flips_built_with_another_radius_keys_or_sweeps(change):
+    """build_flips(reuse=...) takes recorded flips only when the recorded provenance matches
+    this build's in every input of the search; one differing value of m = 2 alone is refused."""
+    import copy
+    t = load_table()
+    nf, spec = nets.load_flips(nets.NETS_DIR / f"{t.name}.npz"), nets.SHIPPED_NETS[t.name]
+    prov = copy.deepcopy(nf.provenance)
+    if change == "sweeps":
+        prov["sweeps"] += 1
+    else:
+        prov[change]["2"] = prov[change]["2"] * 2
+    kept = nets.NetFlips(nf.table, nf.table_checksum, {2: nf.flips[2]}, prov)
+    with pytest.raises(ValueError, match="another table or configuration"):
+        nets.build_flips(t, ms=(2,), tiles=np.arange(4), reuse=kept, **spec)
+    same = nets.NetFlips(nf.table, nf.table_checksum, {2: nf.flips[2]}, copy.deepcopy(nf.provenance))
+    assert np.array_equal(nets.build_flips(t, ms=(2,), tiles=np.arange(4), reuse=same, **spec).flips[2],
+                          nf.flips[2][:4])
