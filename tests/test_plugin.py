@@ -75,6 +75,12 @@ def test_load_from_xml_and_dict(tpath):
     assert s.sample_count() == 8
     assert s.cfg.mode == "tiled" and s.cfg.light_samples == 16 and s.cfg.window == 4
     assert s.cfg.light_dimension == 2 and s.cfg.samples_per_pass == 4 and s.cfg.seed == 3
+    # the XML's seed is the one drawn with: the dict's seed 3 draws the same samples, seed 0 others
+    same = dict(type="art", sample_count=8, table=tpath, mode="tiled", light_samples=16, light_dimension=2,
+                samples_per_pass=4)
+    draws = lambda smp: np.stack(capture(smp, 4 * 3, ["2d", "2d", "2d"]))  # noqa: E731
+    assert np.array_equal(draws(s), draws(mi.load_dict(dict(same, seed=3))))
+    assert not np.array_equal(draws(s), draws(mi.load_dict(same)))
     d = load(sample_count=4, table=tpath)
     assert d.sample_count() == 4 and d.cfg.mode == "progressive" and d.cfg.light_dimension == 1
     assert "ARTSampler" in str(d)
@@ -225,12 +231,71 @@ def shadow_scene(sampler, integrator="direct", res=24):
                   "emitter": {"type": "area", "radiance": {"type": "rgb", "value": 8.0}}}})
 
 
-@pytest.mark.parametrize("mode", ["progressive", "tiled"])
-def test_same_seed_same_image(tpath, mode):
-    sc = shadow_scene({"type": "art", "sample_count": 4, "table": tpath, "mode": mode, "light_samples": 4})
-    a, b = mi.render(sc, seed=5).numpy(), mi.render(sc, seed=5).numpy()
-    c = mi.render(sc, seed=6).numpy()
-    assert np.array_equal(a, b) and not np.array_equal(a, c)
+@pytest.mark.parametrize("desc", [{"type": "art", "mode": "progressive"}, {"type": "art", "mode": "tiled"},
+                                  {"type": "art", "mode": "tiled", "projections": "table"},
+                                  {"type": "ld_grouped"}])
+def test_sampler_seed_and_render_seed_change_the_image_and_repeat_it(tpath, desc):
+    """The sampler's 'seed' parameter and the render seed each give another image; the
+    same seeds the same image, bit for bit."""
+    desc = dict(desc, sample_count=4, light_samples=4, **({"table": tpath} if desc["type"] == "art" else {}))
+
+    def image(sampler_seed, render_seed):
+        return mi.render(shadow_scene(dict(desc, seed=sampler_seed)), seed=render_seed).numpy()
+    a = image(0, 5)
+    assert np.array_equal(a, image(0, 5))
+    assert not np.array_equal(a, image(1, 5)) and not np.array_equal(a, image(0, 6))
+    assert np.array_equal(image(7, 5), image(7, 5)) and not np.array_equal(image(7, 5), image(8, 5))
+
+
+def camera_scene(sampler, variant_spectral=False, thinlens=False, shutter=None, k=4):
+    """A lit floor under a sphere, seen by a pinhole or thin-lens camera, with an optional
+    (open, close) shutter: the camera draws its dimensions before the k emitter samples."""
+    T = mi.ScalarTransform4f
+    sensor = {"type": "thinlens" if thinlens else "perspective", "fov": 50,
+              "to_world": T().look_at(origin=[0, 3, 3], target=[0, 0, 0], up=[0, 1, 0]),
+              "film": {"type": "hdrfilm", "width": 12, "height": 12, "rfilter": {"type": "box"}},
+              "sampler": sampler}
+    if thinlens:
+        sensor.update(aperture_radius=0.05, focus_distance=4.2)
+    if shutter is not None:
+        sensor.update(shutter_open=shutter[0], shutter_close=shutter[1])
+    return mi.load_dict({
+        "type": "scene", "integrator": {"type": "direct", "emitter_samples": k, "bsdf_samples": 0},
+        "sensor": sensor,
+        "floor": {"type": "rectangle", "to_world": T().scale(3).rotate([1, 0, 0], -90)},
+        "occluder": {"type": "sphere", "radius": 0.4, "center": [0, 0.6, 0]},
+        "light": {"type": "rectangle", "to_world": T().translate([0, 2.5, 0]).rotate([1, 0, 0], 90).scale(0.7),
+                  "emitter": {"type": "area", "radiance": {"type": "rgb", "value": 8.0}}}})
+
+
+@pytest.mark.parametrize("variant", ["llvm_ad_rgb", "llvm_ad_spectral"])
+@pytest.mark.parametrize("thinlens,shutter,camera_dims", [
+    (False, None, 1), (True, None, 2), (False, (0.0, 0.5), 2), (False, (0.3, 0.8), 2),
+    (False, (0.5, 0.5), 1), (True, (0.0, 1.0), 3)])
+def test_light_dimension_counts_every_camera_sample(tpath, variant, thinlens, shutter, camera_dims):
+    """The light group starts after the camera's own draws: the film position, the aperture
+    (thin lens), the time (a shutter that stays open), the wavelength (spectral).  A tiled
+    sampler resolved to it renders -- its light group sees k consecutive 2D draws, which a
+    camera draw inside or before it would break -- and one dimension earlier raises."""
+    mi.set_variant(variant)
+    try:
+        want = camera_dims + (variant == "llvm_ad_spectral")
+        desc = {"type": "art_tiled", "table": tpath, "sample_count": 2}
+        sc = camera_scene(desc, thinlens=thinlens, shutter=shutter)
+        assert mitsuba_art.light_dimension(sc.sensors()[0]) == want
+        assert mitsuba_art.check_scene(sc).cfg.light_dimension == want
+        assert np.isfinite(mi.render(sc, seed=1).numpy()).all()
+        if want > 1:
+            early = camera_scene(dict(desc, light_dimension=want - 1, light_samples=4), thinlens=thinlens,
+                                 shutter=shutter)
+            with pytest.raises(RuntimeError) as e:
+                mi.render(early, seed=1)
+            chain = [e.value]
+            while chain[-1].__cause__ or chain[-1].__context__:
+                chain.append(chain[-1].__cause__ or chain[-1].__context__)
+            assert any("light group" in str(x) or "more consecutive 2D" in str(x) for x in chain), chain
+    finally:
+        mi.set_variant("llvm_ad_rgb")
 
 
 @pytest.mark.parametrize("integrator,mode,k", [("direct", "progressive", 4), ("direct", "tiled", 4),
