@@ -9,6 +9,7 @@ mi = pytest.importorskip("mitsuba")
 import drjit as dr  # noqa: E402
 
 import mitsuba_art  # noqa: E402,F401
+from mitsuba_art.capture import light_samples  # noqa: E402
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -207,6 +208,53 @@ def test_tiled_light_group_is_window_times_sequences(tpath, k):
     assert all(find_sequence(table, outside[px]) is not None for px in range(pixels))
     # windows differ between pixels
     assert len({light[px, 0].tobytes() for px in range(pixels)}) == pixels
+
+
+def _set_keys(X, Y):
+    """One key per set of points (last axis) given by 32-bit digits: their sampler
+    positions (the 24 leading digits), sorted."""
+    v = np.sort((X.astype(np.int64) >> 8) << 24 | (Y.astype(np.int64) >> 8), axis=-1)
+    return [r.tobytes() for r in v.reshape(-1, v.shape[-1])]
+
+
+@pytest.mark.parametrize("projections", ["nets", "table"])
+def test_tiled_window_origins_cover_the_periodic_lattice(tpath, projections):
+    """Tiled mode, unrandomized: each pixel's p * k light samples are one i x i window of
+    the periodic environment as a set, under one of the 8 symmetries -- identified here
+    among every window origin -- and over the pixels the windows start in every row and
+    every column of the lattice, with every symmetry (a uniform tile per cell needs all).
+    ``nets``: the precomputed window sequences (every ``stride``-th origin, default
+    table); ``table``: the windows cut from the periodic environment (a small table)."""
+    from art_core.lattice import cell_ids_np
+    from art_core.sequence import apply_symmetry_digits_np, prefix_np, window_sequences_np, window_stride
+    p, k, i, pixels = 4, 4, 2, 1024
+    if projections == "nets":
+        t = art_core.load_table(None)
+        stride = window_stride(t, p, i)
+        W = window_sequences_np(t, p, i, stride).reshape(-1, p * k, 2)       # origin (v, u) -> its p*k points
+        rows = -(-t.period // stride)
+        desc = {"type": "art_tiled", "randomize": "none"}
+    else:
+        t = art_core.load_table(tpath)
+        rows = t.period
+        oy, ox = np.divmod(np.arange(rows * rows), rows)
+        wy, wx = np.divmod(np.arange(k), i)
+        tile = cell_ids_np(t, ox[:, None] + wx, oy[:, None] + wy, periodic=True)      # (origins, k)
+        pts = prefix_np(t, p).astype(np.uint64)[tile]                                 # (origins, k, p, 2)
+        cell = np.stack([np.broadcast_to(wx[:, None], (k, p)), np.broadcast_to(wy[:, None], (k, p))], -1)
+        W = ((cell.astype(np.uint64) << np.uint64(31)) | (pts >> np.uint64(1))).reshape(-1, p * k, 2)
+        desc = {"type": "art_tiled", "randomize": "none", "table": tpath, "projections": "table"}
+    where = {}
+    for sym in range(8):
+        X, Y = apply_symmetry_digits_np(W[..., 0].astype(np.uint32), W[..., 1].astype(np.uint32), sym)
+        for origin, key in enumerate(_set_keys(X, Y)):
+            where.setdefault(key, set()).add((origin // rows, origin % rows, sym))
+    got = light_samples(desc, p, k, pixels=pixels, seed=2).reshape(pixels, p * k, 2)
+    digits = np.round(got * 2.0**24).astype(np.uint32) << np.uint32(8)
+    found = [where.get(key) for key in _set_keys(digits[..., 0], digits[..., 1])]
+    assert all(found), f"{sum(f is None for f in found)} pixels read no window"
+    seen = [set().union(*[{o[a] for o in f} for f in found]) for a in (0, 1, 2)]
+    assert rows >= 12 and seen == [set(range(rows)), set(range(rows)), set(range(8))], [len(v) for v in seen]
 
 
 # ---- renders --------------------------------------------------------------------------

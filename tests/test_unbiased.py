@@ -8,12 +8,12 @@ import pytest
 import art_core
 
 mi = pytest.importorskip("mitsuba")
+from helpers import check_nested_scramble, chi2, chi2_limit, u32  # noqa: E402
+
 import mitsuba_art  # noqa: E402,F401
 from art_core.device import stratified_bits  # noqa: E402
 from mitsuba_art import ld  # noqa: E402
 from mitsuba_art.capture import light_samples  # noqa: E402
-
-from helpers import check_nested_scramble, chi2, chi2_limit, u32  # noqa: E402
 
 
 @pytest.fixture(scope="module", autouse=True)
