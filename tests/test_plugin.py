@@ -9,6 +9,7 @@ mi = pytest.importorskip("mitsuba")
 import drjit as dr  # noqa: E402
 
 import mitsuba_art  # noqa: E402,F401
+from mitsuba_art.capture import light_samples  # noqa: E402
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -75,6 +76,12 @@ def test_load_from_xml_and_dict(tpath):
     assert s.sample_count() == 8
     assert s.cfg.mode == "tiled" and s.cfg.light_samples == 16 and s.cfg.window == 4
     assert s.cfg.light_dimension == 2 and s.cfg.samples_per_pass == 4 and s.cfg.seed == 3
+    # the XML's seed is the one drawn with: the dict's seed 3 draws the same samples, seed 0 others
+    same = dict(type="art", sample_count=8, table=tpath, mode="tiled", light_samples=16, light_dimension=2,
+                samples_per_pass=4)
+    draws = lambda smp: np.stack(capture(smp, 4 * 3, ["2d", "2d", "2d"]))  # noqa: E731
+    assert np.array_equal(draws(s), draws(mi.load_dict(dict(same, seed=3))))
+    assert not np.array_equal(draws(s), draws(mi.load_dict(same)))
     d = load(sample_count=4, table=tpath)
     assert d.sample_count() == 4 and d.cfg.mode == "progressive" and d.cfg.light_dimension == 1
     assert "ARTSampler" in str(d)
@@ -203,6 +210,53 @@ def test_tiled_light_group_is_window_times_sequences(tpath, k):
     assert len({light[px, 0].tobytes() for px in range(pixels)}) == pixels
 
 
+def _set_keys(X, Y):
+    """One key per set of points (last axis) given by 32-bit digits: their sampler
+    positions (the 24 leading digits), sorted."""
+    v = np.sort((X.astype(np.int64) >> 8) << 24 | (Y.astype(np.int64) >> 8), axis=-1)
+    return [r.tobytes() for r in v.reshape(-1, v.shape[-1])]
+
+
+@pytest.mark.parametrize("projections", ["nets", "table"])
+def test_tiled_window_origins_cover_the_periodic_lattice(tpath, projections):
+    """Tiled mode, unrandomized: each pixel's p * k light samples are one i x i window of
+    the periodic environment as a set, under one of the 8 symmetries -- identified here
+    among every window origin -- and over the pixels the windows start in every row and
+    every column of the lattice, with every symmetry (a uniform tile per cell needs all).
+    ``nets``: the precomputed window sequences (every ``stride``-th origin, default
+    table); ``table``: the windows cut from the periodic environment (a small table)."""
+    from art_core.lattice import cell_ids_np
+    from art_core.sequence import apply_symmetry_digits_np, prefix_np, window_sequences_np, window_stride
+    p, k, i, pixels = 4, 4, 2, 1024
+    if projections == "nets":
+        t = art_core.load_table(None)
+        stride = window_stride(t, p, i)
+        W = window_sequences_np(t, p, i, stride).reshape(-1, p * k, 2)       # origin (v, u) -> its p*k points
+        rows = -(-t.period // stride)
+        desc = {"type": "art_tiled", "randomize": "none"}
+    else:
+        t = art_core.load_table(tpath)
+        rows = t.period
+        oy, ox = np.divmod(np.arange(rows * rows), rows)
+        wy, wx = np.divmod(np.arange(k), i)
+        tile = cell_ids_np(t, ox[:, None] + wx, oy[:, None] + wy, periodic=True)      # (origins, k)
+        pts = prefix_np(t, p).astype(np.uint64)[tile]                                 # (origins, k, p, 2)
+        cell = np.stack([np.broadcast_to(wx[:, None], (k, p)), np.broadcast_to(wy[:, None], (k, p))], -1)
+        W = ((cell.astype(np.uint64) << np.uint64(31)) | (pts >> np.uint64(1))).reshape(-1, p * k, 2)
+        desc = {"type": "art_tiled", "randomize": "none", "table": tpath, "projections": "table"}
+    where = {}
+    for sym in range(8):
+        X, Y = apply_symmetry_digits_np(W[..., 0].astype(np.uint32), W[..., 1].astype(np.uint32), sym)
+        for origin, key in enumerate(_set_keys(X, Y)):
+            where.setdefault(key, set()).add((origin // rows, origin % rows, sym))
+    got = light_samples(desc, p, k, pixels=pixels, seed=2).reshape(pixels, p * k, 2)
+    digits = np.round(got * 2.0**24).astype(np.uint32) << np.uint32(8)
+    found = [where.get(key) for key in _set_keys(digits[..., 0], digits[..., 1])]
+    assert all(found), f"{sum(f is None for f in found)} pixels read no window"
+    seen = [set().union(*[{o[a] for o in f} for f in found]) for a in (0, 1, 2)]
+    assert rows >= 12 and seen == [set(range(rows)), set(range(rows)), set(range(8))], [len(v) for v in seen]
+
+
 # ---- renders --------------------------------------------------------------------------
 
 def shadow_scene(sampler, integrator="direct", res=24):
@@ -225,12 +279,71 @@ def shadow_scene(sampler, integrator="direct", res=24):
                   "emitter": {"type": "area", "radiance": {"type": "rgb", "value": 8.0}}}})
 
 
-@pytest.mark.parametrize("mode", ["progressive", "tiled"])
-def test_same_seed_same_image(tpath, mode):
-    sc = shadow_scene({"type": "art", "sample_count": 4, "table": tpath, "mode": mode, "light_samples": 4})
-    a, b = mi.render(sc, seed=5).numpy(), mi.render(sc, seed=5).numpy()
-    c = mi.render(sc, seed=6).numpy()
-    assert np.array_equal(a, b) and not np.array_equal(a, c)
+@pytest.mark.parametrize("desc", [{"type": "art", "mode": "progressive"}, {"type": "art", "mode": "tiled"},
+                                  {"type": "art", "mode": "tiled", "projections": "table"},
+                                  {"type": "ld_grouped"}])
+def test_sampler_seed_and_render_seed_change_the_image_and_repeat_it(tpath, desc):
+    """The sampler's 'seed' parameter and the render seed each give another image; the
+    same seeds the same image, bit for bit."""
+    desc = dict(desc, sample_count=4, light_samples=4, **({"table": tpath} if desc["type"] == "art" else {}))
+
+    def image(sampler_seed, render_seed):
+        return mi.render(shadow_scene(dict(desc, seed=sampler_seed)), seed=render_seed).numpy()
+    a = image(0, 5)
+    assert np.array_equal(a, image(0, 5))
+    assert not np.array_equal(a, image(1, 5)) and not np.array_equal(a, image(0, 6))
+    assert np.array_equal(image(7, 5), image(7, 5)) and not np.array_equal(image(7, 5), image(8, 5))
+
+
+def camera_scene(sampler, variant_spectral=False, thinlens=False, shutter=None, k=4):
+    """A lit floor under a sphere, seen by a pinhole or thin-lens camera, with an optional
+    (open, close) shutter: the camera draws its dimensions before the k emitter samples."""
+    T = mi.ScalarTransform4f
+    sensor = {"type": "thinlens" if thinlens else "perspective", "fov": 50,
+              "to_world": T().look_at(origin=[0, 3, 3], target=[0, 0, 0], up=[0, 1, 0]),
+              "film": {"type": "hdrfilm", "width": 12, "height": 12, "rfilter": {"type": "box"}},
+              "sampler": sampler}
+    if thinlens:
+        sensor.update(aperture_radius=0.05, focus_distance=4.2)
+    if shutter is not None:
+        sensor.update(shutter_open=shutter[0], shutter_close=shutter[1])
+    return mi.load_dict({
+        "type": "scene", "integrator": {"type": "direct", "emitter_samples": k, "bsdf_samples": 0},
+        "sensor": sensor,
+        "floor": {"type": "rectangle", "to_world": T().scale(3).rotate([1, 0, 0], -90)},
+        "occluder": {"type": "sphere", "radius": 0.4, "center": [0, 0.6, 0]},
+        "light": {"type": "rectangle", "to_world": T().translate([0, 2.5, 0]).rotate([1, 0, 0], 90).scale(0.7),
+                  "emitter": {"type": "area", "radiance": {"type": "rgb", "value": 8.0}}}})
+
+
+@pytest.mark.parametrize("variant", ["llvm_ad_rgb", "llvm_ad_spectral"])
+@pytest.mark.parametrize("thinlens,shutter,camera_dims", [
+    (False, None, 1), (True, None, 2), (False, (0.0, 0.5), 2), (False, (0.3, 0.8), 2),
+    (False, (0.5, 0.5), 1), (True, (0.0, 1.0), 3)])
+def test_light_dimension_counts_every_camera_sample(tpath, variant, thinlens, shutter, camera_dims):
+    """The light group starts after the camera's own draws: the film position, the aperture
+    (thin lens), the time (a shutter that stays open), the wavelength (spectral).  A tiled
+    sampler resolved to it renders -- its light group sees k consecutive 2D draws, which a
+    camera draw inside or before it would break -- and one dimension earlier raises."""
+    mi.set_variant(variant)
+    try:
+        want = camera_dims + (variant == "llvm_ad_spectral")
+        desc = {"type": "art_tiled", "table": tpath, "sample_count": 2}
+        sc = camera_scene(desc, thinlens=thinlens, shutter=shutter)
+        assert mitsuba_art.light_dimension(sc.sensors()[0]) == want
+        assert mitsuba_art.check_scene(sc).cfg.light_dimension == want
+        assert np.isfinite(mi.render(sc, seed=1).numpy()).all()
+        if want > 1:
+            early = camera_scene(dict(desc, light_dimension=want - 1, light_samples=4), thinlens=thinlens,
+                                 shutter=shutter)
+            with pytest.raises(RuntimeError) as e:
+                mi.render(early, seed=1)
+            chain = [e.value]
+            while chain[-1].__cause__ or chain[-1].__context__:
+                chain.append(chain[-1].__cause__ or chain[-1].__context__)
+            assert any("light group" in str(x) or "more consecutive 2D" in str(x) for x in chain), chain
+    finally:
+        mi.set_variant("llvm_ad_rgb")
 
 
 @pytest.mark.parametrize("integrator,mode,k", [("direct", "progressive", 4), ("direct", "tiled", 4),
