@@ -104,6 +104,18 @@ class DeviceTable:
             dr.make_opaque(self._prefix[key])
         return self._prefix[key]
 
+    def strata(self, s, t, stride):
+        """:func:`~art_core.sequence.window_strata_np` of ``s x t`` cells, one row of
+        ``t + s`` permutation entries per window."""
+        key = ("strata", s, t, stride)
+        if key not in self._prefix:
+            import drjit as dr
+
+            from .sequence import window_strata_np
+            self._prefix[key] = self.UInt(window_strata_np(self._table(), s, t, stride).ravel())
+            dr.make_opaque(self._prefix[key])
+        return self._prefix[key]
+
     def periodic(self, length):
         """``periodic_ids`` repeated to ``length`` entries: the column IDs of ``x`` and of
         ``x + d`` for ``x`` below the period and ``x + d < length``, without a modulo."""

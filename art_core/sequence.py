@@ -28,6 +28,7 @@ version (any backend, vectorized, no Python branching on array values);
 
 from __future__ import annotations
 
+import math
 import weakref
 
 import numpy as np
@@ -38,6 +39,7 @@ from .validate import integer
 
 __all__ = ["sample_np", "sample", "sample_fixed", "depth_for", "uniform_bits", "prefix_np", "stratify_projections",
            "sequence_projections", "window_sequences_np", "window_stride", "window_uniform_bits", "class_points_np",
+           "strata_grid", "window_strata_np",
            "ART", "apply_symmetry_np", "apply_symmetry_digits_np", "SOBOL2"]
 
 from .device import ONE_MINUS as _ONE_MINUS  # largest float32 below 1
@@ -322,6 +324,57 @@ def window_sequences_np(table: Table, p: int, i: int, stride: int = 1) -> np.nda
         F.flags.writeable = False
         cache[(p, i, stride)] = F
     return cache[(p, i, stride)]
+
+
+def strata_grid(n: int):
+    """``(s, t)`` with ``s t = n`` and ``s`` the largest divisor of ``n`` at most sqrt(n): the
+    ``s x t`` cells (``s`` columns, ``t`` rows) of a pixel's ``n`` samples where ``n`` is not a
+    power of two (:func:`window_strata_np`)."""
+    n = integer("n", n, 1)
+    s = next(d for d in range(math.isqrt(n), 0, -1) if n % d == 0)
+    return s, n // s
+
+
+_strata_cache = weakref.WeakKeyDictionary()  # Table -> {(s, t, stride): permutations}
+
+
+def window_strata_np(table: Table, s: int, t: int, stride: int = 1) -> np.ndarray:
+    """The sub-strata permutations of correlated multi-jittered sets (Kensler 2013) read off
+    the ART lattice: ``(W, t + s)`` uint32, one row per window of ``s x t`` tiles of the
+    periodic environment (origins ``stride`` apart: ``W = ceil(P / stride)^2``), read-only,
+    cached.
+
+    Entries ``0 .. t-1`` are ``rho_x``: the rank of each row of tiles by the mean x of its
+    tiles' points (a permutation of ``0 .. t-1``); entries ``t .. t+s-1`` are ``rho_y``: each
+    column's rank by its mean y.  Cell ``(cx, cy)`` of the set takes x-sub-stratum
+    ``rho_x[cy]`` of its column and y-sub-stratum ``rho_y[cx]`` of its row, so that the ``s t``
+    points are jittered in ``s x t`` cells and N-rooks along both axes, each row's points
+    shifted along x as the window's row of tiles is, each column's along y.
+    """
+    s, t, stride = integer("s", s, 1), integer("t", t, 1), integer("stride", stride, 1)
+    cache = _strata_cache.setdefault(table, {})
+    if (s, t, stride) not in cache:
+        from .lattice import cell_ids_np
+        Q = -(-table.period // stride)
+        oy, ox = (stride * v for v in np.divmod(np.arange(Q * Q), Q))
+        wy, wx = np.divmod(np.arange(s * t), s)
+        u = table.points[cell_ids_np(table, ox[:, None] + wx, oy[:, None] + wy, periodic=True), 0]  # (W, t*s, 2)
+        u = u.reshape(Q * Q, t, s, 2)
+        rank = lambda v: np.argsort(np.argsort(v, axis=-1, kind="stable"), axis=-1, kind="stable")  # noqa: E731
+        F = np.concatenate([rank(u[..., 0].mean(2)), rank(u[..., 1].mean(1))], -1).astype(np.uint32)
+        F.flags.writeable = False
+        cache[(s, t, stride)] = F
+    return cache[(s, t, stride)]
+
+
+def strata_stride(table: Table, s: int, t: int):
+    """The stride of the window origins :func:`window_strata_np` precomputes for ``s x t``
+    cells: the least with at most :data:`WINDOW_ENTRIES` * 32 entries, or None when that leaves
+    fewer than :data:`MIN_WINDOWS` windows."""
+    P, k = table.period, 1
+    while (-(-P // k)) ** 2 * (s + t) > 32 * WINDOW_ENTRIES:
+        k += 1
+    return k if (-(-P // k)) ** 2 >= MIN_WINDOWS else None
 
 
 _prefix_cache = weakref.WeakKeyDictionary()  # Table -> {(count, projections): digits}

@@ -17,6 +17,9 @@ RANDOMIZE = ("owen", "digits", "none")
 PROJECTIONS = ("auto",) + CORE_PROJECTIONS
 #: What ``projections='auto'`` takes where the precomputed sets fit (chosen by the study).
 AUTO_PROJECTIONS = "nets"
+#: Most pixel samples the multi-jittered sets of counts that are not powers of two take
+#: (their 1D strata of width 1/N stay apart in float32).
+STRATA_LIMIT = 1 << 20
 #: Scrambling of the ``ld_grouped`` (0,2)-sequences.
 LD_SCRAMBLES = ("owen", "xor")
 #: Film position, aperture, time, wavelength: at most four dimensions precede the
@@ -147,6 +150,19 @@ class SamplerConfig(GroupConfig):
                     f"{self.table.classes} for table {self.table.name!r}, got {spp}")
         super().check_sample_count(spp)
         self.projections = self._projections(spp)
+        self.strata = self._strata(spp)
+
+    def _strata(self, spp):
+        """``(s, t, stride)`` where a pixel's ``spp`` samples of a progressive dimension are a
+        correlated multi-jittered set of ``s x t`` cells (``spp`` not a power of two, the
+        permuted index, projected sets; :func:`art_core.sequence.window_strata_np`), else None."""
+        from art_core.sequence import strata_grid, strata_stride
+        if spp & (spp - 1) == 0 or self.index_scramble != "permute" or self.projections_option == "table" \
+                or spp > STRATA_LIMIT:
+            return None
+        s, t = strata_grid(spp)
+        stride = strata_stride(self.progressive_table, s, t)
+        return (s, t, stride) if stride else None
 
     def _projections(self, spp):
         """The projections for ``spp`` pixel samples: projected sets come from the

@@ -21,6 +21,7 @@ from .config import LDConfig, SamplerConfig
 #: Hash inputs that separate the per-pixel group keys from the per-dimension ones.
 _WINDOW_KEY, _GROUP_KEY = 0x7A11ED5, 0x6E0C1A55
 _OWEN_X, _OWEN_Y = 0x3C6EF372, 0xA54FF53A  # salts of the nested-scramble seeds
+_STRATA_Y, _JITTER = 0x510E527F, 0x9B05688C  # salts of the multi-jittered sets' rotation and jitter
 
 
 def make_classes(mi, dr):
@@ -441,6 +442,9 @@ def make_classes(mi, dr):
         def next_1d(self, active=True):
             dim = self._next_dimension("1d")
             h0, h1, h2, _ = self._keys(dim, 0x5BD1E995)
+            if self.cfg.strata:  # N not a power of two: stratum pi(j) of N, jittered
+                N, c = self.cfg.sample_count, self._index(h1, h2)
+                return _in_cell(mi.Float(c), self._jitter(h0, c), N)
             return mi.radical_inverse_2(self._scrambled_index(h1, h2), h0)
 
         def next_2d(self, active=True):
@@ -460,6 +464,8 @@ def make_classes(mi, dr):
         def _progressive(self, dim):
             """Dimension ``dim`` of the pixel as its own randomized ART sequence."""
             cfg, table = self.cfg, self.cfg.progressive_table
+            if cfg.strata:
+                return self._multijittered(dim)
             n = _pow2(cfg.sample_count)
             bits = uniform_bits(table, self._index_range(), projections=cfg.projections, count=n)
             depth = depth_for(table, n)  # unrolled levels: all indices used
@@ -471,6 +477,47 @@ def make_classes(mi, dr):
                                 count=n, projections=cfg.projections)
             p = to_unit(X, Y, h1 & 7, kx, ky, self._scramble(bits, n.bit_length() - 1, h0, h3))
             return mi.Point2f(p.x, p.y)
+
+        def _multijittered(self, dim):
+            """Dimension ``dim`` for N = s t samples, N not a power of two: a correlated
+            multi-jittered set (Kensler 2013, "Correlated Multi-Jittered Sampling") whose
+            sub-strata permutations come from a random window of the ART lattice
+            (:func:`art_core.sequence.window_strata_np`).  Pixel sample j takes cell
+            pi(j) = (cx, cy) of the s x t cells, x-sub-stratum rho_x[cy] + tau_x (mod t) of its
+            column and y-sub-stratum rho_y[cx] + tau_y (mod s) of its row, jittered within the
+            1/N x 1/N sub-cell, then a symmetry of the square.  Uniform: the cell is uniform
+            (pi(j) is), the rotations tau make the sub-strata uniform and independent of it,
+            the jitter the position within them; every symmetry maps strata onto strata."""
+            cfg = self.cfg
+            (s, t, stride), N = cfg.strata, cfg.sample_count
+            h0, h1, h2, h3 = self._keys(dim)
+            c = self._index(h1 >> 3, h2)
+            cy = c // s
+            cx = c - cy * s
+            W = (-(-cfg.progressive_table.period // stride)) ** 2
+            F = DeviceTable.get(cfg.progressive_table, mi.UInt32).strata(s, t, stride)
+            w = (h0 % W) * (s + t)
+            a, b = dr.gather(mi.UInt32, F, w + cy), dr.gather(mi.UInt32, F, w + t + cx)
+            if cfg.randomize == "none":  # the set as it is (finite: biased)
+                dx = dy = mi.Float(0.5)
+            else:
+                a = _add_mod(a, dr.mul_hi(h3, mi.UInt32(t)), t)
+                b = _add_mod(b, dr.mul_hi(_mix(h3 ^ _STRATA_Y), mi.UInt32(s)), s)
+                dx, dy = self._jitter(h0, c), self._jitter(h0 ^ _STRATA_Y, c)
+            gx, gy = cx * t + a, cy * s + b  # the 1D strata of N, one sample each
+            sym = h1 & 7
+            if s == t:
+                swap = (sym & 4) != 0
+                gx, gy, dx, dy = (dr.select(swap, gy, gx), dr.select(swap, gx, gy),
+                                  dr.select(swap, dy, dx), dr.select(swap, dx, dy))
+            gx = dr.select((sym & 1) != 0, N - 1 - gx, gx)
+            gy = dr.select((sym & 2) != 0, N - 1 - gy, gy)
+            return mi.Point2f(_in_cell(mi.Float(gx), dx, N), _in_cell(mi.Float(gy), dy, N))
+
+        @staticmethod
+        def _jitter(key, c):
+            """A uniform offset in [0, 1) per sample: a hash of the sequence's key and cell."""
+            return mi.Float(_mix(_mix(key ^ _JITTER) + c) >> 8) * (2.0**-24)
 
         def _digits(self, bits):
             """Table digits the retrieval must deliver: 16 when the digital shift
