@@ -498,12 +498,8 @@ def make_classes(mi, dr):
             F = DeviceTable.get(cfg.progressive_table, mi.UInt32).strata(s, t, stride)
             w = (h0 % W) * (s + t)
             a, b = dr.gather(mi.UInt32, F, w + cy), dr.gather(mi.UInt32, F, w + t + cx)
-            if cfg.randomize == "none":  # the set as it is (finite: biased)
-                dx = dy = mi.Float(0.5)
-            else:
-                a = _add_mod(a, dr.mul_hi(h3, mi.UInt32(t)), t)
-                b = _add_mod(b, dr.mul_hi(_mix(h3 ^ _STRATA_Y), mi.UInt32(s)), s)
-                dx, dy = self._jitter(h0, c), self._jitter(h0 ^ _STRATA_Y, c)
+            tx, ty, dx, dy = self._strata_randomization(h0, h3, c, s, t)
+            a, b = _add_mod(a, tx, t), _add_mod(b, ty, s)
             gx, gy = cx * t + a, cy * s + b  # the 1D strata of N, one sample each
             sym = h1 & 7
             if s == t:
@@ -513,6 +509,15 @@ def make_classes(mi, dr):
             gx = dr.select((sym & 1) != 0, N - 1 - gx, gx)
             gy = dr.select((sym & 2) != 0, N - 1 - gy, gy)
             return mi.Point2f(_in_cell(mi.Float(gx), dx, N), _in_cell(mi.Float(gy), dy, N))
+
+        def _strata_randomization(self, h0, h3, c, s, t):
+            """The rotations (tau_x mod t, tau_y mod s) of the sub-strata and the jitter of
+            one multi-jittered sample; none with ``randomize='none'`` (the set as it is,
+            offsets centred: finite, biased)."""
+            if self.cfg.randomize == "none":
+                return mi.UInt32(0), mi.UInt32(0), mi.Float(0.5), mi.Float(0.5)
+            return (dr.mul_hi(h3, mi.UInt32(t)), dr.mul_hi(_mix(h3 ^ _STRATA_Y), mi.UInt32(s)),
+                    self._jitter(h0, c), self._jitter(h0 ^ _STRATA_Y, c))
 
         @staticmethod
         def _jitter(key, c):

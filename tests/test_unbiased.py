@@ -38,7 +38,9 @@ def moments_ok(x, n_eff):
     ({"type": "art_tiled"}, 16, 4), ({"type": "art_multiclass"}, 4, 4), ({"type": "art_multiclass"}, 2, 9),
     ({"type": "art", "randomize": "owen"}, 256, 1), ({"type": "art"}, 1024, 1),   # 1024: the net's level, 5
     ({"type": "art_tiled", "randomize": "owen"}, 128, 4),
-    ({"type": "ld_grouped"}, 4, 16), ({"type": "ld_grouped", "scramble": "xor"}, 4, 4)])
+    ({"type": "ld_grouped"}, 4, 16), ({"type": "ld_grouped", "scramble": "xor"}, 4, 4),
+    ({"type": "art"}, 3, 1), ({"type": "art"}, 9, 1), ({"type": "art"}, 25, 1), ({"type": "art"}, 49, 1),
+    ({"type": "art"}, 100, 1), ({"type": "art", "randomize": "digits"}, 12, 1), ({"type": "art_tiled"}, 9, 4)])
 def test_one_sample_is_uniform_including_the_edge_bands(desc, p, k):
     """Each light dimension and pixel sample on its own: uniform over pixels and seeds
     (in the tiled modes one dimension is stratified within a pixel, so uniformity is a
@@ -70,6 +72,20 @@ def test_1d_samples_are_uniform():
     t.seed(5, 4 << 13)
     t.next_2d()
     moments_ok(t.next_1d().numpy().reshape(-1, 4)[:, 1], 1 << 13)
+
+
+@pytest.mark.parametrize("p", [3, 9, 25, 49, 100])
+def test_1d_samples_are_uniform_and_stratified_at_other_counts(p):
+    """Counts that are not powers of two: a 1D draw of pixel sample j is stratum pi(j) of N,
+    jittered -- uniform, and a pixel's N draws fill the N strata."""
+    pixels = 1 << 12
+    s = mi.load_dict({"type": "art", "sample_count": p})
+    s.seed(5, p * pixels)
+    s.next_2d()
+    x = s.next_1d().numpy().reshape(pixels, p)
+    for j in {0, p - 1}:
+        moments_ok(x[:, j], pixels)
+    assert all(len(set(np.floor(v * p).astype(int))) == p for v in x)
 
 
 def test_enumerated_uniformity_of_the_digital_shift():
@@ -215,6 +231,71 @@ def test_progressive_prefix_keeps_its_strata_after_the_shift():
         v = np.stack([p.x.numpy(), p.y.numpy()], -1).reshape(50, 16, 2)
         for px in range(50):
             assert len({tuple(c) for c in np.floor(v[px] * 4).astype(int)}) == 16
+
+
+# ---- counts that are not powers of two: correlated multi-jittered sets --------------------
+
+@pytest.mark.parametrize("p", [3, 6, 9, 12, 25, 49, 100])
+def test_other_counts_are_multi_jittered(p):
+    """N not a power of two: a pixel's N samples of a dimension fill the N 1D strata of each
+    axis and the s x t cells (s t = N, s the largest divisor <= sqrt(N)), one sample each."""
+    from art_core.sequence import strata_grid
+    sx, sy = strata_grid(p)
+    pixels = 48
+    for dims in (1, 2):                                 # the film position and the light sample
+        v = light_samples({"type": "art"}, p, 1, pixels=pixels, seed=2, light_dimension=dims - 1)[:, :, 0]
+        for px in range(pixels):
+            for a in (0, 1):
+                assert len(set(np.floor(v[px, :, a] * p).astype(int))) == p
+            cells = np.floor(v[px, :, 0] * sx).astype(int) * sy + np.floor(v[px, :, 1] * sy).astype(int)
+            assert len(set(cells)) == p
+
+
+def test_only_other_counts_take_the_multi_jittered_sets():
+    """Powers of two keep the ART nets (their output is unchanged); so do the index maps that
+    are not a permutation and the table's own points."""
+    load = lambda **kw: mi.load_dict({"type": "art", **kw}).cfg.strata  # noqa: E731
+    assert [load(sample_count=n) for n in (1, 2, 4, 16, 64, 1024)] == [None] * 6
+    assert load(sample_count=9) == (3, 3, 1) and load(sample_count=3)[:2] == (1, 3)
+    assert load(sample_count=12)[:2] == (3, 4) and load(sample_count=100)[:2] == (10, 10)
+    assert load(sample_count=9, index_scramble="xor") is None and load(sample_count=9, projections="table") is None
+    s = mi.load_dict({"type": "art", "sample_count": 16})
+    s.set_sample_count(25)
+    assert s.cfg.strata[:2] == (5, 5)
+
+
+@pytest.mark.parametrize("p", [3, 9, 25, 49])
+def test_other_counts_sub_cells_are_uniform_and_the_test_sees_the_randomization(p, monkeypatch):
+    """One sample falls uniformly into the N x N sub-cells of the multi-jittered set (2N x 2N
+    bins, chi-square): the rotations of the sub-strata and the jitter make it uniform.
+    Without the jitter the samples sit at the sub-cells' centres; without the rotations (at
+    N = 9) the sub-strata keep the bias of the lattice window's ranks -- both are caught."""
+    pixels = 1 << 16
+
+    def chi2(bins):
+        pts = light_samples({"type": "art"}, p, 1, pixels=pixels, seed=13)[:, 0, 0]
+        return chi2_fine_cells_n(pts, bins)
+    bins = 2 * p
+    dof = bins * bins - 1
+    limit = dof + 5 * np.sqrt(2 * dof)
+    assert chi2(bins) < limit
+    cls = type(mi.load_dict({"type": "art", "sample_count": p}))
+    real = cls._strata_randomization
+    monkeypatch.setattr(cls, "_strata_randomization",
+                        lambda self, *a: real(self, *a)[:2] + (mi.Float(0.5), mi.Float(0.5)))
+    assert chi2(bins) > limit
+    if p == 9:
+        monkeypatch.setattr(cls, "_strata_randomization",
+                            lambda self, *a: (mi.UInt32(0), mi.UInt32(0)) + real(self, *a)[2:])
+        assert chi2(p) > p * p - 1 + 5 * np.sqrt(2 * (p * p - 1))
+
+
+def chi2_fine_cells_n(pts, n):
+    """Chi-square of n x n cell counts against uniform."""
+    cells = np.minimum((pts * n).astype(int), n - 1)
+    counts = np.bincount(cells[:, 0] * n + cells[:, 1], minlength=n * n)
+    expect = len(pts) / (n * n)
+    return ((counts - expect) ** 2 / expect).sum()
 
 
 # ---- ld_grouped -------------------------------------------------------------------------
