@@ -21,6 +21,12 @@ over ``--sets`` pixels (independent randomizations):
 
 Writes ``count_quality.csv``, ``count_quality.json`` and ``count_quality.md`` to ``--out``
 (default ``results/count_quality/``) and prints the Markdown.
+
+With ``--render SCENE ...`` it renders instead: each scene under ``direct`` with one light
+sample per pixel sample at ``--res``, ``--seeds`` seeds per (sampler, N), MSE against the
+mean of ``--ref-renders`` renders of Mitsuba's ``multijitter`` at ``--ref-spp`` (cached in
+``--out``), and the ratio to the best Mitsuba sampler that renders N (``renders.csv``,
+``renders.json``, ``renders.md``).
 """
 
 from __future__ import annotations
@@ -139,6 +145,64 @@ def markdown(rows):
     return "\n".join(lines) + "\n"
 
 
+def render_mse(scenes, Ns=NS, samplers=SAMPLERS, res=64, seeds=6, ref_spp=1024, ref_renders=4, out=None):
+    """One row per (scene, N, sampler that renders N): MSE of one render against the
+    reference, averaged over ``seeds``, with its standard error, and the ratio to the best
+    Mitsuba sampler at N."""
+    import drjit as dr
+    import mitsuba as mi
+    mia = _plugin()
+    rows = []
+    for scene in scenes:
+        name = Path(scene).stem
+        cache = Path(out or ".") / f"reference_{name}_{res}_{ref_spp}x{ref_renders}.npy"
+        if cache.exists():
+            ref = np.load(cache)
+        else:
+            sc = mia.load_file(scene, sampler="multijitter", spp=ref_spp, light_samples=1, res=res)
+            ref = np.mean([np.array(mi.render(sc, seed=1000 + r)) for r in range(ref_renders)], axis=0)
+            if out:
+                np.save(cache, ref)
+        for N in Ns:
+            here = []
+            for sampler in samplers:
+                if not renders(sampler, N):
+                    continue
+                sc = mia.load_file(scene, sampler=sampler, spp=N, light_samples=1, res=res)
+                errs = []
+                for seed in range(seeds):
+                    img = mi.render(sc, seed=seed)
+                    dr.eval(img)
+                    errs.append(float(np.mean((np.array(img) - ref) ** 2)))
+                here.append({"scene": name, "N": N, "sampler": sampler, "mse": float(np.mean(errs)),
+                             "mse_stderr": float(np.std(errs, ddof=1) / math.sqrt(seeds)), "seeds": seeds,
+                             "res": res})
+            best = min((r["mse"] for r in here if r["sampler"] in MITSUBA and r["sampler"] != "independent"),
+                       default=float("nan"))
+            for r in here:
+                r["vs_best"] = r["mse"] / best
+            rows += here
+    return rows
+
+
+def render_markdown(rows):
+    lines = ["| scene | N | sampler | MSE ± s.e. (/ best built-in) |", "|---|---|---|---|"]
+    lines += [f"| {r['scene']} | {r['N']} | {r['sampler']} | {r['mse']:.3e} ± {r['mse_stderr']:.1e} "
+              f"({r['vs_best']:.2f}) |" for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+def _write(out, stem, rows, md):
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / f"{stem}.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    (out / f"{stem}.json").write_text(json.dumps(rows, indent=1))
+    (out / f"{stem}.md").write_text(md)
+    print(md)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--N", type=int, nargs="+", default=list(NS))
@@ -147,19 +211,21 @@ def main(argv=None):
     ap.add_argument("--functions", type=int, default=256)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default="results/count_quality")
+    ap.add_argument("--render", nargs="+", metavar="SCENE", help="render these scene files instead")
+    ap.add_argument("--res", type=int, default=64)
+    ap.add_argument("--seeds", type=int, default=6)
+    ap.add_argument("--ref-spp", type=int, default=1024)
+    ap.add_argument("--ref-renders", type=int, default=4)
     a = ap.parse_args(argv)
     samplers = tuple(s.strip() for s in a.samplers.split(",") if s.strip())
-    rows = evaluate(a.N, samplers, a.sets, a.functions, a.seed)
     out = Path(a.out)
-    out.mkdir(parents=True, exist_ok=True)
-    with open(out / "count_quality.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    (out / "count_quality.json").write_text(json.dumps(rows, indent=1))
-    md = markdown(rows)
-    (out / "count_quality.md").write_text(md)
-    print(md)
+    if a.render:
+        out.mkdir(parents=True, exist_ok=True)
+        rows = render_mse(a.render, a.N, samplers, a.res, a.seeds, a.ref_spp, a.ref_renders, out)
+        _write(out, "renders", rows, render_markdown(rows))
+        return 0
+    rows = evaluate(a.N, samplers, a.sets, a.functions, a.seed)
+    _write(out, "count_quality", rows, markdown(rows))
     return 0
 
 
