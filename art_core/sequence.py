@@ -329,7 +329,11 @@ def window_sequences_np(table: Table, p: int, i: int, stride: int = 1) -> np.nda
 def strata_grid(n: int):
     """``(s, t)`` with ``s t = n`` and ``s`` the largest divisor of ``n`` at most sqrt(n): the
     ``s x t`` cells (``s`` columns, ``t`` rows) of a pixel's ``n`` samples where ``n`` is not a
-    power of two (:func:`window_strata_np`)."""
+    power of two (:func:`window_strata_np`).
+
+    >>> [strata_grid(n) for n in (3, 9, 12, 100)]
+    [(1, 3), (3, 3), (3, 4), (10, 10)]
+    """
     n = integer("n", n, 1)
     s = next(d for d in range(math.isqrt(n), 0, -1) if n % d == 0)
     return s, n // s

@@ -313,7 +313,10 @@ def make_classes(mi, dr):
              points.  Every sub-tile keeps its share of points.  In mode ``tiled`` ``nets`` reads the
              window sequences where they fit (see ``mode``); in mode
              ``multiclass`` each tile's class points are projected like a prefix
-             (*N* the class count).  ``auto`` (default):
+             (*N* the class count).  A ``sample_count`` that is not a power of two
+             (with ``permute``) gives the progressive dimensions correlated
+             multi-jittered sets whose sub-strata permutations come from an ART
+             window instead (see ``_multijittered``).  ``auto`` (default):
              ``nets`` while the precomputed sets fit (``sample_count`` <= 1024 for
              the shipped tables when randomized), ``table`` beyond.
          * - samples_per_pass
@@ -342,7 +345,10 @@ def make_classes(mi, dr):
         counted over the windows, :func:`art_core.sequence.window_uniform_bits`).  1D
         requests (``next_1d``) get a base-2 radical inverse of π(*j*) with a
         uniform 32-bit digital shift: uniform, and stratified for every
-        power-of-two block.
+        power-of-two block (*N* not a power of two: stratum π(*j*) of *N*,
+        jittered).  Multi-jittered sets (*N* not a power of two): the cell π(*j*)
+        is uniform, uniform rotations of the sub-strata and a jitter make the
+        position within it uniform.
 
         .. tabs::
             .. code-tab:: xml
