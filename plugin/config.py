@@ -30,6 +30,10 @@ MAX_LIGHT_DIMENSION = 4
 _DEFAULTS = {"table": None}
 
 
+def _odd_prime(s: int) -> bool:
+    return s > 2 and all(s % d for d in range(2, math.isqrt(s) + 1))
+
+
 def multiclass_table(classes: int) -> str:
     """The shipped multi-class table with ``classes`` classes (``ValueError`` listing
     the multi-class tables when none has that many)."""
@@ -164,6 +168,9 @@ class SamplerConfig(GroupConfig):
                 except TableError as e:
                     raise ValueError(f"art sampler: table {t.name!r}: {e}") from None
         self.strata = self._strata(spp)
+        # N = s^2, s an odd prime: the cells of every dimension after the film's are
+        # columns of a Bose orthogonal array over the film's cells (see the sampler)
+        self.orthogonal = bool(self.strata) and self.strata[0] == self.strata[1] and _odd_prime(self.strata[0])
 
     def _strata(self, spp):
         """``(s, t, stride)`` where a pixel's ``spp`` samples of a progressive dimension are a

@@ -22,6 +22,7 @@ from .config import LDConfig, SamplerConfig
 _WINDOW_KEY, _GROUP_KEY = 0x7A11ED5, 0x6E0C1A55
 _OWEN_X, _OWEN_Y = 0x3C6EF372, 0xA54FF53A  # salts of the nested-scramble seeds
 _STRATA_Y, _JITTER = 0x510E527F, 0x9B05688C  # salts of the multi-jittered sets' rotation and jitter
+_OA_X, _OA_Y, _OA_PAIR = 0x1F83D9AB, 0x5BE0CD19, 0x2F9C3A1D  # salts of the orthogonal-array cells
 
 
 def make_classes(mi, dr):
@@ -489,6 +490,10 @@ def make_classes(mi, dr):
             h0, h1, h2, _ = self._keys(dim, 0x5BD1E995)
             if self.cfg.strata:  # N not a power of two: stratum pi(j) of N, jittered
                 N, c = self.cfg.sample_count, self._index(h1, h2)
+                if self.cfg.orthogonal:  # the cell of an array column pair, read as the N strata
+                    s = self.cfg.strata[0]
+                    oc = self._orthogonal_cell(dim, h2, s)
+                    c = dr.select(dim == 0, c, (oc % s) * s + oc // s)
                 return _in_cell(mi.Float(c), self._jitter(h0, c), N)
             return mi.radical_inverse_2(self._scrambled_index(h1, h2), h0)
 
@@ -537,6 +542,8 @@ def make_classes(mi, dr):
             (s, t, stride), N = cfg.strata, cfg.sample_count
             h0, h1, h2, h3 = self._keys(dim)
             c = self._index(h1 >> 3, h2)
+            if cfg.orthogonal:
+                c = dr.select(dim == 0, c, self._orthogonal_cell(dim, h2, s))
             cy = c // s
             cx = c - cy * s
             W = (-(-cfg.progressive_table.period // stride)) ** 2
@@ -554,6 +561,28 @@ def make_classes(mi, dr):
             gx = dr.select((sym & 1) != 0, N - 1 - gx, gx)
             gy = dr.select((sym & 2) != 0, N - 1 - gy, gy)
             return mi.Point2f(_in_cell(mi.Float(gx), dx, N), _in_cell(mi.Float(gy), dy, N))
+
+        def _orthogonal_cell(self, dim, key, s):
+            """The cell ``cy * s + cx`` of pixel sample j in dimension ``dim`` >= 1 when N = s^2,
+            s an odd prime: two columns of the Bose orthogonal array OA(s^2, s + 1, s, 2) over
+            the film's cell (a, b) (Jarosz et al. 2019, "Orthogonal Array Sampling for Monte
+            Carlo Rendering"): cx = a + l b + u, cy = a + (l + 1) b + v (mod s), l = 2k + 1 for
+            the k-th of the (s - 1) / 2 disjoint column pairs, cycled over the dimensions from a
+            random start per pixel.  So film x and y are stratified jointly (s x s) with each
+            coordinate of every later dimension, and consecutive dimensions with each other
+            (for s >= 5).  Uniform: the film's cell is, and the shifts u, v (uniform per pixel
+            and dimension) make (cx, cy) uniform and independent of it."""
+            f0, f1, f2, _ = self._keys(mi.UInt32(0))
+            c0 = self._index(f1 >> 3, f2)  # the film's cell, as _multijittered gives it
+            b = c0 // s
+            a = c0 - b * s
+            q = (s - 1) // 2
+            k = (dim - 1 + dr.mul_hi(_mix(f0 ^ _OA_PAIR), mi.UInt32(q))) % q
+            lam = 2 * k + 1
+            u, v = dr.mul_hi(_mix(key ^ _OA_X), mi.UInt32(s)), dr.mul_hi(_mix(key ^ _OA_Y), mi.UInt32(s))
+            cx = (a + lam * b + u) % s
+            cy = (a + (lam + 1) * b + v) % s
+            return cy * s + cx
 
         def _strata_randomization(self, h0, h3, c, s, t):
             """The rotations (tau_x mod t, tau_y mod s) of the sub-strata and the jitter of

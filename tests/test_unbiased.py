@@ -1,5 +1,6 @@
 """Every sample is uniform over the sampler's randomization, in every mode; the group
 structure survives the randomization; the LD yardstick is what it says."""
+import math
 import weakref
 
 import numpy as np
@@ -302,6 +303,37 @@ def test_other_counts_are_multi_jittered(p):
             assert len(set(cells)) == p
 
 
+def _draws(p, kinds, pixels, seed=4):
+    """One pixel's p samples of each draw in ``kinds`` (``'1d'``/``'2d'``), per pixel."""
+    s = mi.load_dict({"type": "art", "sample_count": p})
+    s.set_samples_per_wavefront(p)
+    s.seed(seed, p * pixels)
+    out = []
+    for k in kinds:
+        v = np.array(s.next_2d() if k == "2d" else [s.next_1d()])
+        out += [c.reshape(pixels, p) for c in v]
+    return out                                           # coordinates, each (pixels, p)
+
+
+@pytest.mark.parametrize("p", [9, 25, 49])
+def test_prime_square_counts_stratify_the_film_jointly_with_later_dimensions(p):
+    """N = s^2, s an odd prime: every coordinate of every later dimension (2D and 1D) is
+    stratified s x s jointly with film x and with film y (an orthogonal array of strength 2),
+    and so are consecutive later dimensions for s >= 5.  Independent pairing (N = 36, s = 6
+    not prime) fills far fewer joint cells: the check sees the pairing."""
+    def joint_full(u, v, s):
+        return np.mean([len(set(zip(np.floor(u[i] * s).astype(int), np.floor(v[i] * s).astype(int)))) == s * s
+                        for i in range(len(u))])
+    pixels, s = 32, math.isqrt(p)
+    c = _draws(p, ["2d", "2d", "2d", "1d", "2d"], pixels)   # film, then 2D, 2D, 1D, 2D dimensions
+    for later in c[2:]:
+        assert joint_full(c[0], later, s) == 1.0 and joint_full(c[1], later, s) == 1.0
+    if s >= 5:
+        assert joint_full(c[2], c[4], s) == 1.0 and joint_full(c[3], c[5], s) == 1.0
+    free = _draws(36, ["2d", "2d"], pixels)
+    assert joint_full(free[0], free[2], 6) < 0.2
+
+
 def test_only_other_counts_take_the_multi_jittered_sets():
     """Powers of two keep the ART nets (their output is unchanged); so do the index maps that
     are not a permutation and the table's own points."""
@@ -438,7 +470,7 @@ def test_projections_parameter_is_validated():
     accepted = "unknown 'projections' 'lattice'; accepted values: auto, nets, rooks, table"
     with pytest.raises(RuntimeError, match=accepted):
         mi.load_dict({"type": "art", "projections": "lattice"})
-    with pytest.raises(RuntimeError, match="projections='rooks' needs the first 4096 samples"):
+    with pytest.raises(RuntimeError, match="projections='rooks' allows sample_count <= 1024"):
         mi.load_dict({"type": "art", "projections": "rooks", "sample_count": 4096})
     s = mi.load_dict({"type": "art", "sample_count": 4096})           # auto: the table's points beyond the limit
     assert s.cfg.projections == "table"
