@@ -12,6 +12,8 @@ Modules, one per concept of the paper:
 ``build``     the construction pipeline and the recorded shipped tables (§4.1-4.3)
 ``table``     the lookup table: format, validation, shipped tables (§4.3)
 ``sequence``  progressive sequences, Algorithm 2 (NumPy reference and Dr.Jit)
+``scramble``  hashes, Kensler permutations and Owen scrambles of 32-bit digits
+``samples``   what the sampler delivers to a pixel's dimension (NumPy reference), the ``ART`` engine
 ``lattice``   uniform level-0 lattices, aperiodic and periodic
 ``device``    Dr.Jit building blocks: device tables, symmetries, the digital shift
 ``density``   densities and their max-pyramid for adaptive sampling (§5.2)
@@ -32,7 +34,8 @@ _llvm.configure_environment()  # no-op when the start-up hook already ran or drj
 
 from .ids import ThueMorseIDs, periodic_environment, thue_morse  # noqa: E402
 from .lattice import lattice, lattice_np  # noqa: E402
-from .sequence import ART, sample, sample_np  # noqa: E402
+from .samples import ART  # noqa: E402
+from .sequence import sample, sample_np  # noqa: E402
 from .table import Table, TableError, load_table, random_table, tables  # noqa: E402
 
 __version__ = "0.1.0"

@@ -22,8 +22,9 @@ bit 2: swap axes, applied in that order after the swap) randomizes a sequence
 without breaking its stratification.
 
 :func:`sample_np` is the NumPy reference; :func:`sample` is the Dr.Jit
-version (any backend, vectorized, no Python branching on array values);
-:class:`ART` is a ``scipy.stats.qmc``-style generator on top of the reference.
+version (any backend, vectorized, no Python branching on array values).  What the
+sampler delivers from these sequences, and the ``scipy.stats.qmc``-style engine
+:class:`~art_core.samples.ART`, are in :mod:`art_core.samples`.
 """
 
 from __future__ import annotations
@@ -33,14 +34,15 @@ import weakref
 
 import numpy as np
 
-from .device import DeviceTable, _check_uint, check_range, digit_shift_np, fixed_np, gather_pair, to_unit
-from .table import Table, load_table
+from .device import DeviceTable, _check_uint, check_range, fixed_np, gather_pair, to_unit
+from .scramble import reverse_bits_np
+from .table import Table
 from .validate import integer
 
 __all__ = ["sample_np", "sample", "sample_fixed", "depth_for", "uniform_bits", "prefix_np", "stratify_projections",
            "sequence_projections", "window_sequences_np", "window_stride", "window_uniform_bits", "class_points_np",
            "strata_grid", "window_strata_np",
-           "ART", "apply_symmetry_np", "apply_symmetry_digits_np", "SOBOL2"]
+           "apply_symmetry_np", "apply_symmetry_digits_np", "SOBOL2"]
 
 from .device import ONE_MINUS as _ONE_MINUS  # largest float32 below 1
 
@@ -179,15 +181,6 @@ def _ranked_offsets(X, m):
     replaced by their rank in the set: the offsets inside the strata become a permutation."""
     lo = X & np.uint64((1 << (32 - m)) - 1)
     return (_rank(lo) << np.uint64(32 - 2 * m)) | (lo & np.uint64((1 << (32 - 2 * m)) - 1))
-
-
-def reverse_bits_np(v, bits: int = 32):
-    """The ``bits`` low bits of ``v`` reversed (uint64)."""
-    v = np.asarray(v, dtype=np.uint64)
-    out = np.zeros_like(v)
-    for b in range(bits):
-        out |= ((v >> np.uint64(b)) & np.uint64(1)) << np.uint64(bits - 1 - b)
-    return out
 
 
 def _closest_owen(base, want, m):
@@ -447,7 +440,8 @@ def uniform_bits(table: Table, index_range: int, environment: bool = False, per_
     larger than :data:`UNIFORM_BITS_LIMIT` return the guarantee (for a whole net
     prefix ``2^m``, ``floor(m/2)``).  Cached per table.
 
-    >>> uniform_bits(load_table("art64_4x4_rooks"), 64)   # the guarantee: 2 (16 divides 64)
+    >>> from art_core import load_table
+    >>> uniform_bits(load_table("art64_4x4_rooks"), 64)   # counted: 3 (the guarantee is 2: 16 divides 64)
     3
     """
     index_range = integer("index_range", index_range, 0)
@@ -629,103 +623,3 @@ def sample_fixed(table: Table, tile, index, cls: int = 0, depth=None, check: boo
     # x = (X + p) / r^L as a binary fraction: X's L*log2(r) digits, then p's (bits <= 16).
     lead = lambda D: dr.select(bits == 0, UInt(0), (D << (31 - bits)) << 1)  # noqa: E731 (no shift by 32)
     return lead(X) | (px >> bits), lead(Y) | (py >> bits)
-
-
-# ---------------------------------------------------------------------------------
-# scipy.stats.qmc-style generator
-# ---------------------------------------------------------------------------------
-
-class ART:
-    """A randomized progressive ART sequence in [0, 1)^2, ``scipy.stats.qmc`` style.
-
-    The seed draws one top-level tile and one of the 8 symmetries of the
-    square; ``random(n)`` returns the next ``n`` samples of that tile's
-    sequence.  Every prefix of ``r^(2m)`` samples is stratified over the
-    level-``m`` sub-tiles, and every prefix is blue noise.  With ``scramble``
-    (default, as in ``scipy.stats.qmc``) a random digital shift of all binary
-    digits (:func:`~art_core.device.digit_shift_np`) makes every sample uniform
-    over the seed while mapping every dyadic stratum onto another one, so the
-    stratification of every prefix is kept; ``scramble=False`` gives the
-    table's own points (a finite set).
-
-    Parameters
-    ----------
-    table : str, path or Table, optional
-        A shipped table name (default: the first of :func:`art_core.tables`),
-        a table file, or a :class:`Table`.
-    seed : None, int or numpy.random.Generator
-        Randomization (tile and symmetry).
-    tile : int, optional
-        Use this top-level tile instead of a random one.
-    symmetry : int in 0..7, optional
-        Use this symmetry instead of a random one (0 = identity).
-    scramble : bool
-        Random digital shift (default True).
-
-    Examples
-    --------
-    >>> from art_core import ART
-    >>> engine = ART(seed=7)
-    >>> x = engine.random(16)
-    >>> x.shape
-    (16, 2)
-    >>> _ = engine.reset()
-    >>> bool((engine.random(4) == x[:4]).all())
-    True
-    """
-
-    d = 2
-
-    #: Samples computed per block by :meth:`random` (bounds its temporaries).
-    CHUNK = 1 << 20
-
-    def __init__(self, table=None, seed=None, *, tile=None, symmetry=None, scramble: bool = True):
-        self.table = load_table(table)
-        rng = np.random.default_rng(seed)
-        t = int(rng.integers(self.table.size))
-        s = int(rng.integers(8))
-        self.scramble = bool(scramble)
-        self._key = rng.integers(0, 2**32, size=2, dtype=np.uint64) if self.scramble else None
-        if tile is not None:
-            t = integer("tile", tile, 0, self.table.size - 1, who="ART")
-        if symmetry is not None:
-            s = integer("symmetry", symmetry, 0, 7, who="ART")
-        self.tile, self.symmetry = t, s
-        self.num_generated = 0
-
-    def __repr__(self):
-        return (f"ART(table={self.table.name!r}, tile={self.tile}, symmetry={self.symmetry}, "
-                f"num_generated={self.num_generated})")
-
-    def random(self, n: int = 1) -> np.ndarray:
-        """The next ``n`` samples, shape ``(n, 2)``, float64.
-
-        Computed in blocks of :attr:`CHUNK` samples: the output (16 bytes per
-        sample) plus a few tens of MiB of temporaries; about 0.1 s per 10^6
-        samples on one core.
-        """
-        n = integer("n", n, 0, who="ART.random")
-        if self.num_generated + n > 2**32:
-            raise ValueError(f"ART.random: an ART sequence has 2^32 samples; {self.num_generated} were drawn, "
-                             f"so at most {2**32 - self.num_generated} remain, not {n}")
-        out = np.empty((n, 2))
-        for lo in range(0, n, self.CHUNK):
-            hi = min(n, lo + self.CHUNK)
-            i = np.arange(self.num_generated + lo, self.num_generated + hi)
-            p = sample_np(self.table, self.tile, i, self.symmetry)
-            if self.scramble:
-                p = np.stack([digit_shift_np(p[:, a], 0, self._key[a]) for a in (0, 1)], -1)
-            out[lo:hi] = p
-        self.num_generated += n
-        return out
-
-    def reset(self) -> "ART":
-        """Back to the first sample of the same sequence."""
-        self.num_generated = 0
-        return self
-
-    def fast_forward(self, n: int) -> "ART":
-        """Skip ``n`` samples (the sequence ends at 2^32)."""
-        n = integer("n", n, 0, 2**32 - self.num_generated, who="ART.fast_forward")
-        self.num_generated += n
-        return self

@@ -4,22 +4,18 @@ from __future__ import annotations
 
 import math
 
+from art_core.samples import AUTO_PROJECTIONS, RANDOMIZE, STRATA_LIMIT, odd_prime, resolve_projections, strata_for
+from art_core.samples import INDEX_SCRAMBLES as SCRAMBLES
 from art_core.sequence import PROJECTIONS as CORE_PROJECTIONS
 from art_core.table import TableError, load_table, tables
 from art_core.validate import integer
 
+__all__ = ["MODES", "SCRAMBLES", "RANDOMIZE", "PROJECTIONS", "AUTO_PROJECTIONS", "STRATA_LIMIT", "LD_SCRAMBLES",
+           "GroupConfig", "SamplerConfig", "LDConfig", "multiclass_table"]
+
 MODES = ("progressive", "tiled", "multiclass")
-#: How pixel sample j maps to the sequence index of each dimension.
-SCRAMBLES = ("permute", "xor", "none")
-#: How an ART sample is made uniform over the sampler's randomization.
-RANDOMIZE = ("owen", "digits", "none")
 #: What a pixel's N samples of a dimension are made: a net, N-rooks, or the table's own.
 PROJECTIONS = ("auto",) + CORE_PROJECTIONS
-#: What ``projections='auto'`` takes where the precomputed sets fit (chosen by the study).
-AUTO_PROJECTIONS = "nets"
-#: Most pixel samples the multi-jittered sets of counts that are not powers of two take
-#: (their 1D strata of width 1/N stay apart in float32).
-STRATA_LIMIT = 1 << 20
 #: Scrambling of the ``ld_grouped`` (0,2)-sequences.
 LD_SCRAMBLES = ("owen", "xor")
 #: Film position, aperture, time, wavelength: at most four dimensions precede the
@@ -28,10 +24,6 @@ MAX_LIGHT_DIMENSION = 4
 
 #: Table used when an ``art`` sampler names none (``mitsuba_art.set_default_table``).
 _DEFAULTS = {"table": None}
-
-
-def _odd_prime(s: int) -> bool:
-    return s > 2 and all(s % d for d in range(2, math.isqrt(s) + 1))
 
 
 def multiclass_table(classes: int) -> str:
@@ -170,40 +162,19 @@ class SamplerConfig(GroupConfig):
         self.strata = self._strata(spp)
         # N = s^2, s an odd prime: the cells of every dimension after the film's are
         # columns of a Bose orthogonal array over the film's cells (see the sampler)
-        self.orthogonal = bool(self.strata) and self.strata[0] == self.strata[1] and _odd_prime(self.strata[0])
+        self.orthogonal = bool(self.strata) and self.strata[0] == self.strata[1] and odd_prime(self.strata[0])
 
     def _strata(self, spp):
         """``(s, t, stride)`` where a pixel's ``spp`` samples of a progressive dimension are a
-        correlated multi-jittered set of ``s x t`` cells (``spp`` not a power of two, the
-        permuted index, projected sets; :func:`art_core.sequence.window_strata_np`), else None."""
-        from art_core.sequence import strata_grid, strata_stride
-        if spp & (spp - 1) == 0 or self.index_scramble != "permute" or self.projections_option == "table" \
-                or spp > STRATA_LIMIT:
-            return None
-        s, t = strata_grid(spp)
-        stride = strata_stride(self.progressive_table, s, t)
-        return (s, t, stride) if stride else None
+        correlated multi-jittered set (:func:`art_core.samples.strata_for`), else None."""
+        return strata_for(self.progressive_table, spp, self.index_scramble, self.projections_option)
 
     def _projections(self, spp):
-        """The projections for ``spp`` pixel samples: projected sets come from the
-        precomputed prefixes of the power of two >= spp, which must fit the limit."""
-        from art_core.device import DeviceTable
-        if self.projections_option == "table":
-            return "table"
-        n = 1 << max(0, spp - 1).bit_length()
-        digits = 16 if self.randomize != "none" else 32            # what the sampler's retrieval reads
+        """The projections for ``spp`` pixel samples (:func:`art_core.samples.resolve_projections`):
+        projected sets come from the precomputed prefixes of the power of two >= spp, which
+        must fit the limit."""
         used = [self.progressive_table] + ([self.table] if self.mode == "tiled" else [])
-        if all(DeviceTable.fits(t.size, n, digits) for t in used):
-            return AUTO_PROJECTIONS if self.projections_option == "auto" else self.projections_option
-        if self.projections_option != "auto":
-            most = 1
-            while all(DeviceTable.fits(t.size, 2 * most, digits) for t in used):
-                most *= 2
-            raise ValueError(f"art sampler: projections={self.projections_option!r} allows sample_count <= {most} "
-                             f"with table {self.progressive_table.name!r} (the first N samples of every tile are "
-                             f"precomputed, N the power of two >= sample_count), got sample_count={spp}; use "
-                             f"projections='auto' ({AUTO_PROJECTIONS} up to that count, 'table' beyond) or 'table'")
-        return "table"
+        return resolve_projections(self.projections_option, spp, self.randomize, used, who="art sampler")
 
     @classmethod
     def from_properties(cls, props, spectral, mode=None):

@@ -15,14 +15,21 @@ from __future__ import annotations
 
 from art_core.device import ONE_MINUS
 from art_core.nets import SHARED_SHIFT_DIGITS
+from art_core.samples import JITTER as _JITTER
+from art_core.samples import OA_PAIR as _OA_PAIR
+from art_core.samples import OA_X as _OA_X
+from art_core.samples import OA_Y as _OA_Y
+from art_core.samples import OWEN_X as _OWEN_X
+from art_core.samples import OWEN_Y as _OWEN_Y
+from art_core.samples import STRATA_Y as _STRATA_Y
+from art_core.samples import pixel_seed, seed_hash
+from art_core.scramble import kensler_pow2 as _permute_pow2
+from art_core.scramble import mix as _mix
 
 from .config import LDConfig, SamplerConfig
 
 #: Hash inputs that separate the per-pixel group keys from the per-dimension ones.
 _WINDOW_KEY, _GROUP_KEY = 0x7A11ED5, 0x6E0C1A55
-_OWEN_X, _OWEN_Y = 0x3C6EF372, 0xA54FF53A  # salts of the nested-scramble seeds
-_STRATA_Y, _JITTER = 0x510E527F, 0x9B05688C  # salts of the multi-jittered sets' rotation and jitter
-_OA_X, _OA_Y, _OA_PAIR = 0x1F83D9AB, 0x5BE0CD19, 0x2F9C3A1D  # salts of the orthogonal-array cells
 
 
 def make_classes(mi, dr):
@@ -71,7 +78,7 @@ def make_classes(mi, dr):
             base = mi.UInt32(self.cfg.seed) + mi.UInt32(seed)  # a JIT value: re-seeding reuses kernels
             dr.make_opaque(base)
             # one integer hash per pixel (the per-dimension keys hash it again with TEA)
-            self._base_hash = _mix(base * 0x9E3779B9 + 0x7F4A7C15)
+            self._base_hash = seed_hash(base)
             self._pixels, self._lane_pixel = (W + spw - 1) // spw, lane // spw
             self.m_pixel_seed = self._seed_of(self._lane_pixel)
             self.m_lane_sample = lane % spw
@@ -86,7 +93,7 @@ def make_classes(mi, dr):
             pass
 
         def _seed_of(self, pixel):
-            return _mix(pixel ^ self._base_hash)
+            return pixel_seed(self._base_hash, pixel)
 
         def _per_pixel(self, make):
             """Values that depend on the pixel alone: ``make(pixel seeds)`` (a tuple of
@@ -777,15 +784,6 @@ def _hash4(seed, dim, salt=0):
     return h0, h1, h2, _mix(h2 ^ 0x85EBCA6B)
 
 
-def _mix(x):
-    """A 32-bit integer hash (Wellons' lowbias32): two multiplies, three xor-shifts."""
-    x ^= x >> 16
-    x *= 0x7FEB352D
-    x ^= x >> 15
-    x *= 0x846CA68B
-    return x ^ (x >> 16)
-
-
 def _owen_index(i, n, seed):
     """A nested uniform scramble of the log2(n) digits of index ``i`` (n a power of two):
     Burley's hash-based Owen scrambling of ``i / n`` read back as an index."""
@@ -794,31 +792,6 @@ def _owen_index(i, n, seed):
     if m == 0:
         return i & 0
     return ld.owen(i << (32 - m), seed) >> (32 - m)
-
-
-def _permute_pow2(i, n, p):
-    """Kensler's hashed permutation of 0..n-1 (n a power of two; "Correlated Multi-Jittered
-    Sampling", 2013) -- a bijection on the low log2(n) bits, so no cycle walking."""
-    w = n - 1
-    i = i ^ p
-    i *= 0xE170893D
-    i ^= p >> 16
-    i ^= (i & w) >> 4
-    i ^= p >> 8
-    i *= 0x0929EB3F
-    i ^= p >> 23
-    i ^= (i & w) >> 1
-    i *= 1 | (p >> 27)
-    i *= 0x6935FA69
-    i ^= (i & w) >> 11
-    i *= 0x74DCB303
-    i ^= (i & w) >> 2
-    i *= 0x9E501CC3
-    i ^= (i & w) >> 2
-    i *= 0xC860A3DF
-    i &= w
-    i ^= i >> 5
-    return i & w
 
 
 def _pow2(n):

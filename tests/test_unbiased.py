@@ -13,6 +13,7 @@ from helpers import check_nested_scramble, chi2, chi2_limit, u32  # noqa: E402
 
 import mitsuba_art  # noqa: E402,F401
 from art_core.device import stratified_bits  # noqa: E402
+from art_core.scramble import digit_mask  # noqa: E402
 from mitsuba_art import ld  # noqa: E402
 from mitsuba_art.capture import light_samples  # noqa: E402
 
@@ -155,7 +156,7 @@ def test_owen_randomization_is_uniform_in_the_scrambled_digits(mode, p, k, bins,
         return [((c - pixels / bins) ** 2 / (pixels / bins)).sum() for c in counts]
     limit = bins - 1 + 5 * np.sqrt(2 * (bins - 1))
     assert max(chi2s()) < limit
-    dropped = lambda bits, first, last, seed: bits & (0xFFFFFFFF ^ ld._digit_mask(first, last))  # noqa: E731
+    dropped = lambda bits, first, last, seed: bits & (0xFFFFFFFF ^ digit_mask(first, last))  # noqa: E731
     monkeypatch.setattr(ld, "owen_digits", dropped)
     assert min(chi2s()) > limit
 

@@ -1,0 +1,450 @@
+"""The samples the ``art`` sampler delivers to one pixel's dimension: NumPy reference and engine.
+
+A pixel's progressive dimension (every dimension in mode ``progressive``, those outside
+the light group in the tiled modes) is one randomized set of the pixel's ``N`` samples,
+made from four 32-bit keys of (pixel, dimension) (:func:`~art_core.scramble.hash4_np`):
+
+* ``N`` a power of two, or not with ``index_scramble`` other than ``permute``
+  (:func:`progressive_np`): pixel sample ``j`` reads index ``pi(j)`` of the first ``n``
+  samples (``n`` the power of two >= ``N``) of tile ``h0 mod size``, projected
+  (:func:`~art_core.sequence.prefix_np`: nets, N-rooks or the table's own points), then
+  symmetry ``h1 & 7``, a digital shift of the digits below the uniform level ``b``
+  (:func:`~art_core.sequence.uniform_bits`) and, with ``randomize='owen'``, a nested
+  (Owen) scramble of digits ``b + 3 .. log2 n`` (paper §4.4; Burley 2020);
+* otherwise (:func:`multijittered_np`): a correlated multi-jittered set (Kensler 2013)
+  whose sub-strata permutations come from a window of the ART lattice
+  (:func:`~art_core.sequence.window_strata_np`), for ``N = s^2``, ``s`` an odd prime, with
+  the cells of every dimension after the film's two columns of a Bose orthogonal array
+  over the film's cell (Jarosz et al. 2019).
+
+These functions compute, digit for digit, what the Dr.Jit sampler computes
+(``mitsuba_art``'s ``_progressive`` and ``_multijittered``); :class:`ART` is a
+``scipy.stats.qmc``-style engine on top of them: one pixel's dimension of the sampler.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from .device import ONE_MINUS, DeviceTable, fixed_np
+from .nets import SHARED_SHIFT_DIGITS
+from .scramble import hash4_np, mix, mix_np, mul_hi_np, owen_digits_np, owen_index_np, permute_kensler_np
+from .sequence import (
+    PROJECTIONS,
+    apply_symmetry_digits_np,
+    depth_for,
+    prefix_np,
+    strata_grid,
+    strata_stride,
+    uniform_bits,
+    window_strata_np,
+)
+from .table import Table, load_table
+from .validate import integer
+
+__all__ = ["Plan", "ART", "RANDOMIZE", "INDEX_SCRAMBLES", "AUTO_PROJECTIONS", "STRATA_LIMIT", "seed_hash",
+           "pixel_seed", "pixel_seed_np", "pixel_keys", "resolve_projections", "strata_for", "odd_prime",
+           "index_np", "scrambled_index_np", "progressive_np", "multijittered_np", "delivered_np"]
+
+#: How an ART sample is made uniform over the sampler's randomization.
+RANDOMIZE = ("owen", "digits", "none")
+#: How pixel sample j maps to the sequence index of each dimension.
+INDEX_SCRAMBLES = ("permute", "xor", "none")
+#: What ``projections='auto'`` takes where the precomputed sets fit (chosen by the study).
+AUTO_PROJECTIONS = "nets"
+#: Most pixel samples the multi-jittered sets of counts that are not powers of two take
+#: (their 1D strata of width 1/N stay apart in float32).
+STRATA_LIMIT = 1 << 20
+
+#: Salts of the keys derived from a sequence's four: the nested-scramble seeds, the
+#: multi-jittered sets' y rotation and jitter, the orthogonal-array cells.
+OWEN_X, OWEN_Y = 0x3C6EF372, 0xA54FF53A
+STRATA_Y, JITTER = 0x510E527F, 0x9B05688C
+OA_X, OA_Y, OA_PAIR = 0x1F83D9AB, 0x5BE0CD19, 0x2F9C3A1D
+
+
+# ---------------------------------------------------------------------------------
+# keys
+# ---------------------------------------------------------------------------------
+
+def seed_hash(seed):
+    """The hash of the sampler's seed (its ``seed`` parameter plus the seed passed to
+    ``Sampler.seed``, mod 2^32) from which every pixel's seed derives.  Any uint32 array kind."""
+    return mix(seed * 0x9E3779B9 + 0x7F4A7C15)
+
+
+def pixel_seed(base_hash, pixel):
+    """Pixel ``pixel``'s seed (lane ``pixel * samples_per_pass + j``) of :func:`seed_hash`."""
+    return mix(pixel ^ base_hash)
+
+
+def pixel_seed_np(seed: int, pixel) -> np.ndarray:
+    """:func:`pixel_seed` of :func:`seed_hash` in NumPy (uint32)."""
+    with np.errstate(over="ignore"):
+        h = seed_hash(np.asarray([int(seed) & 0xFFFFFFFF], dtype=np.uint32))
+        pixel = np.asarray(pixel, dtype=np.uint32)
+        return np.asarray(pixel_seed(h, pixel.reshape(-1)), dtype=np.uint32).reshape(pixel.shape)
+
+
+def pixel_keys(seed: int, pixel, dimension):
+    """The four keys ``(h0, h1, h2, h3)`` (uint32 arrays) of the sampler's ``(pixel,
+    dimension)`` for sampler seed ``seed``."""
+    return hash4_np(pixel_seed_np(seed, pixel), dimension)
+
+
+# ---------------------------------------------------------------------------------
+# what a sampler's count and options resolve to
+# ---------------------------------------------------------------------------------
+
+def odd_prime(s: int) -> bool:
+    return s > 2 and all(s % d for d in range(2, math.isqrt(s) + 1))
+
+
+def _pow2(n: int) -> int:
+    return 1 << max(0, int(n) - 1).bit_length()
+
+
+def resolve_projections(option: str, count: int, randomize: str, tables, who: str = "ART") -> str:
+    """What ``projections=option`` gives ``count`` pixel samples: projected sets come from
+    the precomputed prefixes of the power of two >= ``count``, which must fit
+    :meth:`~art_core.device.DeviceTable.fits` for every one of ``tables``; ``auto`` takes
+    :data:`AUTO_PROJECTIONS` where they fit and ``table`` beyond, others raise."""
+    if option == "table":
+        return "table"
+    n = _pow2(count)
+    digits = 16 if randomize != "none" else 32            # what the sampler's retrieval reads
+    if all(DeviceTable.fits(t.size, n, digits) for t in tables):
+        return AUTO_PROJECTIONS if option == "auto" else option
+    if option != "auto":
+        most = 1
+        while all(DeviceTable.fits(t.size, 2 * most, digits) for t in tables):
+            most *= 2
+        raise ValueError(f"{who}: projections={option!r} allows sample_count <= {most} "
+                         f"with table {tables[0].name!r} (the first N samples of every tile are "
+                         f"precomputed, N the power of two >= sample_count), got sample_count={count}; use "
+                         f"projections='auto' ({AUTO_PROJECTIONS} up to that count, 'table' beyond) or 'table'")
+    return "table"
+
+
+def strata_for(table: Table, count: int, index_scramble: str, option: str):
+    """``(s, t, stride)`` where a pixel's ``count`` samples of a progressive dimension are a
+    correlated multi-jittered set of ``s x t`` cells (``count`` not a power of two, the
+    permuted index, projections other than ``table``;
+    :func:`~art_core.sequence.window_strata_np`), else None."""
+    if count & (count - 1) == 0 or index_scramble != "permute" or option == "table" or count > STRATA_LIMIT:
+        return None
+    s, t = strata_grid(count)
+    stride = strata_stride(table, s, t)
+    return (s, t, stride) if stride else None
+
+
+@dataclasses.dataclass(frozen=True)
+class Plan:
+    """What one progressive dimension of ``count`` pixel samples reads, resolved once.
+
+    ``projections`` is the resolved one (``auto`` made ``nets`` or ``table``), ``strata``
+    the multi-jittered grid or None, ``orthogonal`` whether later dimensions take
+    orthogonal-array cells over the film's, ``bits`` the uniform level of the
+    power-of-two path and ``digits`` the table digits its retrieval delivers."""
+
+    table: Table
+    count: int
+    projections: str = "auto"
+    randomize: str = "owen"
+    index_scramble: str = "permute"
+    option: str = "auto"
+    strata: tuple | None = None
+    orthogonal: bool = False
+    bits: int = 0
+    digits: int = 32
+
+    @classmethod
+    def make(cls, table: Table, count: int, projections: str = "auto", randomize: str = "owen",
+             index_scramble: str = "permute", who: str = "ART") -> "Plan":
+        count = integer("sample_count", count, 1, 2**31, who=who)
+        for name, value, accepted in (("projections", projections, ("auto",) + PROJECTIONS),
+                                      ("randomize", randomize, RANDOMIZE),
+                                      ("index_scramble", index_scramble, INDEX_SCRAMBLES)):
+            if value not in accepted:
+                raise ValueError(f"{who}: unknown {name!r} {value!r}; accepted values: {', '.join(accepted)}")
+        proj = resolve_projections(projections, count, randomize, [table], who)
+        strata = strata_for(table, count, index_scramble, projections)
+        orthogonal = bool(strata) and strata[0] == strata[1] and odd_prime(strata[0])
+        n = _pow2(count)
+        index_range = {"permute": count, "xor": n, "none": 0}[index_scramble]
+        bits = 0 if strata else uniform_bits(table, index_range, projections=proj, count=n)
+        digits = 16 if randomize != "none" and bits <= 16 else 32
+        return cls(table, count, proj, randomize, index_scramble, projections, strata, orthogonal, bits, digits)
+
+
+# ---------------------------------------------------------------------------------
+# the NumPy reference
+# ---------------------------------------------------------------------------------
+
+def index_np(j, count: int, key, rot) -> np.ndarray:
+    """Pixel sample ``j`` as a uniformly random index of 0..count-1 per ``key``: a hashed
+    permutation (a nested uniform scramble of the index digits for powers of two,
+    :func:`~art_core.scramble.owen_index_np`; Kensler's otherwise), then a rotation by
+    ``rot`` (an independent key), which lands every ``j`` on every index with probability
+    1/count."""
+    j = np.asarray(j, dtype=np.uint32)
+    if count & (count - 1) == 0:
+        return ((owen_index_np(j, count, key).astype(np.uint64) + rot) & np.uint64(count - 1)).astype(np.uint32)
+    perm = permute_kensler_np(j, count, key).astype(np.uint64)
+    return ((perm + mul_hi_np(rot, count)) % np.uint64(count)).astype(np.uint32)
+
+
+def scrambled_index_np(j, count: int, mode: str, key, rot) -> np.ndarray:
+    """The sequence index of pixel sample ``j``: ``permute`` (:func:`index_np`), ``xor`` (a
+    digital shift of ``j`` by ``key``) or ``none``."""
+    j = np.asarray(j, dtype=np.uint32)
+    if mode == "permute":
+        return index_np(j, count, key, rot)
+    if mode == "xor":
+        return j ^ (np.asarray(key, dtype=np.uint32) & np.uint32(_pow2(count) - 1))
+    return j
+
+
+def _fixed(plan: Plan, tile, index) -> tuple:
+    """The 32-bit digits the sampler's retrieval reads (``sample_fixed`` with the plan's
+    depth, count, digits and projections): the precomputed prefix where it fits, else
+    the unrolled descent of Algorithm 2."""
+    table, n = plan.table, _pow2(plan.count)
+    if DeviceTable.fits(table.size, n, plan.digits):
+        F = prefix_np(table, n, plan.projections)[tile, index]
+        X, Y = F[..., 0], F[..., 1]
+        if plan.digits == 16:
+            X, Y = X & np.uint32(0xFFFF0000), Y & np.uint32(0xFFFF0000)
+        return X, Y
+    r, k, depth = table.ratio, table.ratio.bit_length() - 1, depth_for(table, n)
+    tid, i = np.broadcast_arrays(np.asarray(tile, dtype=np.int64), np.asarray(index, dtype=np.int64))
+    X = np.zeros(tid.shape, dtype=np.uint64)
+    Y = np.zeros_like(X)
+    for _ in range(depth):  # every level, the extra ones through nominated children (rank 0)
+        c = table.order[tid, i & (r * r - 1)].astype(np.int64)
+        tid = table.children[tid, c]
+        X, Y = X * np.uint64(r) + (c & (r - 1)).astype(np.uint64), Y * np.uint64(r) + (c >> k).astype(np.uint64)
+        i = i >> (2 * k)
+    P, bits = fixed_np(table.points[tid, 0]).astype(np.uint64), depth * k
+    lead = lambda D: (D << np.uint64(32 - bits)) & np.uint64(0xFFFFFFFF) if bits else np.uint64(0)  # noqa: E731
+    return ((lead(X) | (P[..., 0] >> np.uint64(bits))).astype(np.uint32),
+            (lead(Y) | (P[..., 1] >> np.uint64(bits))).astype(np.uint32))
+
+
+def _to_float(V) -> np.ndarray:
+    """The top 24 digits as float32, truncated (``art_core.device.to_unit``)."""
+    return (np.asarray(V, dtype=np.uint32) >> np.uint32(8)).astype(np.float32) * np.float32(2.0**-24)
+
+
+def progressive_np(plan: Plan, keys, j, tile=None, symmetry=None) -> np.ndarray:
+    """Pixel samples ``j`` of a power-of-two-path dimension with keys ``(h0, h1, h2, h3)``:
+    ``(len(j), 2)`` float32.  ``tile`` / ``symmetry`` replace ``h0 mod size`` / ``h1 & 7``."""
+    h0, h1, h2, h3 = (np.uint32(np.asarray(h).reshape(())) for h in keys)
+    table, n = plan.table, _pow2(plan.count)
+    idx = scrambled_index_np(j, plan.count, plan.index_scramble, h1 >> np.uint32(3), h2)
+    tile = int(h0) % table.size if tile is None else tile
+    sym = int(h1) & 7 if symmetry is None else symmetry
+    X, Y = _fixed(plan, tile, idx.astype(np.int64))
+    X, Y = apply_symmetry_digits_np(X, Y, sym)
+    if plan.randomize != "none":  # the digital shift of the digits below the uniform level
+        mask = np.uint32((0xFFFFFFFF >> plan.bits) if plan.bits < 32 else 0)
+        X, Y = X ^ ((h2 ^ h0) & mask), Y ^ (h3 & mask)
+    first, m = plan.bits + SHARED_SHIFT_DIGITS, n.bit_length() - 1
+    if plan.randomize == "owen" and first < m:  # the nested scramble of digits b + 3 .. log2 n
+        X = owen_digits_np(X, first, m, mix_np(h0 ^ np.uint32(OWEN_X)))
+        Y = owen_digits_np(Y, first, m, mix_np(h3 ^ np.uint32(OWEN_Y)))
+    return np.stack([_to_float(X), _to_float(Y)], -1)
+
+
+def _jitter_np(key, c) -> np.ndarray:
+    """A uniform offset in [0, 1) per sample: a hash of the sequence's key and cell (float32)."""
+    with np.errstate(over="ignore"):
+        v = mix_np(mix_np(np.uint32(key) ^ np.uint32(JITTER)) + np.asarray(c, dtype=np.uint32))
+    return _to_float(v)
+
+
+def _in_cell_np(c, local, count: int) -> np.ndarray:
+    """``(c + local) / count`` in float32, kept below the cell's upper edge (Dr.Jit divides
+    by a scalar as a product with its float32 reciprocal)."""
+    c, rcp = np.asarray(c).astype(np.float32), np.float32(1.0 / count)
+    g = (c + np.minimum(local, ONE_MINUS)) * rcp
+    up = ((c + np.float32(1)) * rcp).view(np.uint32) - np.uint32(1)
+    return np.minimum(np.minimum(g, up.view(np.float32)), ONE_MINUS)
+
+
+def _orthogonal_cell_np(plan: Plan, dim: int, key, film_keys) -> np.ndarray:
+    """The cell of every pixel sample in dimension ``dim >= 1`` for ``N = s^2``, ``s`` an odd
+    prime: columns ``a + l b + u`` and ``a + (l + 1) b + v`` (mod ``s``) of the Bose
+    orthogonal array over the film's cell ``(a, b)`` (Jarosz et al. 2019), ``l = 2k + 1``
+    for the ``k``-th column pair, cycled over the dimensions from a random start."""
+    s = plan.strata[0]
+    f0, f1, f2, _ = (np.uint32(np.asarray(h).reshape(())) for h in film_keys)
+    c0 = index_np(np.arange(plan.count), plan.count, f1 >> np.uint32(3), f2).astype(np.int64)
+    b, a = np.divmod(c0, s)
+    q = (s - 1) // 2
+    k = (dim - 1 + int(mul_hi_np(mix_np(f0 ^ np.uint32(OA_PAIR)), q))) % q
+    lam = 2 * k + 1
+    u, v = int(mul_hi_np(mix_np(key ^ np.uint32(OA_X)), s)), int(mul_hi_np(mix_np(key ^ np.uint32(OA_Y)), s))
+    return ((a + (lam + 1) * b + v) % s) * s + (a + lam * b + u) % s
+
+
+def multijittered_np(plan: Plan, keys, j, dim: int = 0, film_keys=None, symmetry=None) -> np.ndarray:
+    """Pixel samples ``j`` of a multi-jittered dimension (``plan.strata``) with keys ``(h0,
+    h1, h2, h3)``: ``(len(j), 2)`` float32.  Cell ``pi(j) = (cx, cy)`` of the ``s x t``
+    cells (or, for ``dim >= 1`` of an orthogonal plan, the orthogonal-array cell over the
+    film's, whose keys are ``film_keys``), x-sub-stratum ``rho_x[cy] + tau_x`` (mod ``t``),
+    y-sub-stratum ``rho_y[cx] + tau_y`` (mod ``s``), jittered, then a symmetry."""
+    (s, t, stride), N = plan.strata, plan.count
+    h0, h1, h2, h3 = (np.uint32(np.asarray(h).reshape(())) for h in keys)
+    j = np.asarray(j, dtype=np.int64)
+    c = index_np(j, N, h1 >> np.uint32(3), h2).astype(np.int64)
+    if plan.orthogonal and dim != 0:
+        if film_keys is None:
+            raise ValueError("multijittered_np: dimensions after the film's take cells over the film's: "
+                             "give film_keys (the keys of dimension 0)")
+        c = _orthogonal_cell_np(plan, dim, h2, film_keys)[j]
+    cy, cx = np.divmod(c, s)
+    F = window_strata_np(plan.table, s, t, stride)
+    w = int(h0) % F.shape[0]
+    a, b = F[w, cy].astype(np.int64), F[w, t + cx].astype(np.int64)
+    if plan.randomize == "none":  # the set as it is, offsets centred
+        tx = ty = 0
+        dx = dy = np.full(j.shape, 0.5, dtype=np.float32)
+    else:
+        tx, ty = int(mul_hi_np(h3, t)), int(mul_hi_np(mix_np(h3 ^ np.uint32(STRATA_Y)), s))
+        dx, dy = _jitter_np(h0, c), _jitter_np(h0 ^ np.uint32(STRATA_Y), c)
+    gx, gy = cx * t + (a + tx) % t, cy * s + (b + ty) % s  # the 1D strata of N, one sample each
+    sym = int(h1) & 7 if symmetry is None else symmetry
+    if s == t and sym & 4:
+        gx, gy, dx, dy = gy, gx, dy, dx
+    gx = N - 1 - gx if sym & 1 else gx
+    gy = N - 1 - gy if sym & 2 else gy
+    return np.stack([_in_cell_np(gx, dx, N), _in_cell_np(gy, dy, N)], -1)
+
+
+def delivered_np(plan: Plan, keys, j, dim: int = 0, film_keys=None, tile=None, symmetry=None) -> np.ndarray:
+    """Pixel samples ``j`` of a progressive dimension ``dim`` as the ``art`` sampler delivers
+    them: :func:`multijittered_np` where the plan has strata, else :func:`progressive_np`."""
+    if plan.strata:
+        return multijittered_np(plan, keys, j, dim, film_keys, symmetry)
+    return progressive_np(plan, keys, j, tile, symmetry)
+
+
+# ---------------------------------------------------------------------------------
+# scipy.stats.qmc-style engine
+# ---------------------------------------------------------------------------------
+
+class ART:
+    """One pixel's dimension of the ``art`` sampler in [0, 1)^2, ``scipy.stats.qmc`` style.
+
+    ``ART(seed=s, pixel=p, dimension=d, ...).random(N)`` is, float32 value for float32
+    value, what the Mitsuba sampler ``art`` with ``sample_count=N`` and the same
+    ``projections``, ``randomize`` and ``index_scramble`` delivers to dimension ``d`` of
+    pixel ``p`` under seed ``s`` (mode ``progressive``, or a dimension outside the light
+    group): N samples of one randomized set of the table (:func:`delivered_np`).
+
+    Parameters
+    ----------
+    table : str, path or Table, optional
+        A shipped table name (default: the first of :func:`art_core.tables`),
+        a table file, or a :class:`Table`.
+    seed : None, int or numpy.random.Generator
+        An int in [0, 2^32) is the sampler's seed (its ``seed`` parameter plus the seed
+        passed to ``Sampler.seed``); None or a Generator draws one.
+    sample_count : int, optional
+        The sampler's ``sample_count`` N, the size of the set; by default the ``n`` of the
+        first :meth:`random` call.
+    pixel, dimension : int
+        The pixel (lane ``pixel * samples_per_pass + j``) and the sampler's dimension.
+    projections, randomize, index_scramble : str
+        As for the sampler (defaults equal): ``randomize='none', projections='table',
+        index_scramble='none'`` gives the table's own points in sequence order.
+    tile : int, optional
+        This top-level tile instead of the keyed one (power-of-two sets).
+    symmetry : int in 0..7, optional
+        This symmetry instead of the keyed one (0 = identity).
+
+    Examples
+    --------
+    >>> from art_core import ART
+    >>> engine = ART(seed=7)
+    >>> x = engine.random(16)              # a (0, 4, 2)-net: one point in every 1/16 x 1 strip
+    >>> x.shape, len(set((x[:, 0] * 16).astype(int)))
+    ((16, 2), 16)
+    >>> _ = engine.reset()
+    >>> bool((engine.random(4) == x[:4]).all())
+    True
+    """
+
+    d = 2
+
+    #: Samples computed per block by :meth:`random` (bounds its temporaries).
+    CHUNK = 1 << 20
+
+    def __init__(self, table=None, seed=None, *, sample_count: int | None = None, pixel: int = 0,
+                 dimension: int = 0, projections: str = "auto", randomize: str = "owen",
+                 index_scramble: str = "permute", tile: int | None = None, symmetry: int | None = None):
+        self.table = load_table(table)
+        if seed is None or isinstance(seed, np.random.Generator):
+            seed = int(np.random.default_rng(seed).integers(2**32))
+        self.seed = integer("seed", seed, 0, 2**32 - 1, who="ART")
+        self.pixel = integer("pixel", pixel, 0, 2**32 - 1, who="ART")
+        self.dimension = integer("dimension", dimension, 0, 2**32 - 1, who="ART")
+        self.keys = pixel_keys(self.seed, self.pixel, self.dimension)
+        self._film_keys = pixel_keys(self.seed, self.pixel, 0)
+        self._options = dict(projections=projections, randomize=randomize, index_scramble=index_scramble)
+        Plan.make(self.table, 1, **self._options)  # the options, checked now
+        self.tile = int(self.keys[0]) % self.table.size
+        self.symmetry = int(self.keys[1]) & 7
+        self._tile = self._symmetry = None
+        if tile is not None:
+            self.tile = self._tile = integer("tile", tile, 0, self.table.size - 1, who="ART")
+        if symmetry is not None:
+            self.symmetry = self._symmetry = integer("symmetry", symmetry, 0, 7, who="ART")
+        self.plan = None if sample_count is None else Plan.make(self.table, sample_count, **self._options)
+        self.num_generated = 0
+
+    @property
+    def sample_count(self) -> int | None:
+        return None if self.plan is None else self.plan.count
+
+    def __repr__(self):
+        return (f"ART(table={self.table.name!r}, seed={self.seed}, pixel={self.pixel}, dimension={self.dimension}, "
+                f"sample_count={self.sample_count}, num_generated={self.num_generated})")
+
+    def random(self, n: int = 1) -> np.ndarray:
+        """The next ``n`` of the pixel's samples, shape ``(n, 2)``, float64 (holding the
+        sampler's float32 values).  The first call fixes ``sample_count`` to ``n`` unless
+        it was given."""
+        n = integer("n", n, 0, who="ART.random")
+        if self.plan is None and n:
+            self.plan = Plan.make(self.table, n, **self._options)
+        left = 0 if self.plan is None else self.plan.count - self.num_generated
+        if n > left:
+            raise ValueError(f"ART.random: a pixel of the sampler has sample_count={self.sample_count} samples; "
+                             f"{self.num_generated} were drawn, so at most {left} remain, not {n}: construct "
+                             f"ART(sample_count=...) with the total to draw them in several calls")
+        out = np.empty((n, 2))
+        for lo in range(0, n, self.CHUNK):
+            j = np.arange(self.num_generated + lo, self.num_generated + min(n, lo + self.CHUNK))
+            out[lo:lo + len(j)] = delivered_np(self.plan, self.keys, j, self.dimension, self._film_keys,
+                                               self._tile, self._symmetry)
+        self.num_generated += n
+        return out
+
+    def reset(self) -> "ART":
+        """Back to the first sample of the same set."""
+        self.num_generated = 0
+        return self
+
+    def fast_forward(self, n: int) -> "ART":
+        """Skip ``n`` samples (the set has ``sample_count``)."""
+        if self.plan is None:
+            raise ValueError("ART.fast_forward: the set's size is not known yet: construct ART(sample_count=...) "
+                             "or draw with random() first")
+        n = integer("n", n, 0, self.plan.count - self.num_generated, who="ART.fast_forward")
+        self.num_generated += n
+        return self
