@@ -48,7 +48,7 @@ def mix_np(x) -> np.ndarray:
     """:func:`mix` of NumPy values (uint32 array).
 
     >>> hex(int(mix_np(1)))
-    '0x18efbc13'
+    '0x688990c0'
     """
     with np.errstate(over="ignore"):
         return np.asarray(mix(_u32(x).copy()), dtype=np.uint32)

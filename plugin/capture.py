@@ -35,3 +35,18 @@ def light_samples(sampler_desc: dict, p: int, k: int, pixels: int = 1, seed: int
         v = s.next_2d()
         out[q] = np.stack([v.x.numpy(), v.y.numpy()], -1)
     return out.reshape(k, pixels, p, 2).transpose(1, 2, 0, 3)
+
+
+def dimensions(sampler_desc: dict, p: int, dims: int, pixels: int = 1, seed: int = 0) -> np.ndarray:
+    """The ``(pixels, dims, p, 2)`` samples of the first ``dims`` dimensions, each drawn as
+    a 2D sample (``next_2d``), that ``pixels`` pixels of ``p`` samples receive."""
+    import mitsuba as mi
+
+    import mitsuba_art  # noqa: F401
+    s = mi.load_dict(dict(sampler_desc, sample_count=p))
+    s.seed(seed, pixels * p)
+    out = np.empty((dims, pixels * p, 2))
+    for d in range(dims):
+        v = s.next_2d()
+        out[d] = np.stack([v.x.numpy(), v.y.numpy()], -1)
+    return out.reshape(dims, pixels, p, 2).transpose(1, 0, 2, 3)

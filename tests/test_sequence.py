@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 
 import art_core
-from art_core.sequence import ART, apply_symmetry_np, sample, sample_np
+from art_core import ART
+from art_core.sequence import apply_symmetry_np, sample, sample_np
 
 ONE_MINUS = float(np.nextafter(np.float32(1), np.float32(0)))
 
@@ -105,27 +106,38 @@ def test_drjit_rejects_non_uint_arrays(table2, llvm):
 
 # ---- the qmc-style engine -----------------------------------------------------------
 
+RAW = dict(randomize="none", projections="table", index_scramble="none")  # the table's own points
+
+
+def _digits_float(table, tile, index, symmetry):
+    """The table's sample as the sampler delivers it unrandomized: 32-bit digits, the
+    symmetry, the top 24 digits as float32."""
+    from art_core.device import fixed_np
+    from art_core.sequence import apply_symmetry_digits_np
+    F = fixed_np(sample_np(table, tile, index))
+    X, Y = apply_symmetry_digits_np(F[..., 0], F[..., 1], symmetry)
+    return np.stack([(X >> 8).astype(np.float32), (Y >> 8).astype(np.float32)], -1) * np.float32(2.0**-24)
+
+
 def test_engine_is_one_progressive_sequence(table2):
-    e = ART(table2, seed=4, scramble=False)
+    e = ART(table2, seed=4, sample_count=16, **RAW)
     a = e.random(10)
     b = e.random(6)
-    full = sample_np(table2, e.tile, np.arange(16), e.symmetry)
+    full = _digits_float(table2, e.tile, np.arange(16), e.symmetry)
     np.testing.assert_array_equal(np.concatenate([a, b]), full)
     assert e.num_generated == 16
     e.reset().fast_forward(3)
     np.testing.assert_array_equal(e.random(2), full[3:5])
 
 
-def test_scrambled_engine_keeps_strata_and_is_uniform(table2):
-    """The digital shift moves every point within its own relabelled dyadic strata: the
-    first 4^m points of a scrambled sequence still fill the 2^m x 2^m sub-tiles, and one
+def test_randomized_engine_keeps_strata_and_is_uniform(table2):
+    """A pixel's 4^m samples fill the 2^m x 2^m cells (the net projections), and one
     sample over many seeds is uniform (mean 1/2, second moment 1/3, edge bands filled)."""
     for seed in range(5):
-        x = ART(table2, seed=seed).random(64)
         for m in (1, 2, 3):
-            cells = {tuple(c) for c in np.floor(x[:4 ** m] * 2 ** m).astype(int)}
-            assert len(cells) == 4 ** m
-    first = np.array([ART(table2, seed=s).random(3)[2] for s in range(4000)])
+            x = ART(table2, seed=seed).random(4 ** m)
+            assert len({tuple(c) for c in np.floor(x * 2 ** m).astype(int)}) == 4 ** m
+    first = np.array([ART(table2, seed=s).random(4)[2] for s in range(4000)])
     assert abs(first.mean() - 0.5) < 0.015 and abs((first ** 2).mean() - 1 / 3) < 0.015
     assert 0.02 < np.mean(first[:, 0] < 0.05) < 0.08
 
@@ -134,12 +146,14 @@ def test_engine_seed_determinism(table2):
     assert np.array_equal(ART(table2, seed=1).random(32), ART(table2, seed=1).random(32))
     seqs = {ART(table2, seed=s).random(4).tobytes() for s in range(20)}
     assert len(seqs) > 15
+    g = np.random.default_rng(3)
+    assert 0 <= ART(table2, seed=g).seed < 2**32
 
 
 def test_engine_arguments(table2):
-    e = ART(table2, tile=5, symmetry=0, scramble=False)
-    assert (e.tile, e.symmetry) == (5, 0)
-    np.testing.assert_array_equal(e.random(1)[0], np.minimum(table2.points[5, 0], ONE_MINUS))
+    e = ART(table2, tile=5, symmetry=0, sample_count=16, **RAW)
+    assert (e.tile, e.symmetry, e.sample_count) == (5, 0, 16)
+    np.testing.assert_array_equal(e.random(1)[0], _digits_float(table2, 5, 0, 0))
     with pytest.raises(ValueError, match=r"'tile' must be in \[0, 143\]"):
         ART(table2, tile=table2.size)
     with pytest.raises(ValueError, match=r"'tile' must be an integer, got 2.7"):
@@ -148,12 +162,29 @@ def test_engine_arguments(table2):
         ART(table2, symmetry=8)
     with pytest.raises(ValueError, match="'symmetry' must be an integer, got 2.7"):
         ART(table2, symmetry=2.7)
+    with pytest.raises(ValueError, match=r"'seed' must be in \[0, 4294967295\]"):
+        ART(table2, seed=-1)
+    with pytest.raises(ValueError, match="unknown 'randomize' 'shift'; accepted values: owen, digits, none"):
+        ART(table2, randomize="shift")
+    with pytest.raises(ValueError, match="unknown 'projections'"):
+        ART(table2, projections="net")
+    with pytest.raises(ValueError, match=r"'sample_count' must be in \[1, 2147483648\]"):
+        ART(table2, sample_count=0)
     with pytest.raises(ValueError, match="'n' must be >= 0"):
         e.random(-1)
     with pytest.raises(ValueError, match="'n' must be an integer, got True"):
         e.random(True)
-    with pytest.raises(ValueError, match=r"'n' must be in \[0, 4294967295\]"):
+    with pytest.raises(ValueError, match=r"'n' must be in \[0, 15\]"):
         e.fast_forward(2**40)
+    with pytest.raises(ValueError, match=r"sample_count=16 samples; 1 were drawn, so at most 15 remain, not 16"):
+        e.random(16)
+    f = ART(table2, seed=2)
+    with pytest.raises(ValueError, match=r"construct ART\(sample_count=...\)"):
+        f.fast_forward(1)
+    f.random(4)
+    assert f.sample_count == 4
+    with pytest.raises(ValueError, match="sample_count=4 samples"):
+        f.random(1)
     with pytest.raises(art_core.TableError, match="neither a shipped table"):
         ART("nope")
 
