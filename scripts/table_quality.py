@@ -64,11 +64,11 @@ def randomized(table, N, tile, sym, rng, projections="nets", randomize="owen", s
     symmetries: each tile's projected N-set (``prefix_np``), the symmetry, and each axis
     digitally shifted below the level at which a sample is uniform (``uniform_bits``); with
     ``randomize='owen'`` the digits from the third shifted one to the 1D strata then
-    nested-scrambled (``mitsuba_art.ld.owen_digits_np``), as the sampler does.  ``spaced``:
+    nested-scrambled (``art_core.scramble.owen_digits_np``), as the sampler does.  ``spaced``:
     with the table's spaced net flips where it has them (``art_core.nets``)."""
     from art_core.nets import SHARED_SHIFT_DIGITS
+    from art_core.scramble import owen_digits_np
     from art_core.sequence import apply_symmetry_digits_np, prefix_np, uniform_bits
-    from mitsuba_art import ld
     bits, m = uniform_bits(table, N, projections=projections), N.bit_length() - 1
     P = prefix_np(table, N, projections, spaced=spaced)[tile]
     XY = apply_symmetry_digits_np(P[..., 0], P[..., 1], sym[:, None])
@@ -78,7 +78,7 @@ def randomized(table, N, tile, sym, rng, projections="nets", randomize="owen", s
     for a, V in enumerate(XY):
         W = V.astype(np.uint64) ^ keys[..., a]
         if randomize == "owen":
-            W = ld.owen_digits_np(W, min(bits + SHARED_SHIFT_DIGITS, m), m, seeds[..., a])
+            W = owen_digits_np(W, min(bits + SHARED_SHIFT_DIGITS, m), m, seeds[..., a])
         out.append((W >> np.uint64(8)).astype(np.float64) * 2.0**-24)   # the sampler's 24 digits, truncated
     return np.stack(out, -1)
 
