@@ -18,13 +18,14 @@ supported (the sampler is vectorized): loading it there raises a clear error.
 import art_core  # noqa: F401  (configures DRJIT_LIBLLVM_PATH if still possible)
 from art_core._llvm import llvm_status, require_working_llvm
 
-from .config import MODES, GroupConfig, LDConfig, SamplerConfig
+from .config import MODES, GroupConfig, LDConfig, SamplerConfig, ZSobolConfig
 
 __all__ = ["set_default_table", "register", "check_variant", "check_scene", "load_file", "light_dimension",
-           "llvm_status", "require_working_llvm", "MODES", "SamplerConfig", "LDConfig", "SAMPLERS"]
+           "llvm_status", "require_working_llvm", "MODES", "SamplerConfig", "LDConfig",
+           "ZSobolConfig", "SAMPLERS", "film_size"]
 
 #: The plugin names this package registers.
-SAMPLERS = ("art", "art_tiled", "art_multiclass", "ld_grouped", "ld_grouped_xor")
+SAMPLERS = ("art", "art_tiled", "art_multiclass", "ld_grouped", "ld_grouped_xor", "zsobol")
 
 _classes = {}
 
@@ -78,7 +79,8 @@ def register(variant=None):
 
     constructors = {"art": art(None), "art_tiled": art("tiled"), "art_multiclass": art("multiclass"),
                     "ld_grouped": lambda props: classes("ld_grouped")["ld_grouped"](props),
-                    "ld_grouped_xor": lambda props: classes("ld_grouped_xor")["ld_grouped"](props, scramble="xor")}
+                    "ld_grouped_xor": lambda props: classes("ld_grouped_xor")["ld_grouped"](props, scramble="xor"),
+                    "zsobol": lambda props: classes("zsobol")["zsobol"](props)}
     for name in SAMPLERS:
         mi.register_sampler(name, constructors[name])
 
@@ -107,10 +109,22 @@ def light_dimension(sensor):
             + int(mi.is_spectral))
 
 
+def film_size(sensor):
+    """The film size whose pixels a wavefront numbers row-major: the crop size, plus the
+    reconstruction filter's border on each side when the film samples it (as Mitsuba's
+    integrators do)."""
+    film = sensor.film()
+    w, h = (int(v) for v in film.crop_size())
+    if film.sample_border():
+        b = int(film.rfilter().border_size())
+        w, h = w + 2 * b, h + 2 * b
+    return w, h
+
+
 def check_scene(scene, sensor=0):
     """Fit a scene's ``art`` sampler to its integrator and sensor, and check it.
 
-    Resolves the automatic values (``light_samples=0``: the ``direct``
+    Sets the film size of a ``zsobol`` sampler; resolves the automatic values (``light_samples=0``: the ``direct``
     integrator's ``emitter_samples``; an unset ``light_dimension``: the
     dimensions this sensor draws first).  In the ``tiled`` and ``multiclass``
     modes the light group must be exactly the ``emitter_samples`` of a
@@ -125,6 +139,8 @@ def check_scene(scene, sensor=0):
     cfg = getattr(s, "cfg", None)
     if not isinstance(cfg, GroupConfig):
         return None
+    if isinstance(cfg, ZSobolConfig):
+        cfg.set_film(*film_size(sensor))
     if not cfg.grouped:
         return s
     integ = scene.integrator()

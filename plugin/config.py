@@ -248,3 +248,38 @@ class LDConfig(GroupConfig):
             raise ValueError(f"ld_grouped sampler: plugin 'ld_grouped_{scramble}' has scramble '{scramble}', got "
                              f"scramble={values['scramble']!r}")
         return cls(spectral=spectral, **values)
+
+
+class ZSobolConfig(GroupConfig):
+    """The validated parameters of one ``zsobol`` sampler: every dimension on its own
+    (no light group), and the film size that numbers the lanes' pixels."""
+
+    plugin = "zsobol"
+    mode = "progressive"
+    grouped = False
+
+    def __init__(self, sample_count, seed=0, film_width=0, film_height=0, samples_per_pass=0, spectral=False):
+        who = "zsobol sampler"
+        super().__init__(sample_count, seed, 1, -1, samples_per_pass, spectral)
+        why = "the film's (crop) size in pixels; 0 = unset, filled by mitsuba_art.load_file/check_scene"
+        self.set_film(integer("film_width", film_width, 0, 1 << 16, who=who, why=why),
+                      integer("film_height", film_height, 0, 1 << 16, who=who, why=why))
+        self.check_sample_count(self.sample_count)
+
+    def set_film(self, width, height):
+        """The film size whose pixels the lanes number row-major (0, 0: unset)."""
+        from .zsobol import index_bits
+        if (width == 0) != (height == 0):
+            raise ValueError(f"zsobol sampler: set both 'film_width' and 'film_height', got {width} x {height}")
+        self.film_width, self.film_height = int(width), int(height)
+        index_bits(self.film_width, self.film_height, self.sample_count)
+
+    def check_sample_count(self, spp):
+        super().check_sample_count(spp)
+        from .zsobol import index_bits
+        index_bits(getattr(self, "film_width", 0), getattr(self, "film_height", 0), spp)
+
+    @classmethod
+    def from_properties(cls, props, spectral):
+        known = {"sample_count": 4, "seed": 0, "film_width": 0, "film_height": 0, "samples_per_pass": 0}
+        return cls(spectral=spectral, **cls.parse(props, known))

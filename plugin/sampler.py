@@ -1,4 +1,4 @@
-"""The ``art`` and ``ld_grouped`` samplers as Mitsuba 3 sampler plugins.
+"""The ``art``, ``ld_grouped`` and ``zsobol`` samplers as Mitsuba 3 sampler plugins.
 
 Registered from Python (``mi.register_sampler``) for every JIT variant; see
 ``mitsuba_art.register``.  The classes are created per variant because
@@ -16,7 +16,7 @@ from __future__ import annotations
 from art_core.device import ONE_MINUS
 from art_core.nets import SHARED_SHIFT_DIGITS
 
-from .config import LDConfig, SamplerConfig
+from .config import LDConfig, SamplerConfig, ZSobolConfig
 
 #: Hash inputs that separate the per-pixel group keys from the per-dimension ones.
 _WINDOW_KEY, _GROUP_KEY = 0x7A11ED5, 0x6E0C1A55
@@ -26,11 +26,11 @@ _OA_X, _OA_Y, _OA_PAIR = 0x1F83D9AB, 0x5BE0CD19, 0x2F9C3A1D  # salts of the orth
 
 
 def make_classes(mi, dr):
-    """``{'art': ARTSampler, 'ld_grouped': LDGroupedSampler}`` for the current variant."""
+    """``{'art': ARTSampler, 'ld_grouped': LDGroupedSampler, 'zsobol': ZSobolSampler}`` for the current variant."""
     from art_core.device import DeviceTable, apply_symmetry, below, gather_pair, to_unit
     from art_core.sequence import depth_for, sample_fixed, uniform_bits, window_stride, window_uniform_bits
 
-    from . import ld
+    from . import ld, zsobol
 
     class GroupedSampler(mi.Sampler):
         """Seeding, passes, copies and the light-group bookkeeping of both samplers."""
@@ -766,7 +766,88 @@ def make_classes(mi, dr):
                     f"  light_samples = {c.light_samples},\n  light_dimension = {c.light_dimension},\n"
                     f"  seed = {c.seed}\n]")
 
-    return {"art": ARTSampler, "ld_grouped": LDGroupedSampler}
+    class ZSobolSampler(GroupedSampler):
+        r"""
+        .. _sampler-zsobol:
+
+        Z-ordered Sobol sampler (:monosp:`zsobol`)
+        -------------------------------------------
+
+        The screen-space yardstick: Ahmed & Wonka 2020 (pbrt-v4's ``ZSobolSampler``),
+        see :mod:`mitsuba_art.zsobol`.  Sample *j* of pixel (*x*, *y*) takes the index
+        Morton(*x*, *y*) · 2^*m* + *j* (*m* = ceil(log2 ``sample_count``)), its base-4
+        digits permuted by hashed permutations nested from the top, in one
+        Owen-scrambled (0,2)-sequence per dimension for the whole image: every aligned
+        2^*k* × 2^*k* pixel block's samples of a dimension form a (0, 2*k* + *m*, 2)-net
+        (power-of-two counts), neighbouring pixels take complementary parts of it, and
+        every sample is uniform.  Lanes are numbered ``pixel * samples_per_pass + j``,
+        pixels row-major over the film (as Mitsuba's integrators do).
+
+        .. pluginparameters::
+
+         * - sample_count
+           - |int|
+           - Pixel samples per pixel (default: 4).
+         * - seed
+           - |int|
+           - Seed offset (default: 0).
+         * - film_width, film_height
+           - |int|
+           - The film's crop size (with the border when the film samples it); 0 = unset
+             (default), filled from the scene by ``mitsuba_art.load_file``/``check_scene``.
+             Rendering with it unset raises.
+         * - samples_per_pass
+           - |int|
+           - As for ``art``.
+        """
+
+        def __init__(self, props=None, config=None):
+            props = mi.Properties() if props is None else props
+            super().__init__(props, config or ZSobolConfig.from_properties(props, mi.is_spectral))
+            self.m_code = mi.UInt32(0)
+            self.m_seed_hash = mi.UInt32(0)
+
+        def _state(self):
+            return super()._state() + ("m_code", "m_seed_hash")
+
+        def _seed_group(self):
+            cfg = self.cfg
+            w, h, spw = cfg.film_width, cfg.film_height, cfg.samples_per_pass
+            W = self.wavefront_size()  # 1: mi.render's re-seed once the render is done
+            if W > 1 and w == 0:
+                raise RuntimeError("zsobol sampler: the film size is unknown: load the scene with "
+                                   "mitsuba_art.load_file() or call mitsuba_art.check_scene(scene), or set "
+                                   "film_width and film_height")
+            if W > 1 and W != w * h * spw:
+                raise RuntimeError(f"zsobol sampler: a wavefront of {W} lanes is not "
+                                   f"film_width x film_height x samples_per_pass = {w} x {h} x {spw}: set the "
+                                   f"film's crop size (mitsuba_art.check_scene does)")
+            self._bits = zsobol.index_bits(max(w, 1), max(h, 1), cfg.sample_count)
+            px = self._lane_pixel
+            self.m_code = zsobol.morton(px % max(w, 1), px // max(w, 1)) << self._bits[1]
+            self.m_seed_hash = mi.UInt32(self._base_hash)
+
+        def _index(self, dim):
+            """The permuted sequence index of this lane's sample in dimension ``dim``, and the
+            dimension's key."""
+            key = zsobol.dimension_key(self.m_seed_hash, dim)
+            return zsobol.index_code(self.m_code | self.m_sample_index, *self._bits, key), key
+
+        def next_1d(self, active=True):
+            n, key = self._index(self._next_dimension("1d"))
+            return zsobol.point(n, key, 0, mi.Float, dim2=False)
+
+        def next_2d(self, active=True):
+            n, key = self._index(self._next_dimension("2d"))
+            levels, m = self._bits
+            return mi.Point2f(*zsobol.point(n, key, 2 * levels + m, mi.Float))
+
+        def to_string(self):
+            c = self.cfg
+            return (f"ZSobolSampler[\n  sample_count = {c.sample_count},\n  film = {c.film_width} x "
+                    f"{c.film_height},\n  seed = {c.seed}\n]")
+
+    return {"art": ARTSampler, "ld_grouped": LDGroupedSampler, "zsobol": ZSobolSampler}
 
 
 def _hash4(seed, dim, salt=0):

@@ -24,7 +24,14 @@ def tpath(tmp_path_factory):
 
 
 SAMPLERS = [{"type": "art"}, {"type": "art", "index_scramble": "xor"}, {"type": "art_tiled", "light_samples": 4},
-            {"type": "art_multiclass", "light_samples": 4}, {"type": "ld_grouped", "light_samples": 4}]
+            {"type": "art_multiclass", "light_samples": 4}, {"type": "ld_grouped", "light_samples": 4},
+            {"type": "zsobol"}]
+
+
+def _film(desc, pixels):
+    """``desc`` with the square film of ``pixels`` pixels that ``zsobol`` needs to number its lanes."""
+    side = int(np.sqrt(pixels))
+    return dict(desc, film_width=side, film_height=side) if desc["type"] == "zsobol" else desc
 
 
 def draws(s, kinds):
@@ -39,7 +46,7 @@ def draws(s, kinds):
 def test_clone_and_fork_after_seed_and_advance(desc):
     """A clone continues exactly where the original is (same pass, same dimension); a
     fork is a fresh sampler of the same configuration."""
-    s = mi.load_dict(dict(desc, sample_count=4, samples_per_pass=2))
+    s = mi.load_dict(dict(_film(desc, 16), sample_count=4, samples_per_pass=2))
     s.seed(3, 2 * 16)
     draws(s, ["2d", "2d"])
     s.advance()
@@ -62,7 +69,7 @@ def test_clone_and_fork_after_seed_and_advance(desc):
 @pytest.mark.parametrize("desc", SAMPLERS, ids=lambda d: "-".join(map(str, d.values())))
 def test_reseeding_does_not_recompile(desc):
     """Like Mitsuba's own samplers, a new seed reuses the kernel (the seed is a JIT value)."""
-    s = mi.load_dict(dict(desc, sample_count=4))
+    s = mi.load_dict(dict(_film(desc, 64), sample_count=4))
 
     def run(seed):
         s.seed(seed, 4 * 64)
@@ -81,7 +88,8 @@ def test_reseeding_does_not_recompile(desc):
         dr.set_flag(dr.JitFlag.KernelHistory, False)
 
 
-@pytest.mark.parametrize("desc", [{"type": "art"}, {"type": "art", "index_scramble": "xor"}])
+@pytest.mark.parametrize("desc", [{"type": "art"}, {"type": "art", "index_scramble": "xor"},
+                                  {"type": "zsobol", "film_width": 8, "film_height": 8}])
 def test_every_dimension_runs_the_same_kernel(desc):
     """Outside the light group, the dimension is a kernel parameter: drawing dimension
     after dimension (each evaluated on its own) compiles one kernel, not one per call."""
@@ -104,7 +112,7 @@ def test_every_dimension_runs_the_same_kernel(desc):
 def test_wavefront_samples_are_uniform(desc):
     """Mitsuba's check on wavefront samples: over many pixels every dimension's samples
     fill a histogram evenly (chi-square over 10 x 10 bins)."""
-    s = mi.load_dict(dict(desc, sample_count=4))
+    s = mi.load_dict(dict(_film(desc, 4096), sample_count=4))
     s.seed(0, 4 * 4096)
     for _ in range(1 + 4):
         p = np.array(s.next_2d())

@@ -494,3 +494,36 @@ def test_render_spp_override_keeps_one_pass_per_pixel(tpath):
     fixed = load(sample_count=8, samples_per_pass=4, table=tpath)
     with pytest.raises(ValueError, match="multiple of 'samples_per_pass'"):
         fixed.set_sample_count(6)
+
+
+def test_zsobol_takes_the_film_from_the_scene_and_is_unbiased():
+    """``check_scene`` gives ``zsobol`` the film's crop size (a crop window, a non-square film);
+    without it a render raises; renders repeat per seed and agree with independent's mean."""
+    def scene(sampler, crop=True, res=24):
+        if not crop:
+            return shadow_scene(sampler, res=res)
+        d = {"type": "hdrfilm", "width": 20, "height": 14, "crop_offset_x": 3, "crop_offset_y": 2,
+             "crop_width": 13, "crop_height": 9, "rfilter": {"type": "box"}}
+        T = mi.ScalarTransform4f
+        return mi.load_dict({"type": "scene", "integrator": {"type": "direct", "emitter_samples": 4,
+                                                             "bsdf_samples": 0},
+                             "sensor": {"type": "perspective", "fov": 50, "film": d, "sampler": sampler,
+                                        "to_world": T().look_at(origin=[0, 3, 3], target=[0, 0, 0], up=[0, 1, 0])},
+                             "floor": {"type": "rectangle", "to_world": T().scale(3).rotate([1, 0, 0], -90)},
+                             "light": {"type": "rectangle", "to_world": T().translate([0, 2.5, 0]).rotate(
+                                 [1, 0, 0], 90).scale(0.7), "emitter": {"type": "area",
+                                                                        "radiance": {"type": "rgb", "value": 8.0}}}})
+    z = {"type": "zsobol", "sample_count": 4}
+    sc = scene(z)
+    with pytest.raises(RuntimeError):
+        mi.render(sc, seed=0)
+    assert mitsuba_art.check_scene(sc).cfg.film_width == 13 and sc.sensors()[0].sampler().cfg.film_height == 9
+    a = mi.render(sc, seed=0).numpy()
+    assert a.shape == (9, 13, 3) and np.array_equal(a, mi.render(sc, seed=0).numpy())
+    assert not np.array_equal(a, mi.render(sc, seed=1).numpy())
+    full, ind = scene(z, crop=False), scene({"type": "independent", "sample_count": 64}, crop=False)
+    mitsuba_art.check_scene(full)
+    ref = np.mean([mi.render(ind, seed=100 + i).numpy() for i in range(4)], 0)
+    means = [mi.render(full, seed=s).numpy().mean() for s in range(8)]
+    se = np.std(means, ddof=1) / np.sqrt(len(means))
+    assert abs(np.mean(means) - ref.mean()) < 4 * se + 2e-3 * ref.mean()

@@ -540,3 +540,113 @@ def test_window_uniform_bits_are_exact_and_the_test_sees_one_too_many(p, k, monk
     if k == 4:
         pts = light_samples({"type": "art_tiled"}, p, k, pixels=pixels, seed=7)[:, 0, 0]
         assert chi2_fine_cells(pts, b + 1)[0] > dof + 5 * np.sqrt(2 * dof)
+
+
+# ---- zsobol -----------------------------------------------------------------------------
+
+def _zsobol_draws(w, h, spp, seed, kinds=("2d", "1d", "2d")):
+    """What a ``zsobol`` sampler delivers to a w x h film: per draw an array (h, w, spp[, 2])."""
+    s = mi.load_dict({"type": "zsobol", "sample_count": spp, "film_width": w, "film_height": h})
+    s.seed(seed, w * h * spp)
+    out = []
+    for kind in kinds:
+        v = s.next_2d() if kind == "2d" else s.next_1d()
+        v = np.stack([v.x.numpy(), v.y.numpy()], -1) if kind == "2d" else v.numpy()
+        out.append(v.reshape((h, w, spp) + v.shape[1:]))
+    return s, out
+
+
+@pytest.mark.parametrize("w,h,spp", [(12, 10, 8), (16, 16, 2), (5, 9, 1), (8, 3, 3), (33, 17, 64)])
+def test_zsobol_reference_matches_drjit(w, h, spp):
+    """The NumPy reference (Morton index, nested digit permutations, Owen-scrambled
+    (0,2)-sequences) gives the sampler's bits, in every dimension."""
+    from mitsuba_art import zsobol
+    s, draws = _zsobol_draws(w, h, spp, seed=3)
+    levels, m = zsobol.index_bits(w, h, spp)
+    y, x, j = np.meshgrid(np.arange(h), np.arange(w), np.arange(spp), indexing="ij")
+    bh = int(s.m_seed_hash.numpy()[0])
+    for dim, v in enumerate(draws):
+        key = zsobol.dimension_key_np(bh, dim)
+        n = zsobol.index_np(x, y, j, levels, m, key)
+        ref = zsobol.point_np(n, key, dim2=v.ndim == 4)
+        ref = np.stack(ref, -1) if v.ndim == 4 else ref
+        assert np.array_equal(ref.astype(np.float32), v), dim
+
+
+def test_zsobol_index_is_a_block_preserving_bijection():
+    """The digit permutations map the index range onto itself, and every aligned block of
+    4^k pixels x spp samples onto an aligned range of the sequence."""
+    from mitsuba_art import zsobol
+    for spp in (1, 2, 4, 8):
+        levels, m = zsobol.index_bits(8, 8, spp)
+        y, x, j = np.meshgrid(np.arange(8), np.arange(8), np.arange(spp), indexing="ij")
+        n = zsobol.index_np(x, y, j, levels, m, 0xC0FFEE)
+        assert np.array_equal(np.sort(n.ravel()), np.arange(64 * spp))
+        for k in range(4):
+            b = 1 << k
+            blocks = n.reshape(8 // b, b, 8 // b, b, spp).transpose(0, 2, 1, 3, 4).reshape(-1, b * b * spp)
+            assert (blocks.max(1) - blocks.min(1) == b * b * spp - 1).all()
+            assert (blocks.min(1) % (b * b * spp) == 0).all()
+
+
+@pytest.mark.parametrize("w,h,spp", [(16, 16, 4), (16, 8, 2), (12, 12, 1), (8, 8, 16)])
+def test_zsobol_pixel_blocks_are_nets(w, h, spp):
+    """Every aligned 2^k x 2^k block of pixels inside the film holds a (0, 2k + log2 spp, 2)-net
+    in each 2D dimension (and 1D strata of that many), whatever the film's size."""
+    _, draws = _zsobol_draws(w, h, spp, seed=11)
+    m = spp.bit_length() - 1
+    for k in range(0, 4):
+        b = 1 << k
+        for v in draws:
+            blocks = v[:h // b * b, :w // b * b].reshape(h // b, b, w // b, b, spp, *v.shape[3:])
+            blocks = blocks.transpose(0, 2, 1, 3, 4, *range(5, blocks.ndim)).reshape(-1, b * b * spp,
+                                                                                    *v.shape[3:])
+            M = 2 * k + m
+            if v.ndim == 4:
+                assert _nets(blocks, M), (k, M)
+            else:
+                strata = np.floor(blocks * 2 ** M).astype(int)
+                assert all(len(np.unique(s)) == s.size for s in strata), (k, M)
+    # blocks that are not aligned are not nets (the test can fail)
+    v = draws[0][1:h - 1, 1:w - 1].reshape((h - 2) // 2, 2, (w - 2) // 2, 2, spp, 2)
+    assert not _nets(v.transpose(0, 2, 1, 3, 4, 5).reshape(-1, 4 * spp, 2), 2 + m)
+
+
+@pytest.mark.parametrize("spp", [2, 4])
+def test_zsobol_each_sample_is_uniform(spp):
+    """Over seeds, one sample of one pixel is uniform in every dimension: moments, edge bands
+    and a chi-square over 8 x 8 cells (Owen scrambling with a uniform seed)."""
+    w = h = 4
+    seeds = 4096
+    picks = [(0, 0, 0), (h - 1, w - 1, spp - 1), (1, 2, spp // 2)]
+    got = {d: [] for d in range(3)}
+    for seed in range(seeds):
+        _, draws = _zsobol_draws(w, h, spp, seed)
+        for d, v in enumerate(draws):
+            got[d].append([v[p] for p in picks])
+    for d in range(3):
+        v = np.asarray(got[d])                                       # (seeds, picks[, 2])
+        for i in range(len(picks)):
+            pts = v[:, i].reshape(seeds, -1)
+            for axis in range(pts.shape[1]):
+                moments_ok(pts[:, axis], seeds)
+            if pts.shape[1] == 2:
+                c, dof = chi2_fine_cells(pts, 3)
+                assert c < chi2_limit(dof), (d, i, c)
+
+
+def test_zsobol_loads_and_validates():
+    s = mi.load_string('<sampler type="zsobol" version="3.0.0"><integer name="sample_count" value="8"/>'
+                       '<integer name="film_width" value="64"/><integer name="film_height" value="32"/></sampler>')
+    assert s.sample_count() == 8 and "ZSobolSampler" in str(s) and s.cfg.film_width == 64
+    with pytest.raises(RuntimeError, match="set both 'film_width' and 'film_height'"):
+        mi.load_dict({"type": "zsobol", "film_width": 8})
+    with pytest.raises(RuntimeError, match="more than 32"):
+        mi.load_dict({"type": "zsobol", "film_width": 65536, "film_height": 4, "sample_count": 4})
+    s = mi.load_dict({"type": "zsobol"})
+    with pytest.raises(RuntimeError, match="the film size is unknown"):
+        s.seed(0, 64)
+    s = mi.load_dict({"type": "zsobol", "film_width": 4, "film_height": 4})
+    with pytest.raises(RuntimeError, match="is not film_width x film_height"):
+        s.seed(0, 63)
+    s.seed(0, 1)                                                     # mi.render's re-seed after a render
