@@ -39,8 +39,16 @@ ART_SAMPLERS = ("art", "art_tiled", "art_multiclass")
 #: The p x k yardstick: grouped (0,2)-sequences, Owen-scrambled or digitally shifted (the
 #: ``mse_vs_ld_grouped`` ratios compare with the stronger of the two at each budget).
 YARDSTICKS = ("ld_grouped", "ld_grouped_xor")
-ALL_SAMPLERS = ART_SAMPLERS + YARDSTICKS + MITSUBA_SAMPLERS
-DEFAULT_SAMPLERS = ART_SAMPLERS + YARDSTICKS + MITSUBA_SAMPLERS
+#: The screen-space yardstick (Ahmed & Wonka 2020): the anchor of the perceptual error.
+SCREEN_SAMPLERS = ("zsobol",)
+ALL_SAMPLERS = ART_SAMPLERS + YARDSTICKS + SCREEN_SAMPLERS + MITSUBA_SAMPLERS
+DEFAULT_SAMPLERS = ART_SAMPLERS + YARDSTICKS + SCREEN_SAMPLERS + MITSUBA_SAMPLERS
+#: The perceptual error: the error image filtered by a normalized Gaussian of these sigmas
+#: (pixels), a simple point-spread function (Chizhov et al. 2022, "Perceptual Error
+#: Optimization for Monte Carlo Rendering").
+PSF_SIGMAS = (1, 2)
+#: The samplers of the error-spectrum figure, in this order (those the study has).
+SPECTRUM_SAMPLERS = ("independent", "ldsampler", "ld_grouped", "zsobol", "art")
 #: Samplers of the ``path`` setting (the light groups serve ``direct`` only).
 PATH_SAMPLERS = ("art", "ld_grouped") + MITSUBA_SAMPLERS
 # Installed: the scenes ship inside the package; in a checkout they sit beside plugin/.
@@ -483,6 +491,63 @@ def _block_stderr(d, block=8):
     return float(t.std(ddof=1) / math.sqrt(t.size)) if t.size > 1 else float("nan")
 
 
+def gaussian_kernel(sigma):
+    """The normalized 1D Gaussian of ``sigma`` pixels, truncated at ceil(4 sigma)."""
+    r = int(math.ceil(4 * sigma))
+    g = np.exp(-0.5 * (np.arange(-r, r + 1) / sigma) ** 2)
+    return g / g.sum()
+
+
+def gaussian_filter(img, sigma):
+    """``img`` (H, W[, C]) convolved with the separable normalized Gaussian
+    (:func:`gaussian_kernel`), the borders mirrored (``d c b a | a b c d``): weights sum to
+    one at every pixel, so a constant image stays constant."""
+    from scipy.ndimage import convolve1d
+    g = gaussian_kernel(sigma)
+    out = convolve1d(np.asarray(img, dtype=np.float64), g, axis=0, mode="reflect")
+    return convolve1d(out, g, axis=1, mode="reflect")
+
+
+def perceptual_stats(images, ref, sigmas=PSF_SIGMAS):
+    """``pmse<s>`` for each sigma s: the mean over renders of the mean square (over pixels and
+    RGB) of the error image ``render - ref`` after :func:`gaussian_filter`, its standard
+    error over the renders, and the per-render values (``pmse<s>_per_seed``)."""
+    ref = np.asarray(ref, dtype=np.float64)
+    out = {}
+    for sigma in sigmas:
+        v = np.array([np.mean(gaussian_filter(np.asarray(img, dtype=np.float64) - ref, sigma) ** 2)
+                      for img in images])
+        out[f"pmse{sigma}"] = float(v.mean())
+        out[f"pmse{sigma}_stderr"] = float(v.std(ddof=1) / math.sqrt(len(v))) if len(v) > 1 else float("nan")
+        out[f"pmse{sigma}_per_seed"] = [float(x) for x in v]
+    return out
+
+
+def error_power(images, ref):
+    """The error's power spectrum, mean over renders: ``|FFT(e)|^2 / (H W)`` of the error
+    image ``e`` (mean over RGB, its own mean removed), zero frequency at the centre.  White
+    noise of variance v gives v at every frequency."""
+    ref = np.asarray(ref, dtype=np.float64)
+    P = 0
+    for img in images:
+        e = (np.asarray(img, dtype=np.float64) - ref).mean(-1)
+        P = P + np.abs(np.fft.fft2(e - e.mean())) ** 2 / e.size
+    return np.fft.fftshift(P / len(images))
+
+
+def radial_power(P):
+    """Radially averaged power of a centred spectrum ``P`` (H, W): ``(frequency in cycles
+    per pixel, power)`` over annuli one frequency step wide, up to the Nyquist limit 1/2."""
+    H, W = P.shape
+    fy, fx = np.meshgrid(np.fft.fftshift(np.fft.fftfreq(H)), np.fft.fftshift(np.fft.fftfreq(W)), indexing="ij")
+    step = 1.0 / min(H, W)
+    ring = np.rint(np.hypot(fx, fy) / step).astype(int)
+    n = int(0.5 / step)
+    counts = np.bincount(ring.ravel(), minlength=n + 1)[1:n + 1]
+    power = np.bincount(ring.ravel(), P.ravel(), minlength=n + 1)[1:n + 1]
+    return np.arange(1, n + 1) * step, power / np.maximum(counts, 1)
+
+
 def run(cfg: StudyConfig):
     """Run the study on one scene; returns ``(rows, outputs)``: one dict per cell and the files written."""
     cells = plan(cfg)  # raises before rendering
@@ -494,7 +559,7 @@ def run(cfg: StudyConfig):
     noise = 0.0 if not np.isfinite(noise) else noise
     out = Path(cfg.out)
     (out / "renders").mkdir(parents=True, exist_ok=True)
-    rows, first_images = [], {}
+    rows, first_images, spectra = [], {}, {}
     left_out = [note for _, b, actual, note in cells if actual != b.p]
     cells = [c for c in cells if c[2] == c[1].p]
     integrator = _integrator(cfg)
@@ -519,15 +584,18 @@ def run(cfg: StudyConfig):
         write_exr(out / "renders" / f"{sampler}_{b}_mean.exr", stack.mean(0), dict(meta, seeds=seeds))
         write_exr(out / "renders" / f"{sampler}_{b}_var.exr", stack.var(0, ddof=1), dict(meta, seeds=seeds))
         warm = times[1:] if len(times) > 1 else times
+        spectra[(sampler, str(b))] = error_power(images, ref)
         rows.append({
             "scene": Path(cfg.scene).stem, "integrator": cfg.integrator, "sampler": sampler, "p": actual, "k": b.k,
             "shadow_samples": actual * b.k, "budget": str(b), "seeds": cfg.seeds,
-            **error_stats(images, ref, noise, mask), "penumbra_fraction": float(mask.mean()),
+            **error_stats(images, ref, noise, mask), **perceptual_stats(images, ref),
+            "penumbra_fraction": float(mask.mean()),
             "rel_mse": float(np.mean((images[0] - ref) ** 2 / (ref ** 2 + 1e-2))),
             "time_first_s": times[0], "time_warm_s": float(np.median(warm)), "note": note})
     bar.close()
     add_ratios(rows)
     outputs = write_outputs(cfg, rows, ref, ref_meta, ref_path, reused, first_images, left_out)
+    outputs.update(write_spectra(cfg, rows, ref, first_images, spectra))
     if cfg.figures:
         outputs.update(figures(cfg, rows, progress))
     return rows, outputs
@@ -552,6 +620,18 @@ def add_ratios(rows):
             r[f"mse_vs_{key}"] = r["mse"] / mse
             if key == "best_builtin":
                 r["best_builtin"] = name
+    # the perceptual error, to ld_grouped (Owen) at the same budget -- at p x 1 per-pixel
+    # Owen-Sobol -- and to the screen-space zsobol
+    for ref_name in ("ld_grouped", "zsobol"):
+        base = {r["budget"]: r for r in rows if r["sampler"] == ref_name}
+        for r in rows:
+            b = base.get(r["budget"])
+            for sigma in PSF_SIGMAS:
+                key = f"pmse{sigma}"
+                if key in r:
+                    r[f"{key}_vs_{ref_name}"] = r[key] / b[key] if b is not None else float("nan")
+            if ref_name == "zsobol":
+                r["mse_vs_zsobol"] = r["mse"] / b["mse"] if b is not None else float("nan")
 
 
 # ---------------------------------------------------------------------------------
@@ -561,7 +641,8 @@ def add_ratios(rows):
 COLUMNS = ("scene", "integrator", "sampler", "p", "k", "shadow_samples", "budget", "seeds", "mse", "mse_stderr",
            "mse_corrected", "bias2", "bias2_stderr", "variance", "mse_penumbra", "penumbra_fraction",
            "mse_vs_independent", "mse_vs_ld_grouped", "mse_vs_best_builtin", "best_builtin", "rel_mse",
-           "time_first_s", "time_warm_s", "note")
+           "time_first_s", "time_warm_s", "note", "pmse1", "pmse1_stderr", "pmse2", "pmse2_stderr",
+           "pmse1_vs_ld_grouped", "pmse2_vs_ld_grouped", "pmse1_vs_zsobol", "pmse2_vs_zsobol", "mse_vs_zsobol")
 
 
 def markdown(rows, ref_meta, left_out=()):
@@ -583,6 +664,13 @@ def markdown(rows, ref_meta, left_out=()):
              "stronger `ld_grouped`):", ""]
     lines += grid(lambda r: f"{r['mse']:.3g} ± {r['mse_stderr']:.1g} ({r['mse_vs_best_builtin']:.2f}×, "
                             f"{r['mse_vs_ld_grouped']:.2f}×)")
+    if all("pmse1" in r for r in rows):
+        lines += ["", "Perceptual error: mean square of the error image after a normalized Gaussian of σ = 1 px "
+                      "/ 2 px (`pmse1` / `pmse2`), ± standard error, (ratios to `ld_grouped` at the same budget, "
+                      "at p × 1 per-pixel Owen-Sobol):", ""]
+        lines += grid(lambda r: f"{r['pmse1']:.3g} ± {r['pmse1_stderr']:.1g} / {r['pmse2']:.3g} ± "
+                                f"{r['pmse2_stderr']:.1g} ({r['pmse1_vs_ld_grouped']:.2f}×, "
+                                f"{r['pmse2_vs_ld_grouped']:.2f}×)")
     lines += ["", "bias² ± standard error / variance of one render / MSE over the penumbra pixels:", ""]
     lines += grid(lambda r: f"{r['bias2']:.1e} ± {r['bias2_stderr']:.0e} / {r['variance']:.2e} / "
                             f"{r['mse_penumbra']:.2e}")
@@ -768,6 +856,68 @@ def write_outputs(cfg, rows, ref, ref_meta, ref_path, reused, images, left_out=(
     return files
 
 
+def spectrum_budget(budgets):
+    """The budget of the error-spectrum figure: 4 x 1 if studied, else the smallest p x 1, else the first."""
+    budgets = list(budgets)
+    ones = [b for b in budgets if b.endswith("x1")]
+    return "4x1" if "4x1" in budgets else (min(ones, key=_total) if ones else budgets[0])
+
+
+def write_spectra(cfg, rows, ref, images, spectra):
+    """The error's radially averaged power spectrum of every cell (``error_spectra.csv``:
+    sampler, budget, frequency in cycles per pixel, power; mean over the seeds), and a
+    figure (``error_spectra.png``) with, side by side for :data:`SPECTRUM_SAMPLERS` at
+    :func:`spectrum_budget`, the error image of the first seed, its power spectrum (mean
+    over seeds) and the radial average (Heitz et al. 2019; Ahmed & Wonka 2020)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    out = Path(cfg.out)
+    with open(out / "error_spectra.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(("sampler", "budget", "frequency", "power"))
+        for (s, b), P in spectra.items():
+            for fr, pw in zip(*radial_power(P)):
+                w.writerow((s, b, f"{fr:.6g}", f"{pw:.6g}"))
+    b = spectrum_budget(dict.fromkeys(r["budget"] for r in rows))
+    samplers = [s for s in SPECTRUM_SAMPLERS + tuple(r["sampler"] for r in rows if r["sampler"] not in
+                                                     SPECTRUM_SAMPLERS and r["sampler"].startswith("art_screen"))
+                if (s, b) in spectra]
+    files = {"spectra_csv": out / "error_spectra.csv"}
+    if not samplers:
+        return files
+    errs = [(images[(s, b)] - ref).mean(-1) for s in samplers]
+    vmax = max(float(np.percentile(np.abs(e), 99)) for e in errs) or 1.0
+    logs = [np.log10(spectra[(s, b)] + 1e-30) for s in samplers]
+    hi = max(float(np.percentile(v, 99.5)) for v in logs)
+    n = len(samplers)
+    fig, axes = plt.subplots(3, n, figsize=(1.9 * n, 6.0), squeeze=False)
+    row = {r["sampler"]: r for r in rows if r["budget"] == b}
+    curves = [radial_power(spectra[(s, b)]) for s in samplers]
+    top = max(float(c[1].max()) for c in curves)
+    for j, s in enumerate(samplers):
+        axes[0, j].imshow(errs[j], cmap="RdBu_r", vmin=-vmax, vmax=vmax, interpolation="nearest")
+        axes[0, j].set_title(f"{s}\npmse1 {row[s]['pmse1']:.2g}, MSE {row[s]['mse']:.2g}", fontsize=6.5)
+        axes[1, j].imshow(logs[j], cmap="viridis", vmin=hi - 3, vmax=hi, interpolation="nearest")
+        ax = axes[2, j]
+        ax.plot(*curves[j], lw=1)
+        ax.set_ylim(0, 1.05 * top)
+        ax.set_xlim(0, 0.5)
+        ax.tick_params(labelsize=5)
+        ax.set_xlabel("cycles / pixel", fontsize=6)
+    for ax in axes[:2].ravel():
+        ax.set_xticks([])
+        ax.set_yticks([])
+    axes[0, 0].set_ylabel("error, seed 1", fontsize=7)
+    axes[1, 0].set_ylabel("power (log10, 3 decades)", fontsize=7)
+    axes[2, 0].set_ylabel("radial power", fontsize=7)
+    fig.suptitle(f"{Path(cfg.scene).stem}: error images and their power spectra, {b}", fontsize=8)
+    fig.tight_layout()
+    files["spectra_png"] = write_png(out / "error_spectra.png", _figure_to_array(fig))
+    plt.close(fig)
+    return files
+
+
 def _mosaic(tiles, ncol, gap=2):
     """Equal-sized (h, w, 3) images in rows of ``ncol``, separated by ``gap`` black pixels."""
     h, w = tiles[0].shape[:2]
@@ -830,7 +980,8 @@ def figures(cfg: StudyConfig, rows, progress=None):
 # ---------------------------------------------------------------------------------
 
 SUMMARY_COLUMNS = ("integrator", "sampler", "budget", "scenes", "gmean_mse_vs_best_builtin",
-                   "gmean_mse_vs_independent", "gmean_mse_vs_ld_grouped", "bias2_share", "max_bias2_z")
+                   "gmean_mse_vs_independent", "gmean_mse_vs_ld_grouped", "bias2_share", "max_bias2_z",
+                   "gmean_pmse1_vs_ld_grouped", "gmean_pmse2_vs_ld_grouped")
 
 
 def summarize(rows):
@@ -844,14 +995,16 @@ def summarize(rows):
         rs = [r for r in rows if (r.get("integrator", "direct"), r["sampler"], r["budget"]) == (integ, s, b)]
 
         def gmean(key):
-            v = [r[key] for r in rs if np.isfinite(r[key]) and r[key] > 0]
+            v = [r[key] for r in rs if np.isfinite(r.get(key, np.nan)) and r[key] > 0]
             return float(np.exp(np.mean(np.log(v)))) if len(v) == len(rs) else float("nan")
         out.append({"integrator": integ, "sampler": s, "budget": b, "scenes": len(rs),
                     "gmean_mse_vs_best_builtin": gmean("mse_vs_best_builtin"),
                     "gmean_mse_vs_independent": gmean("mse_vs_independent"),
                     "gmean_mse_vs_ld_grouped": gmean("mse_vs_ld_grouped"),
                     "bias2_share": float(np.mean([max(r["bias2"], 0.0) / r["mse"] for r in rs])),
-                    "max_bias2_z": float(max(r["bias2"] / max(r["bias2_stderr"], 1e-30) for r in rs))})
+                    "max_bias2_z": float(max(r["bias2"] / max(r["bias2_stderr"], 1e-30) for r in rs)),
+                    "gmean_pmse1_vs_ld_grouped": gmean("pmse1_vs_ld_grouped"),
+                    "gmean_pmse2_vs_ld_grouped": gmean("pmse2_vs_ld_grouped")})
     return out
 
 
@@ -878,6 +1031,17 @@ def summary_markdown(summary, scene_names):
                             f"{r['gmean_mse_vs_ld_grouped']:.2f} / {100 * r['bias2_share']:.1f} %")
             lines.append(f"| {s} | " + " | ".join(vals) + " |")
         lines.append("")
+        if any(np.isfinite(r["gmean_pmse1_vs_ld_grouped"]) for r in rows):
+            lines += [f"`{integ}`, perceptual error: geometric mean over the scenes of `pmse1` / `pmse2` (the "
+                      f"error filtered by a normalized Gaussian of σ = 1 / 2 px) relative to `ld_grouped` at the "
+                      f"same budget (at p × 1: per-pixel Owen-Sobol):", "",
+                      "| sampler | " + " | ".join(f"{b} ({_total(b)} spp)" for b in budgets) + " |",
+                      "|" + "---|" * (len(budgets) + 1)]
+            for s in samplers:
+                vals = ["" if cell.get((s, b)) is None else f"{cell[(s, b)]['gmean_pmse1_vs_ld_grouped']:.2f} / "
+                        f"{cell[(s, b)]['gmean_pmse2_vs_ld_grouped']:.2f}" for b in budgets]
+                lines.append(f"| {s} | " + " | ".join(vals) + " |")
+            lines.append("")
     return "\n".join(lines)
 
 

@@ -191,3 +191,91 @@ def test_exr_roundtrip_keeps_pixels_and_metadata(tmp_path):
     assert np.array_equal(back, img) and m == meta
     with pytest.raises(ValueError, match="shape"):
         write_exr(tmp_path / "y.exr", img[..., 0])
+
+
+def _gaussian_blur_reference(img, sigma):
+    """The normalized Gaussian of ``sigma`` px (truncated at ceil(4 sigma)) as one 2D kernel,
+    applied by explicit shifts over the mirrored image (d c b a | a b c d)."""
+    r = int(np.ceil(4 * sigma))
+    t = np.arange(-r, r + 1)
+    k2 = np.exp(-(t[:, None] ** 2 + t[None, :] ** 2) / (2 * sigma ** 2))
+    k2 /= k2.sum()
+    pad = np.pad(img, ((r, r), (r, r), (0, 0)), mode="symmetric")
+    H, W = img.shape[:2]
+    out = np.zeros_like(img, dtype=np.float64)
+    for i in range(2 * r + 1):
+        for j in range(2 * r + 1):
+            out += k2[i, j] * pad[i:i + H, j:j + W]
+    return out
+
+
+def test_perceptual_error_recomputed_from_the_written_files(tmp_path, tpath):
+    """pmse1 / pmse2 of the first seed equal the filtered error recomputed from the written
+    render and reference; the columns are the mean and standard error over the seeds; the
+    ratios, the spectra CSV and the figure are written."""
+    import json
+    cfg = tiny(tmp_path, tpath, samplers=("zsobol", "ld_grouped", "independent"), seeds=3,
+               budgets=tuple(study.parse_budgets("4x1")))
+    rows, files = study.run(cfg)
+    ref = read_exr(files["reference"])[0].astype(np.float64)
+    saved = {(r["sampler"], r["budget"]): r for r in json.loads(files["json"].read_text())["rows"]}
+    with open(files["csv"]) as f:
+        table = {(r["sampler"], r["budget"]): r for r in csv.DictReader(f)}
+    for key, r in saved.items():
+        img = read_exr(tmp_path / "out" / "renders" / f"{key[0]}_{key[1]}.exr")[0].astype(np.float64)
+        for sigma in (1, 2):
+            per_seed = r[f"pmse{sigma}_per_seed"]
+            assert len(per_seed) == cfg.seeds
+            want = np.mean(_gaussian_blur_reference(img - ref, sigma) ** 2)
+            np.testing.assert_allclose(per_seed[0], want, rtol=1e-5)
+            np.testing.assert_allclose(r[f"pmse{sigma}"], np.mean(per_seed), rtol=1e-12)
+            np.testing.assert_allclose(r[f"pmse{sigma}_stderr"], np.std(per_seed, ddof=1) / np.sqrt(3), rtol=1e-9)
+            np.testing.assert_allclose(float(table[key][f"pmse{sigma}"]), r[f"pmse{sigma}"], rtol=1e-6)
+            np.testing.assert_allclose(r[f"pmse{sigma}_vs_ld_grouped"],
+                                       r[f"pmse{sigma}"] / saved[("ld_grouped", "4x1")][f"pmse{sigma}"])
+        assert r["pmse2"] < r["pmse1"] < r["mse"]          # filtering averages the error down
+    with open(files["spectra_csv"]) as f:
+        spec = list(csv.DictReader(f))
+    assert {(s["sampler"], s["budget"]) for s in spec} == set(saved)
+    fr = np.array([float(s["frequency"]) for s in spec])
+    assert fr.min() > 0 and fr.max() <= 0.5 and all(float(s["power"]) >= 0 for s in spec)
+    assert files["spectra_png"].is_file() and files["spectra_png"].stat().st_size > 0
+    summary = study.summarize(rows)
+    assert all(np.isfinite(s["gmean_pmse1_vs_ld_grouped"]) for s in summary)
+    assert "perceptual error" in study.summary_markdown(summary, {"direct": ["bars"]})
+    assert "Perceptual error" in files["md"].read_text()
+
+
+def test_gaussian_filter_is_normalized():
+    for sigma in (1, 2):
+        g = study.gaussian_kernel(sigma)
+        assert g.sum() == pytest.approx(1) and len(g) == 2 * int(np.ceil(4 * sigma)) + 1
+        const = np.full((20, 23, 3), 0.7)
+        np.testing.assert_allclose(study.gaussian_filter(const, sigma), const, rtol=1e-12)
+        imp = np.zeros((31, 31, 1))
+        imp[15, 15] = 1
+        out = study.gaussian_filter(imp, sigma)
+        assert out.sum() == pytest.approx(1) and out[15, 15] == pytest.approx(g[len(g) // 2] ** 2)
+        rng = np.random.default_rng(1)
+        img = rng.normal(size=(24, 24, 2))
+        np.testing.assert_allclose(study.gaussian_filter(img, sigma), _gaussian_blur_reference(img, sigma),
+                                   rtol=1e-10, atol=1e-12)
+
+
+def test_pmse_orders_white_and_blue_noise():
+    """At equal MSE, a blue-noise-like error (white noise less its low frequencies) has far
+    less perceptual error than white noise, and its spectrum has little low-frequency power."""
+    rng = np.random.default_rng(7)
+    ref = np.zeros((64, 64, 3))
+    white = rng.normal(size=(8, 64, 64, 3)) * 0.1
+    blue = np.stack([w - study.gaussian_filter(w, 1.5) for w in white])
+    blue *= np.sqrt(np.mean(white ** 2) / np.mean(blue ** 2))           # the same MSE
+    pw, pb = study.perceptual_stats(white, ref), study.perceptual_stats(blue, ref)
+    for s in (1, 2):
+        assert pb[f"pmse{s}"] < 0.5 * pw[f"pmse{s}"]
+    assert pb["pmse2"] / pw["pmse2"] < pb["pmse1"] / pw["pmse1"]         # the wider filter sees it more
+    fw, Pw = study.radial_power(study.error_power(white, ref))
+    fb, Pb = study.radial_power(study.error_power(blue, ref))
+    low = fw < 0.1
+    assert Pb[low].mean() < 0.2 * Pw[low].mean()
+    assert np.mean(Pw) == pytest.approx(np.mean(white.mean(-1) ** 2), rel=0.2)   # white: flat at its variance
