@@ -4,9 +4,10 @@ Registered from Python (``mi.register_sampler``) for every JIT variant; see
 ``mitsuba_art.register``.  The classes are created per variant because
 ``mi.Sampler`` is a different type in each.
 
-Both samplers number the lanes of a wavefront ``pixel * samples_per_pass + j``
-and keep one hash per pixel, from which every dimension derives its own
-randomization.  Both treat ``light_samples`` consecutive 2D dimensions from
+All three number the lanes of a wavefront ``pixel * samples_per_pass + j``.
+``art`` and ``ld_grouped`` keep one hash per pixel, from which every dimension
+derives its own randomization (``zsobol`` one per dimension for the whole image,
+ordering the pixels by their Morton codes).  Both treat ``light_samples`` consecutive 2D dimensions from
 ``light_dimension`` -- the emitter samples of the ``direct`` integrator -- as one
 *light group* whose p x k points per pixel are drawn as one set.
 """

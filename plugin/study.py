@@ -17,7 +17,10 @@ pixels and channels) and ``bias2 = mean((M - ref)^2) - variance / R - noise``,
 an unbiased estimate of the squared bias, with its standard error over 8 x 8
 pixel tiles (``bias2_stderr``).  ``mse_penumbra`` is the MSE over the pixels where the
 light is partly visible (from a visibility render: the fraction of shadow rays
-that reach the light, between 2 % and 98 %).
+that reach the light, between 2 % and 98 %).  ``pmse1``/``pmse2`` are the
+perceptual error: the mean square of the error image after a normalized Gaussian
+of sigma = 1 / 2 px (Chizhov et al. 2022), with the error's power spectrum
+(``error_spectra.csv``/``.png``) beside them.
 """
 
 from __future__ import annotations

@@ -7,8 +7,9 @@
         --budgets 4x1,4x4,4x16 --res 64 --seeds 2 --out results/quick
 
 Per scene (in --out/<scene>/ when all scenes run): results.csv/.json/.md (mse, bias2, variance,
-mse_penumbra, ratios to independent and ld_grouped), mse_vs_samples.png, fig9_insets.png,
-error_maps.png, reference.exr, renders/*.exr, and the Fig. 9 / error-map figures at
+mse_penumbra, the perceptual pmse1/pmse2, ratios to independent, ld_grouped and zsobol),
+mse_vs_samples.png, fig9_insets.png, error_maps.png, error_spectra.csv/.png (the error's power
+spectrum), reference.exr, renders/*.exr, and the Fig. 9 / error-map figures at
 --figure-res (PNG + EXR).  Over all scenes: summary.csv/.md and results_all.csv.
 References and visibility masks are cached in --cache.
 """
