@@ -508,7 +508,9 @@ def make_classes(mi, dr):
         def next_2d(self, active=True):
             dim = self._next_dimension("2d")
             cfg = self.cfg
-            if not cfg.grouped:
+            # a group of one light sample is one cell: at counts that are not powers of two it
+            # takes the progressive dimension's multi-jittered (and orthogonal-array) set
+            if not cfg.grouped or (cfg.strata and cfg.light_samples == 1 and cfg.mode == "tiled"):
                 return self._progressive(dim)
             q = self._group_position(dim)
             if q is None:  # outside the light group (known while tracing)

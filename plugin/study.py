@@ -110,19 +110,19 @@ class StudyConfig:
     # light sample per pixel sample, and the Fig. 9 series 4 x k
     budgets: tuple = tuple(parse_budgets("4x1,9x1,16x1,25x1,49x1,64x1,4x4,4x16"))
     res: int = 128
-    seeds: int = 16
+    seeds: int = 8
     #: ``direct`` (the scene file's, emitter_samples = k) or ``path`` (max_depth, k = 1)
     integrator: str = "direct"
     max_depth: int = 5
     out: str = "results/softshadow"
     cache: str = "results/references"
     # The reference: the mean of ref_passes renders of Mitsuba's multijitter sampler (unbiased,
-    # and at 1024 x 1 its error per render is ~5e-7 on these scenes, so 32 passes put the
-    # reference's own noise near 1e-8, below the bias² the study must resolve).
+    # and at 1024 x 1 its error per render is ~5e-7 on these scenes, so 16 passes put the
+    # reference's own noise near 3e-8, below the bias² the study must resolve).
     ref_sampler: str = "multijitter"
     ref_spp: int = 1024
     ref_light_samples: int = 1
-    ref_passes: int = 32
+    ref_passes: int = 16
     variant: str = "llvm_ad_rgb"
     table: str | None = None
     progress: bool = True

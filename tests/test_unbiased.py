@@ -295,8 +295,9 @@ def test_other_counts_are_multi_jittered(p):
     from art_core.sequence import strata_grid
     sx, sy = strata_grid(p)
     pixels = 48
-    for dims in (1, 2):                                 # the film position and the light sample
-        v = light_samples({"type": "art"}, p, 1, pixels=pixels, seed=2, light_dimension=dims - 1)[:, :, 0]
+    for desc, dims in (({"type": "art"}, 1), ({"type": "art"}, 2), ({"type": "art_tiled"}, 2)):
+        # the film position and the light sample (in mode tiled a group of one sample)
+        v = light_samples(desc, p, 1, pixels=pixels, seed=2, light_dimension=dims - 1)[:, :, 0]
         for px in range(pixels):
             for a in (0, 1):
                 assert len(set(np.floor(v[px, :, a] * p).astype(int))) == p
