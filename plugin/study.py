@@ -1021,30 +1021,24 @@ def summary_markdown(summary, scene_names):
         budgets = list(dict.fromkeys(r["budget"] for r in rows))
         samplers = list(dict.fromkeys(r["sampler"] for r in rows))
         cell = {(r["sampler"], r["budget"]): r for r in rows}
+
+        def table(fmt):
+            out = ["| sampler | " + " | ".join(f"{b} ({_total(b)} spp)" for b in budgets) + " |",
+                   "|" + "---|" * (len(budgets) + 1)]
+            for s in samplers:
+                out.append(f"| {s} | " + " | ".join("" if cell.get((s, b)) is None else fmt(cell[(s, b)])
+                                                     for b in budgets) + " |")
+            return out + [""]
         lines += [f"`{integ}`: geometric mean over {len(names)} scene(s) ({', '.join(names)}) of the MSE ratio to "
                   f"the best Mitsuba built-in rendering the same count / to the stronger `ld_grouped`, and the "
-                  f"share of bias² in the MSE (blank: the sampler does not render that count):", "",
-                  "| sampler | " + " | ".join(f"{b} ({_total(b)} spp)" for b in budgets) + " |",
-                  "|" + "---|" * (len(budgets) + 1)]
-        for s in samplers:
-            vals = []
-            for b in budgets:
-                r = cell.get((s, b))
-                vals.append("" if r is None else f"{r['gmean_mse_vs_best_builtin']:.2f} / "
-                            f"{r['gmean_mse_vs_ld_grouped']:.2f} / {100 * r['bias2_share']:.1f} %")
-            lines.append(f"| {s} | " + " | ".join(vals) + " |")
-        lines.append("")
+                  f"share of bias² in the MSE (blank: the sampler does not render that count):", ""]
+        lines += table(lambda r: f"{r['gmean_mse_vs_best_builtin']:.2f} / {r['gmean_mse_vs_ld_grouped']:.2f} / "
+                                 f"{100 * r['bias2_share']:.1f} %")
         if any(np.isfinite(r["gmean_pmse1_vs_ld_grouped"]) for r in rows):
             lines += [f"`{integ}`, perceptual error: geometric mean over the scenes of `pmse1` / `pmse2` (the "
                       f"error filtered by a normalized Gaussian of σ = 1 / 2 px) relative to `ld_grouped` at the "
-                      f"same budget (at p × 1: per-pixel Owen-Sobol):", "",
-                      "| sampler | " + " | ".join(f"{b} ({_total(b)} spp)" for b in budgets) + " |",
-                      "|" + "---|" * (len(budgets) + 1)]
-            for s in samplers:
-                vals = ["" if cell.get((s, b)) is None else f"{cell[(s, b)]['gmean_pmse1_vs_ld_grouped']:.2f} / "
-                        f"{cell[(s, b)]['gmean_pmse2_vs_ld_grouped']:.2f}" for b in budgets]
-                lines.append(f"| {s} | " + " | ".join(vals) + " |")
-            lines.append("")
+                      f"same budget (at p × 1: per-pixel Owen-Sobol):", ""]
+            lines += table(lambda r: f"{r['gmean_pmse1_vs_ld_grouped']:.2f} / {r['gmean_pmse2_vs_ld_grouped']:.2f}")
     return "\n".join(lines)
 
 
