@@ -25,6 +25,7 @@ These functions compute, digit for digit, what the Dr.Jit sampler computes
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
@@ -141,6 +142,90 @@ def strata_for(table: Table, count: int, index_scramble: str, option: str):
     return (s, t, stride) if stride else None
 
 
+def net_orthogonal(count: int, projections: str, index_scramble: str) -> bool:
+    """Whether later dimensions take orthogonal-array cells over GF(2^m) of the film's:
+    N = 4^m, 16 <= N <= 1024, net projections, the permuted index."""
+    m2 = count.bit_length() - 1
+    return (count == 1 << m2 and m2 % 2 == 0 and 4 <= m2 <= 10 and projections == "nets"
+            and index_scramble == "permute")
+
+
+#: primitive polynomials of GF(2^m), m = 1..5
+GF_POLY = {1: 0b11, 2: 0b111, 3: 0b1011, 4: 0b10011, 5: 0b100101}
+
+
+@functools.lru_cache(maxsize=None)
+def gf_mul_np(m: int) -> np.ndarray:
+    """The ``(s, s)`` multiplication table of GF(2^m), s = 2^m (read-only)."""
+    s, poly = 1 << m, GF_POLY[m]
+    out = np.zeros((s, s), np.uint32)
+    for x in range(s):
+        for y in range(s):
+            p, a, b = 0, x, y
+            while b:
+                if b & 1:
+                    p ^= a
+                b, a = b >> 1, a << 1
+                if a & s:
+                    a ^= poly
+            out[x, y] = p
+    out.setflags(write=False)
+    return out
+
+
+_NET_INVERSE = {}  # (table checksum, n, projections) -> inverse
+
+
+def net_inverse_np(table: Table, n: int, projections: str) -> np.ndarray:
+    """Per tile, the index of each of the s x s cells of its first ``n = 4^m`` (projected)
+    samples, a net: ``inv[tile, cy * s + cx]`` (read-only; ``ValueError`` if they are not
+    a net)."""
+    key = (table.checksum(), n, projections)
+    if key not in _NET_INVERSE:
+        _NET_INVERSE[key] = _net_inverse(table, n, projections)
+    return _NET_INVERSE[key]
+
+
+def _net_inverse(table: Table, n: int, projections: str) -> np.ndarray:
+    m = (n.bit_length() - 1) // 2
+    pre = prefix_np(table, n, projections)
+    cells = (pre[..., 1] >> np.uint32(32 - m)) * np.uint32(1 << m) + (pre[..., 0] >> np.uint32(32 - m))
+    if not np.array_equal(np.sort(cells, 1), np.broadcast_to(np.arange(n, dtype=cells.dtype), cells.shape)):
+        raise ValueError(f"table {table.name!r}: the first {n} samples are not a net")
+    inv = np.empty_like(cells)
+    inv[np.arange(cells.shape[0])[:, None], cells] = np.arange(n, dtype=cells.dtype)[None, :]
+    inv.setflags(write=False)
+    return inv
+
+
+def _net_cell_np(plan: Plan, tile, sym: int, idx) -> tuple:
+    """The final s x s cell (after the symmetry) of indices ``idx`` of ``tile``."""
+    m = (_pow2(plan.count).bit_length() - 1) // 2
+    X, Y = apply_symmetry_digits_np(*_fixed(plan, tile, np.asarray(idx, dtype=np.int64)), sym)
+    return X >> np.uint32(32 - m), Y >> np.uint32(32 - m)
+
+
+def _net_orthogonal_index_np(plan: Plan, dim: int, keys, film_keys, j, tile: int, sym: int) -> np.ndarray:
+    """The indices of dimension ``dim`` >= 1 at N = 4^m: the ones whose final cells are
+    (a + l1 b + u, a + l2 b + v) over GF(2^m), (a, b) the film's cells (the sampler's
+    ``_net_orthogonal_index``)."""
+    h0, h1, h2, h3 = (np.uint32(np.asarray(h).reshape(())) for h in keys)
+    f0, f1, f2, _ = (np.uint32(np.asarray(h).reshape(())) for h in film_keys)
+    table, n = plan.table, _pow2(plan.count)
+    m = (n.bit_length() - 1) // 2
+    s = 1 << m
+    film = scrambled_index_np(j, plan.count, plan.index_scramble, f1 >> np.uint32(3), f2)
+    a, b = _net_cell_np(plan, int(f0) % table.size, int(f1) & 7, film)
+    t = (dim - 1 + int(mul_hi_np(mix_np(f0 ^ np.uint32(OA_PAIR)), s - 1))) % (s - 1)
+    l1, l2 = 1 + (2 * t) % (s - 1), 1 + (2 * t + 1) % (s - 1)
+    mul = gf_mul_np(m)
+    u, v = int(mix_np(h2 ^ np.uint32(OA_X))) >> (32 - m), int(mix_np(h3 ^ np.uint32(OA_Y))) >> (32 - m)
+    fx, fy = a ^ mul[l1, b] ^ np.uint32(u), a ^ mul[l2, b] ^ np.uint32(v)
+    gx, gy = fx ^ np.uint32(s - 1 if sym & 1 else 0), fy ^ np.uint32(s - 1 if sym & 2 else 0)
+    cx, cy = (gy, gx) if sym & 4 else (gx, gy)
+    return net_inverse_np(table, n, plan.projections)[tile, cy * np.uint32(s) + cx]
+
+
 @dataclasses.dataclass(frozen=True)
 class Plan:
     """What one progressive dimension of ``count`` pixel samples reads, resolved once.
@@ -160,6 +245,7 @@ class Plan:
     orthogonal: bool = False
     bits: int = 0
     digits: int = 32
+    net_orthogonal: bool = False
 
     @classmethod
     def make(cls, table: Table, count: int, projections: str = "auto", randomize: str = "owen",
@@ -177,7 +263,8 @@ class Plan:
         index_range = {"permute": count, "xor": n, "none": 0}[index_scramble]
         bits = 0 if strata else uniform_bits(table, index_range, projections=proj, count=n)
         digits = 16 if randomize != "none" and bits <= 16 else 32
-        return cls(table, count, proj, randomize, index_scramble, projections, strata, orthogonal, bits, digits)
+        return cls(table, count, proj, randomize, index_scramble, projections, strata, orthogonal, bits, digits,
+                   net_orthogonal(count, proj, index_scramble))
 
 
 # ---------------------------------------------------------------------------------
@@ -239,14 +326,20 @@ def _to_float(V) -> np.ndarray:
     return (np.asarray(V, dtype=np.uint32) >> np.uint32(8)).astype(np.float32) * np.float32(2.0**-24)
 
 
-def progressive_np(plan: Plan, keys, j, tile=None, symmetry=None) -> np.ndarray:
+def progressive_np(plan: Plan, keys, j, tile=None, symmetry=None, dim: int = 0, film_keys=None) -> np.ndarray:
     """Pixel samples ``j`` of a power-of-two-path dimension with keys ``(h0, h1, h2, h3)``:
-    ``(len(j), 2)`` float32.  ``tile`` / ``symmetry`` replace ``h0 mod size`` / ``h1 & 7``."""
+    ``(len(j), 2)`` float32.  ``tile`` / ``symmetry`` replace ``h0 mod size`` / ``h1 & 7``.
+    With a ``net_orthogonal`` plan, dimension ``dim`` >= 1 needs the film's keys."""
     h0, h1, h2, h3 = (np.uint32(np.asarray(h).reshape(())) for h in keys)
     table, n = plan.table, _pow2(plan.count)
-    idx = scrambled_index_np(j, plan.count, plan.index_scramble, h1 >> np.uint32(3), h2)
     tile = int(h0) % table.size if tile is None else tile
     sym = int(h1) & 7 if symmetry is None else symmetry
+    if plan.net_orthogonal and dim >= 1:
+        if film_keys is None:
+            raise ValueError("an orthogonal-array dimension (dim >= 1) needs film_keys (the keys of dimension 0)")
+        idx = _net_orthogonal_index_np(plan, dim, keys, film_keys, j, tile, sym)
+    else:
+        idx = scrambled_index_np(j, plan.count, plan.index_scramble, h1 >> np.uint32(3), h2)
     X, Y = _fixed(plan, tile, idx.astype(np.int64))
     X, Y = apply_symmetry_digits_np(X, Y, sym)
     if plan.randomize != "none":  # the digital shift of the digits below the uniform level
@@ -330,7 +423,7 @@ def delivered_np(plan: Plan, keys, j, dim: int = 0, film_keys=None, tile=None, s
     them: :func:`multijittered_np` where the plan has strata, else :func:`progressive_np`."""
     if plan.strata:
         return multijittered_np(plan, keys, j, dim, film_keys, symmetry)
-    return progressive_np(plan, keys, j, tile, symmetry)
+    return progressive_np(plan, keys, j, tile, symmetry, dim, film_keys)
 
 
 # ---------------------------------------------------------------------------------

@@ -4,7 +4,15 @@ from __future__ import annotations
 
 import math
 
-from art_core.samples import AUTO_PROJECTIONS, RANDOMIZE, STRATA_LIMIT, odd_prime, resolve_projections, strata_for
+from art_core.samples import (
+    AUTO_PROJECTIONS,
+    RANDOMIZE,
+    STRATA_LIMIT,
+    net_orthogonal,
+    odd_prime,
+    resolve_projections,
+    strata_for,
+)
 from art_core.samples import INDEX_SCRAMBLES as SCRAMBLES
 from art_core.sequence import PROJECTIONS as CORE_PROJECTIONS
 from art_core.table import TableError, load_table, tables
@@ -163,6 +171,8 @@ class SamplerConfig(GroupConfig):
         # N = s^2, s an odd prime: the cells of every dimension after the film's are
         # columns of a Bose orthogonal array over the film's cells (see the sampler)
         self.orthogonal = bool(self.strata) and self.strata[0] == self.strata[1] and odd_prime(self.strata[0])
+        # N = 4^m >= 16 with nets: later dimensions' cells over GF(2^m) (see the sampler)
+        self.net_orthogonal = net_orthogonal(spp, self.projections, self.index_scramble)
 
     def _strata(self, spp):
         """``(s, t, stride)`` where a pixel's ``spp`` samples of a progressive dimension are a

@@ -23,7 +23,7 @@ from art_core.samples import OA_Y as _OA_Y
 from art_core.samples import OWEN_X as _OWEN_X
 from art_core.samples import OWEN_Y as _OWEN_Y
 from art_core.samples import STRATA_Y as _STRATA_Y
-from art_core.samples import pixel_seed, seed_hash
+from art_core.samples import gf_mul_np, net_inverse_np, pixel_seed, seed_hash
 from art_core.scramble import kensler_pow2 as _permute_pow2
 from art_core.scramble import mix as _mix
 
@@ -531,12 +531,55 @@ def make_classes(mi, dr):
             depth = depth_for(table, n)  # unrolled levels: all indices used
             h0, h1, h2, h3 = self._keys(dim)
             j = self._scrambled_index(h1 >> 3, h2)
+            if cfg.net_orthogonal:
+                j = dr.select(dim == 0, j, self._net_orthogonal_index(dim, h0, h1, h2, h3, n, depth, bits))
             kx, ky = self._shift_keys(h2 ^ h0, h3, bits)
             # the shift replaces every digit below `bits` <= 16: 16 stored digits suffice
             X, Y = sample_fixed(table, h0 % table.size, j, depth=depth, check=False, digits=self._digits(bits),
                                 count=n, projections=cfg.projections)
             p = to_unit(X, Y, h1 & 7, kx, ky, self._scramble(bits, n.bit_length() - 1, h0, h3))
             return mi.Point2f(p.x, p.y)
+
+        def _net_cell(self, h0, h1, j, n, depth, bits):
+            """The final s x s cell (after the symmetry; the shift and scramble act below
+            it) of index ``j`` of the tile and symmetry keyed by ``h0``, ``h1``: (cx, cy)."""
+            cfg, table = self.cfg, self.cfg.progressive_table
+            m = (n.bit_length() - 1) // 2
+            X, Y = sample_fixed(table, h0 % table.size, j, depth=depth, check=False, digits=self._digits(bits),
+                                count=n, projections=cfg.projections)
+            sym = h1 & 7
+            swap = (sym & 4) != 0
+            X, Y = dr.select(swap, Y, X), dr.select(swap, X, Y)
+            cx = (X >> (32 - m)) ^ dr.select((sym & 1) != 0, mi.UInt32((1 << m) - 1), mi.UInt32(0))
+            cy = (Y >> (32 - m)) ^ dr.select((sym & 2) != 0, mi.UInt32((1 << m) - 1), mi.UInt32(0))
+            return cx, cy
+
+        def _net_orthogonal_index(self, dim, h0, h1, h2, h3, n, depth, bits):
+            """The index of dimension ``dim`` >= 1 for N = 4^m: the one whose final cell is
+            (a + l1 b + u, a + l2 b + v) over GF(2^m), (a, b) the film's cell -- two columns
+            of the orthogonal array OA(s^2, s + 1, s, 2) (Bose), l1 != l2 nonzero, cycled over
+            the dimensions from a random start per pixel.  Uniform: the XOR shifts u, v make
+            the cell uniform and independent of the tile and symmetry, and a net's cells are
+            a bijection of its indices."""
+            cfg, table = self.cfg, self.cfg.progressive_table
+            m = (n.bit_length() - 1) // 2
+            s = 1 << m
+            f0, f1, f2, _ = self._keys(mi.UInt32(0))
+            a, b = self._net_cell(f0, f1, self._scrambled_index(f1 >> 3, f2), n, depth, bits)
+            t = (dim - 1 + dr.mul_hi(_mix(f0 ^ _OA_PAIR), mi.UInt32(s - 1))) % (s - 1)
+            l1, l2 = 1 + (2 * t) % (s - 1), 1 + (2 * t + 1) % (s - 1)
+            mul = _gf_mul_table(m)
+            u, v = _mix(h2 ^ _OA_X) >> (32 - m), _mix(h3 ^ _OA_Y) >> (32 - m)
+            fx = a ^ dr.gather(mi.UInt32, mul, l1 * s + b) ^ u
+            fy = a ^ dr.gather(mi.UInt32, mul, l2 * s + b) ^ v
+            # undo this dimension's symmetry (mirror, then swap) to the tile's own cell
+            sym = h1 & 7
+            gx = fx ^ dr.select((sym & 1) != 0, mi.UInt32(s - 1), mi.UInt32(0))
+            gy = fy ^ dr.select((sym & 2) != 0, mi.UInt32(s - 1), mi.UInt32(0))
+            swap = (sym & 4) != 0
+            cx, cy = dr.select(swap, gy, gx), dr.select(swap, gx, gy)
+            inv = _net_inverse(table, n, cfg.projections)
+            return dr.gather(mi.UInt32, inv, (h0 % table.size) * n + cy * s + cx)
 
         def _multijittered(self, dim):
             """Dimension ``dim`` for N = s t samples, N not a power of two: a correlated
@@ -858,6 +901,27 @@ def make_classes(mi, dr):
                     f"{c.film_height},\n  seed = {c.seed}\n]")
 
     return {"art": ARTSampler, "ld_grouped": LDGroupedSampler, "zsobol": ZSobolSampler}
+
+
+_DEVICE_ARRAYS = {}  # (variant, what, ...) -> UInt32 array
+
+
+def _gf_mul_table(m):
+    """GF(2^m)'s multiplication table (:func:`art_core.samples.gf_mul_np`) as a UInt32 array."""
+    import mitsuba as mi
+    key = (mi.variant(), "gf", m)
+    if key not in _DEVICE_ARRAYS:
+        _DEVICE_ARRAYS[key] = mi.UInt32(gf_mul_np(m).ravel())
+    return _DEVICE_ARRAYS[key]
+
+
+def _net_inverse(table, n, projections):
+    """:func:`art_core.samples.net_inverse_np` as a UInt32 array, ``tile * n + cell``."""
+    import mitsuba as mi
+    key = (mi.variant(), "inverse", table.checksum(), n, projections)
+    if key not in _DEVICE_ARRAYS:
+        _DEVICE_ARRAYS[key] = mi.UInt32(net_inverse_np(table, n, projections).ravel())
+    return _DEVICE_ARRAYS[key]
 
 
 def _hash4(seed, dim, salt=0):

@@ -86,11 +86,12 @@ def test_reference_takes_keys_tile_and_symmetry():
     t = art_core.load_table(None)
     plan = Plan.make(t, 16)
     keys = pixel_keys(SEED, 2, 1)
-    np.testing.assert_array_equal(delivered_np(plan, keys, np.arange(16), 1),
+    np.testing.assert_array_equal(delivered_np(plan, keys, np.arange(16), 1, pixel_keys(SEED, 2, 0)),
                                   ART(seed=SEED, pixel=2, dimension=1).random(16))
     e = ART(seed=SEED, pixel=2, dimension=1, tile=3, symmetry=0)
     assert (e.tile, e.symmetry) == (3, 0)
-    np.testing.assert_array_equal(e.random(16), delivered_np(plan, keys, np.arange(16), 1, tile=3, symmetry=0))
+    np.testing.assert_array_equal(e.random(16), delivered_np(plan, keys, np.arange(16), 1, pixel_keys(SEED, 2, 0),
+                                                             tile=3, symmetry=0))
     assert not np.array_equal(ART(seed=SEED, pixel=2, dimension=1).random(16), e.reset().random(16))
 
 
