@@ -29,6 +29,7 @@ Modules, one per concept of the paper:
 """
 
 from . import _llvm
+from ._version import __version__
 
 _llvm.configure_environment()  # no-op when the start-up hook already ran or drjit is loaded
 
@@ -37,8 +38,6 @@ from .lattice import lattice, lattice_np  # noqa: E402
 from .samples import ART  # noqa: E402
 from .sequence import sample, sample_np  # noqa: E402
 from .table import Table, TableError, load_table, random_table, tables  # noqa: E402
-
-__version__ = "0.1.0"
 
 __all__ = ["ThueMorseIDs", "periodic_environment", "thue_morse", "Table", "TableError",
            "load_table", "random_table", "tables", "ART", "sample", "sample_np",

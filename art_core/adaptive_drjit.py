@@ -8,7 +8,7 @@ import weakref
 
 import numpy as np
 
-from .adaptive import MAX_POINTS, AdaptiveSamples, _check_active, _Setup
+from .adaptive_setup import MAX_POINTS, AdaptiveSamples, _check_active, _Setup
 from .density import _EPS_PX, Density, synthetic_image
 from .table import load_table
 

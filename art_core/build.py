@@ -32,6 +32,7 @@ import time
 
 import numpy as np
 
+from ._version import __version__
 from .optimize import (
     HEX_SPACING,
     Environment,
@@ -323,7 +324,6 @@ def build(name: str, n: int = 21, ratio: int = 2, rho: int = 6, seed: int = 0,
     if C > 1:
         hist["final"]["class_min_distance"] = [_r(env.min_distance(points[:, c])) for c in range(C)]
         hist["final"]["union_min_distance"] = _r(multiclass_min_distance(env, points))
-    from . import __version__
     params = {k: (list(v) if isinstance(v, tuple) else v) for k, v in opt.items()}
     provenance = {
         "builder": "art_core.build.build_table",

@@ -54,7 +54,7 @@ class DeviceTable:
         self.pxy = UInt(fixed_np(table.points).ravel())  # (x, y) of (ID, class) side by side
         self.periodic_ids = UInt(table.periodic_ids.astype(np.uint32))
         dr.make_opaque(self.step, self.px, self.py, self.pxy, self.periodic_ids)
-        self._prefix, self._periodic, self._classes = {}, {}, {}
+        self._derived, self._periodic = {}, {}
 
     @classmethod
     def get(cls, table, UInt):
@@ -63,58 +63,21 @@ class DeviceTable:
             per_type[UInt] = DeviceTable(table, UInt)
         return per_type[UInt]
 
-    def prefix(self, count, digits=32, projections="table"):
-        """The first ``count`` samples of every tile
-        (:func:`~art_core.sequence.prefix_np`, with its ``projections``) as 32-bit
-        fractions, x and y side by side at ``2 * (tile * count + i)`` -- one packet
-        gather per sample -- or None above :attr:`PREFIX_LIMIT`.  With ``digits=16``
-        the leading 16 digits of x and y share one UInt32 (x low, y high): half the
-        memory, for callers that replace the digits below the 16th (a digital shift)."""
-        if not self.fits(self.size, count, digits) or self.classes > 1:
-            return None
-        key = (count, digits, projections)
-        if key not in self._prefix:
-            import drjit as dr
-
-            from .sequence import prefix_np
-            f = prefix_np(self._table(), count, projections).reshape(-1, 2)
-            if digits == 16:
-                f = (f[:, 0] >> 16) | (f[:, 1] & np.uint32(0xFFFF0000))
-            elif digits != 32:
-                raise ValueError(f"digits must be 16 or 32, got {digits}")
-            pre = self.UInt(f.ravel())
-            dr.make_opaque(pre)
-            self._prefix[key] = pre
-        return self._prefix[key]
-
     @classmethod
     def fits(cls, size, count, digits=32):
-        """Whether :meth:`prefix` keeps ``count`` samples of ``size`` tiles (of ``digits``)."""
+        """Whether :func:`~art_core.sequence.device_prefix` keeps ``count`` samples of ``size``
+        tiles (of ``digits``)."""
         return size * count <= cls.PREFIX_LIMIT * (32 // digits)
 
-    def windows(self, p, i, stride):
-        """:func:`~art_core.sequence.window_sequences_np` of ``p`` samples and ``i x i``
-        windows as 32-bit fractions, x and y side by side (one packet gather per sample)."""
-        key = ("windows", p, i, stride)
-        if key not in self._prefix:
+    def derived(self, key, make):
+        """A UInt32 array derived from the table, ``make(table)`` (uint32 NumPy), uploaded
+        once per ``key`` and freed with the table: the precomputed prefixes, windows,
+        strata and projected class points of :mod:`art_core.sequence`."""
+        if key not in self._derived:
             import drjit as dr
-
-            from .sequence import window_sequences_np
-            self._prefix[key] = self.UInt(window_sequences_np(self._table(), p, i, stride).ravel())
-            dr.make_opaque(self._prefix[key])
-        return self._prefix[key]
-
-    def strata(self, s, t, stride):
-        """:func:`~art_core.sequence.window_strata_np` of ``s x t`` cells, one row of
-        ``t + s`` permutation entries per window."""
-        key = ("strata", s, t, stride)
-        if key not in self._prefix:
-            import drjit as dr
-
-            from .sequence import window_strata_np
-            self._prefix[key] = self.UInt(window_strata_np(self._table(), s, t, stride).ravel())
-            dr.make_opaque(self._prefix[key])
-        return self._prefix[key]
+            self._derived[key] = self.UInt(make(self._table()).ravel())
+            dr.make_opaque(self._derived[key])
+        return self._derived[key]
 
     def periodic(self, length):
         """``periodic_ids`` repeated to ``length`` entries: the column IDs of ``x`` and of
@@ -134,20 +97,11 @@ class DeviceTable:
         j = tid * self.classes + cls if self.classes > 1 else tid
         return dr.gather(self.Float, self.px, j), dr.gather(self.Float, self.py, j)
 
-    def fixed(self, tid, cls=0, projections="table"):
-        """:meth:`point` as 32-bit fractions (:func:`fixed_np`): a ``(X, Y)`` UInt pair;
-        with ``projections`` other than ``"table"`` each tile's class points projected
-        (:func:`~art_core.sequence.class_points_np`)."""
+    def fixed(self, tid, cls=0):
+        """:meth:`point` as 32-bit fractions (:func:`fixed_np`): a ``(X, Y)`` UInt pair
+        (projected class points: :func:`~art_core.sequence.device_fixed`)."""
         j = tid * self.classes + cls if self.classes > 1 else tid
-        if projections == "table":
-            return gather_pair(self.pxy, j)
-        if projections not in self._classes:
-            import drjit as dr
-
-            from .sequence import class_points_np
-            self._classes[projections] = self.UInt(class_points_np(self._table(), projections).ravel())
-            dr.make_opaque(self._classes[projections])
-        return gather_pair(self._classes[projections], j)
+        return gather_pair(self.pxy, j)
 
 
 def gather_pair(flat, j):

@@ -17,6 +17,7 @@ import weakref
 
 import numpy as np
 
+from .device import DeviceTable, _array2f, _check_uint
 from .ids import ThueMorseIDs
 from .table import Table
 
@@ -93,8 +94,6 @@ def _column_ids(n: int, X, UInt, lut):
 def cell_ids(table: Table, X, Y, periodic: bool = False):
     """Dr.Jit version of :func:`cell_ids_np` for ``UInt32`` arrays ``X, Y``."""
     import drjit as dr
-
-    from .device import DeviceTable, _check_uint
     UInt = _check_uint(X, "X")
     dev = DeviceTable.get(table, UInt)
     Y = UInt(Y)
@@ -120,7 +119,6 @@ def lattice(table: Table, X, Y, periodic: bool = False, cls: int = 0):
 
     Returns an ``Array2f`` (lattice coordinates) of the backend of ``X``.
     """
-    from .device import DeviceTable, _array2f
     if not 0 <= int(cls) < table.classes:
         raise ValueError(f"cls must be in [0, {table.classes}) for table {table.name!r}, got {cls}")
     tid = cell_ids(table, X, Y, periodic)

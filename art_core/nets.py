@@ -23,26 +23,27 @@ their table's, both verified on load.  :func:`~art_core.sequence.prefix_np` appl
 
 from __future__ import annotations
 
-import dataclasses
-import hashlib
-import json
-import weakref
-from pathlib import Path
-
 import numpy as np
 
-from .table import TABLE_DIR, Table, TableError, read_npz, write_npz
+from .analysis import hexagonal_spacing
+from .flips import (  # noqa: F401  (the flips as data, also reachable from here)
+    NETS_DIR,
+    NETS_FORMAT,
+    SHARED_SHIFT_DIGITS,
+    SPACED_M,
+    NetFlips,
+    apply_flips,
+    flips_between,
+    free_depth,
+    load_flips,
+    net_flips,
+)
+from .sequence import prefix_np
+from .table import Table
 
 __all__ = ["NetFlips", "SPACED_M", "SHARED_SHIFT_DIGITS", "SHIPPED_NETS", "build_flips", "load_flips",
            "net_flips", "free_depth", "optimize", "apply_flips", "flips_between"]
 
-NETS_DIR = TABLE_DIR / "nets"
-NETS_FORMAT = 1
-#: Digits below the uniform level that the sampler randomizes by one shared digital
-#: shift alone (``randomize='owen'`` scrambles the digits below these).
-SHARED_SHIFT_DIGITS = 3
-#: Prefix sizes ``2^m`` with spaced flips: the even ``m`` up to 1024 samples.
-SPACED_M = (2, 4, 6, 8, 10)
 #: The shipped flips: table -> recorded build parameters.
 SHIPPED_NETS = {"art64_4x4_rooks": {"seed": 20261215, "sweeps": 2}, "art64_4x4": {"seed": 20261216, "sweeps": 2},
                 "art64_2x2": {"seed": 20261217, "sweeps": 2}, "art64_2x2_rooks": {"seed": 20261218, "sweeps": 2}}
@@ -51,16 +52,6 @@ KEYS = {2: 512, 4: 32, 6: 8, 8: 4, 10: 4}
 #: Overlap radius of the energy per ``m``, in units of the hexagonal spacing of N points
 #: (smaller at 1024, where the nested scramble's digits come closest to that spacing).
 R0 = {2: 0.9, 4: 0.9, 6: 0.9, 8: 0.9, 10: 0.7}
-
-
-def free_depth(m: int) -> int:
-    """Leading digits per axis whose flips the sampler keeps for ``N = 2^m`` samples:
-    the uniform level ``m // 2`` and the shared-shift digits below it.
-
-    >>> [free_depth(m) for m in SPACED_M]              # below: the nested scramble's digits
-    [2, 4, 6, 7, 8]
-    """
-    return min(m, m // 2 + SHARED_SHIFT_DIGITS)
 
 
 def _keys(rng, K, b):
@@ -157,7 +148,6 @@ def optimize(F, m: int, keys, sweeps: int = 2, progress: bool = False, chunk: in
     T, N = F.shape[:2]
     if m % 2 or N != 1 << m:
         raise ValueError(f"optimize needs nets of 2^m points, m even, got {N} points, m={m}")
-    from .analysis import hexagonal_spacing
     r0, b = np.float32(R0[m] * hexagonal_spacing(N)), m // 2
     moves = [(a, d, p) for a in (0, 1) for d in range(free_depth(m)) for p in range(1 << d)] * sweeps
     bar = None
@@ -195,83 +185,6 @@ def optimize(F, m: int, keys, sweeps: int = 2, progress: bool = False, chunk: in
     return F
 
 
-def _node(lead, m: int, d: int) -> np.ndarray:
-    """Heap index ``2^d - 1 + q`` of the depth-``d`` node of ``m``-digit values ``lead``
-    (``q``: their leading ``d`` digits)."""
-    return (lead >> np.uint64(m - d)).astype(np.int64) + ((1 << d) - 1)
-
-
-def flips_between(start, final, m: int, depth: int) -> np.ndarray:
-    """The nested scramble that maps the leading ``m`` digits of ``start`` to those of
-    ``final`` (``(T, N)`` 32-bit digits of one axis): ``(T, 2^depth - 1)`` bool, node
-    ``2^d - 1 + q`` flipping digit ``d`` of the points whose leading ``d`` digits are ``q``.
-    Raises ``ValueError`` when ``final`` is no such scramble of ``start``."""
-    s, f = (np.asarray(v, np.uint64) >> np.uint64(32 - m) for v in (start, final))
-    T = s.shape[0]
-    out = np.zeros((T, (1 << depth) - 1), dtype=bool)
-    rows = np.repeat(np.arange(T), s.shape[1]).reshape(s.shape)
-    for d in range(m):
-        node = _node(s, m, d)
-        flip = ((s ^ f) >> np.uint64(m - 1 - d)) & np.uint64(1)
-        if d >= depth:
-            if flip.any():
-                raise ValueError(f"digit {d} differs: not a scramble of depth {depth}")
-            continue
-        out[rows, node] = flip.astype(bool)
-        if (out[rows, node] != flip.astype(bool)).any():
-            raise ValueError(f"digit {d}: points of one node flip differently: not a nested scramble")
-    return out
-
-
-def apply_flips(V, flips, m: int) -> np.ndarray:
-    """``V`` (``(T, N)`` 32-bit digits, one axis) with its leading ``m`` digits through the
-    nested scramble ``flips`` (``(T, 2^depth - 1)`` bool, :func:`flips_between`)."""
-    V = np.asarray(V, dtype=np.uint64)
-    lead = V >> np.uint64(32 - m)
-    depth = (flips.shape[1] + 1).bit_length() - 1
-    out = V.copy()
-    for d in range(depth):
-        out ^= np.take_along_axis(flips, _node(lead, m, d), 1).astype(np.uint64) << np.uint64(31 - d)
-    return out
-
-
-@dataclasses.dataclass(eq=False)
-class NetFlips:
-    """The spaced nets of one table: per ``m`` the nested scramble ``flips[m]``
-    ``(size, 2, 2^free_depth(m) - 1)`` bool (:func:`flips_between`) of each tile's axes."""
-
-    table: str
-    table_checksum: str
-    flips: dict
-    provenance: dict
-
-    def apply(self, F, m: int) -> np.ndarray:
-        """The closest-flip nets ``F`` (``(size, 2^m, 2)`` 32-bit digits) made the spaced ones."""
-        return np.stack([apply_flips(F[..., a], self.flips[m][:, a], m) for a in (0, 1)], -1).astype(np.uint32)
-
-    def _meta(self) -> dict:
-        return {"format": NETS_FORMAT, "table": self.table, "table_checksum": self.table_checksum,
-                "provenance": self.provenance, "m": sorted(self.flips)}
-
-    def _arrays(self) -> dict:
-        return {f"flips_m{m}": np.packbits(self.flips[m], axis=-1) for m in sorted(self.flips)}
-
-    def checksum(self) -> str:
-        """SHA-256 over the stored arrays and the metadata."""
-        h = hashlib.sha256()
-        for k, arr in self._arrays().items():
-            h.update(f"{k}:{arr.dtype.str}:{arr.shape}".encode())
-            h.update(np.ascontiguousarray(arr).tobytes())
-        h.update(json.dumps(self._meta(), sort_keys=True).encode())
-        return h.hexdigest()
-
-    def save(self, path) -> Path:
-        """Write a byte-reproducible ``.npz`` file."""
-        entries = self._arrays()
-        entries["meta"] = np.array(json.dumps(dict(self._meta(), checksum=self.checksum()), sort_keys=True))
-        return write_npz(path, entries)
-
-
 def _provenance(seed: int, sweeps: int, ms) -> dict:
     return {"builder": "art_core.nets.build_flips", "seed": int(seed), "sweeps": int(sweeps),
             "R0": {str(m): R0[m] for m in ms}, "keys": {str(m): KEYS[m] for m in ms}}
@@ -291,7 +204,6 @@ def build_flips(table: Table, seed: int, sweeps: int = 2, ms=SPACED_M, tiles=Non
     of this table): its flips for the ``m`` it holds with this seed, sweeps, radius and
     keys are taken instead of searched again -- each ``m`` is its own search, so the
     result is the full build's."""
-    from .sequence import prefix_np
     flips = {}
     rows = slice(None) if tiles is None else np.asarray(tiles)
     for m in ms:
@@ -311,53 +223,3 @@ def build_flips(table: Table, seed: int, sweeps: int = 2, ms=SPACED_M, tiles=Non
     return NetFlips(table.name, table.checksum(), flips, _provenance(seed, sweeps, ms))
 
 
-def load_flips(path) -> NetFlips:
-    """Read and checksum a spaced-nets file (:class:`~art_core.table.TableError` naming the path)."""
-    entries = read_npz(path, "spaced nets file")
-    try:
-        meta = json.loads(str(entries.pop("meta").ravel()[0]))
-        if meta.get("format") != NETS_FORMAT:
-            raise TableError(f"spaced nets file {path} has format {meta.get('format')!r}, this art_core reads "
-                             f"{NETS_FORMAT}")
-        flips = {int(m): np.unpackbits(entries[f"flips_m{m}"], axis=-1, count=(1 << free_depth(int(m))) - 1)
-                 .astype(bool) for m in meta["m"]}
-        nf = NetFlips(meta["table"], meta["table_checksum"], flips, meta.get("provenance", {}))
-    except TableError:
-        raise
-    except (KeyError, TypeError, ValueError, IndexError) as e:
-        raise TableError(f"spaced nets file {path} is malformed: {type(e).__name__}: {e}") from None
-    if nf.checksum() != meta.get("checksum"):
-        raise TableError(f"spaced nets file {path}: checksum mismatch (stored {meta.get('checksum')}, content "
-                         f"{nf.checksum()}): the file is corrupt or was edited")
-    return nf
-
-
-_flips_cache = weakref.WeakKeyDictionary()  # Table -> NetFlips or None
-
-
-def net_flips(table: Table):
-    """The :class:`NetFlips` shipped for ``table`` -- ``tables/nets/<name>.npz`` when that
-    file was built for a table with this one's checksum --, else None (the projection
-    keeps its closest flips).
-
-    >>> from art_core import load_table, random_table
-    >>> sorted(net_flips(load_table()).flips)          # N = 4, 16, 64, 256, 1024
-    [2, 4, 6, 8, 10]
-    >>> net_flips(random_table()) is None
-    True
-    """
-    if table not in _flips_cache:
-        path, nf = NETS_DIR / f"{table.name}.npz", None
-        if path.is_file():
-            nf = load_flips(path)
-            if nf.table_checksum != table.checksum():
-                nf = None
-            else:
-                for m, f in nf.flips.items():
-                    want = (table.size, 2, (1 << free_depth(m)) - 1)
-                    if f.shape != want:
-                        raise TableError(f"spaced nets file {path}: flips of m={m} have shape {f.shape}, table "
-                                         f"{table.name!r} needs {want}")
-                    f.setflags(write=False)
-        _flips_cache[table] = nf
-    return _flips_cache[table]

@@ -30,7 +30,7 @@ import math
 import numpy as np
 
 from .device import ONE_MINUS, DeviceTable, fixed_np
-from .nets import SHARED_SHIFT_DIGITS
+from .flips import SHARED_SHIFT_DIGITS
 from .scramble import hash4_np, mix, mix_np, mul_hi_np, owen_digits_np, owen_index_np, permute_kensler_np
 from .sequence import (
     PROJECTIONS,

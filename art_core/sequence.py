@@ -34,14 +34,16 @@ import weakref
 
 import numpy as np
 
-from .device import DeviceTable, _check_uint, check_range, fixed_np, gather_pair, to_unit
+from .device import DeviceTable, _check_uint, check_range, fixed_np, gather_pair, stratified_bits, to_unit
+from .flips import net_flips
+from .lattice import cell_ids_np
 from .scramble import reverse_bits_np
 from .table import Table
 from .validate import integer
 
 __all__ = ["sample_np", "sample", "sample_fixed", "depth_for", "uniform_bits", "prefix_np", "stratify_projections",
            "sequence_projections", "window_sequences_np", "window_stride", "window_uniform_bits", "class_points_np",
-           "strata_grid", "window_strata_np",
+           "strata_grid", "window_strata_np", "device_prefix", "device_windows", "device_strata", "device_fixed",
            "apply_symmetry_np", "apply_symmetry_digits_np", "SOBOL2"]
 
 from .device import ONE_MINUS as _ONE_MINUS  # largest float32 below 1
@@ -302,7 +304,6 @@ def window_sequences_np(table: Table, p: int, i: int, stride: int = 1) -> np.nda
         raise ValueError(f"window_sequences_np needs powers of two, got p={p}, i={i}")
     cache = _window_cache.setdefault(table, {})
     if (p, i, stride) not in cache:
-        from .lattice import cell_ids_np
         b, k, Q = i.bit_length() - 1, i * i, -(-table.period // stride)
         wy, wx = np.divmod(np.arange(k), i)
         oy, ox = (stride * v for v in np.divmod(np.arange(Q * Q), Q))
@@ -353,7 +354,6 @@ def window_strata_np(table: Table, s: int, t: int, stride: int = 1) -> np.ndarra
     s, t, stride = integer("s", s, 1), integer("t", t, 1), integer("stride", stride, 1)
     cache = _strata_cache.setdefault(table, {})
     if (s, t, stride) not in cache:
-        from .lattice import cell_ids_np
         Q = -(-table.period // stride)
         oy, ox = (stride * v for v in np.divmod(np.arange(Q * Q), Q))
         wy, wx = np.divmod(np.arange(s * t), s)
@@ -384,7 +384,7 @@ def prefix_np(table: Table, count: int, projections: str = "table", spaced: bool
     uint32 (:func:`~art_core.device.fixed_np` of :func:`sample_np`); with
     ``projections="rooks"`` or ``"nets"`` each tile's set through
     :func:`stratify_projections`, and with ``"nets"`` and ``spaced`` through the table's
-    spaced flips where it has them for ``count`` (:func:`art_core.nets.net_flips`).
+    spaced flips where it has them for ``count`` (:func:`art_core.flips.net_flips`).
     Read-only, cached per table."""
     if projections not in PROJECTIONS:
         raise ValueError(f"projections must be one of {PROJECTIONS}, got {projections!r}")
@@ -395,7 +395,6 @@ def prefix_np(table: Table, count: int, projections: str = "table", spaced: bool
         F = fixed_np(sample_np(table, t, i)).reshape(table.size, count, 2)
         F = stratify_projections(F, nets=projections == "nets") if projections != "table" else F
         if key[2]:
-            from .nets import net_flips
             nf, m = net_flips(table), count.bit_length() - 1
             if nf is not None and count == 1 << m and m in nf.flips:
                 F = nf.apply(F, m)
@@ -472,12 +471,10 @@ def window_uniform_bits(table: Table, p: int, i: int, index_range: int, stride: 
 
 
 def _enumerate_uniform_bits(table, index_range, environment, cls=None, projections="table", count=None):
-    from .device import stratified_bits
     bits = stratified_bits(index_range, table.ratio) if cls is None else 0
     if index_range == 0 and cls is None:
         return bits
     if environment:
-        from .lattice import cell_ids_np
         Y, X = np.mgrid[0:table.period, 0:table.period]
         tiles = cell_ids_np(table, X.ravel(), Y.ravel(), periodic=True)
     else:
@@ -519,6 +516,46 @@ def depth_for(table: Table, count: int) -> int:
     while r2 ** d < count:
         d += 1
     return d
+
+
+def device_prefix(dev: DeviceTable, count: int, digits: int = 32, projections: str = "table"):
+    """The first ``count`` samples of every tile of the device table ``dev``
+    (:func:`prefix_np`, with its ``projections``) as 32-bit fractions, x and y side by
+    side at ``2 * (tile * count + i)`` -- one packet gather per sample -- or None above
+    :attr:`~art_core.device.DeviceTable.PREFIX_LIMIT`.  With ``digits=16`` the leading 16
+    digits of x and y share one UInt32 (x low, y high): half the memory, for callers that
+    replace the digits below the 16th (a digital shift)."""
+    if not dev.fits(dev.size, count, digits) or dev.classes > 1:
+        return None
+    if digits not in (16, 32):
+        raise ValueError(f"digits must be 16 or 32, got {digits}")
+
+    def make(table):
+        f = prefix_np(table, count, projections).reshape(-1, 2)
+        return (f[:, 0] >> 16) | (f[:, 1] & np.uint32(0xFFFF0000)) if digits == 16 else f
+    return dev.derived(("prefix", count, digits, projections), make)
+
+
+def device_windows(dev: DeviceTable, p: int, i: int, stride: int):
+    """:func:`window_sequences_np` of ``p`` samples and ``i x i`` windows on the device
+    table ``dev``, as 32-bit fractions, x and y side by side (one packet gather per sample)."""
+    return dev.derived(("windows", p, i, stride), lambda table: window_sequences_np(table, p, i, stride))
+
+
+def device_strata(dev: DeviceTable, s: int, t: int, stride: int):
+    """:func:`window_strata_np` of ``s x t`` cells on the device table ``dev``, one row of
+    ``t + s`` permutation entries per window."""
+    return dev.derived(("strata", s, t, stride), lambda table: window_strata_np(table, s, t, stride))
+
+
+def device_fixed(dev: DeviceTable, tid, cls=0, projections: str = "table"):
+    """:meth:`~art_core.device.DeviceTable.fixed` of the device table ``dev``; with
+    ``projections`` other than ``"table"`` each tile's class points projected
+    (:func:`class_points_np`)."""
+    if projections == "table":
+        return dev.fixed(tid, cls)
+    j = tid * dev.classes + cls if dev.classes > 1 else tid
+    return gather_pair(dev.derived(("classes", projections), lambda table: class_points_np(table, projections)), j)
 
 
 def sample(table: Table, tile, index, symmetry=None, cls: int = 0, depth=None, check: bool = True, shift=None):
@@ -591,7 +628,7 @@ def sample_fixed(table: Table, tile, index, cls: int = 0, depth=None, check: boo
         count = r ** (2 * int(depth)) if count is None else int(count)
         if not 0 < count <= r ** (2 * int(depth)):
             raise ValueError(f"count must be in [1, r^(2*depth)] = [1, {r ** (2 * int(depth))}], got {count}")
-    pre = dev.prefix(count, digits, projections) if depth is not None and cls == 0 else None
+    pre = device_prefix(dev, count, digits, projections) if depth is not None and cls == 0 else None
     if pre is None and projections != "table":
         raise ValueError(f"projections={projections!r} needs a precomputed prefix (depth given, class 0, at most "
                          f"{DeviceTable.PREFIX_LIMIT * (32 // digits)} samples in all); got count={count}")

@@ -153,7 +153,7 @@ class SamplerConfig(GroupConfig):
         self.projections = self._projections(spp)
         if self.projections == "nets":
             # read (and checksum) the spaced-nets files now, not at the first render
-            from art_core.nets import net_flips
+            from art_core.flips import net_flips
             for t in {self.progressive_table, self.table}:
                 try:
                     net_flips(t)

@@ -15,7 +15,7 @@ ordering the pixels by their Morton codes).  Both treat ``light_samples`` consec
 from __future__ import annotations
 
 from art_core.device import ONE_MINUS
-from art_core.nets import SHARED_SHIFT_DIGITS
+from art_core.flips import SHARED_SHIFT_DIGITS
 from art_core.samples import JITTER as _JITTER
 from art_core.samples import OA_PAIR as _OA_PAIR
 from art_core.samples import OA_X as _OA_X
@@ -36,7 +36,16 @@ _WINDOW_KEY, _GROUP_KEY = 0x7A11ED5, 0x6E0C1A55
 def make_classes(mi, dr):
     """``{'art': ARTSampler, 'ld_grouped': LDGroupedSampler, 'zsobol': ZSobolSampler}`` for the current variant."""
     from art_core.device import DeviceTable, apply_symmetry, below, gather_pair, to_unit
-    from art_core.sequence import depth_for, sample_fixed, uniform_bits, window_stride, window_uniform_bits
+    from art_core.sequence import (
+        depth_for,
+        device_fixed,
+        device_strata,
+        device_windows,
+        sample_fixed,
+        uniform_bits,
+        window_stride,
+        window_uniform_bits,
+    )
 
     from . import ld, zsobol
 
@@ -557,7 +566,7 @@ def make_classes(mi, dr):
             cy = c // s
             cx = c - cy * s
             W = (-(-cfg.progressive_table.period // stride)) ** 2
-            F = DeviceTable.get(cfg.progressive_table, mi.UInt32).strata(s, t, stride)
+            F = device_strata(DeviceTable.get(cfg.progressive_table, mi.UInt32), s, t, stride)
             w = (h0 % W) * (s + t)
             a, b = dr.gather(mi.UInt32, F, w + cy), dr.gather(mi.UInt32, F, w + t + cx)
             tx, ty, dx, dy = self._strata_randomization(h0, h3, c, s, t)
@@ -644,7 +653,7 @@ def make_classes(mi, dr):
                 # digits (its 1D strata: 2^(m + 2b)), then the symmetry and the shift
                 Q = -(-table.period // stride)
                 j = (((oy * Q + (ox >> 3)) * n + self.m_group_index) * i + wy) * i + wx
-                X, Y = gather_pair(dev.windows(n, i, stride), j)
+                X, Y = gather_pair(device_windows(dev, n, i, stride), j)
                 p = to_unit(X, Y, sym_w, kx >> b, ky >> b, self._scramble(b + gbits, m + 2 * b, g0, g1))
                 return mi.Point2f(p.x, p.y)
             # The window is cut from the periodic environment: for i <= 2*rho+1 its
@@ -655,7 +664,7 @@ def make_classes(mi, dr):
                 X, Y = sample_fixed(table, wtile, self.m_group_index, depth=depth_for(table, n), check=False,
                                     digits=self._digits(gbits), count=n, projections=cfg.projections)
             else:  # multiclass: class j's point of the window tile, level 0
-                X, Y = dev.fixed(wtile, dr.minimum(self.m_sample_index, table.classes - 1), cfg.projections)
+                X, Y = device_fixed(dev, wtile, dr.minimum(self.m_sample_index, table.classes - 1), cfg.projections)
             # The window's symmetry on the cell and the point within it, after the shift
             if i == 1 << b:  # i = 2^b: the cell's digits lead the point's, all exact
                 if b > 0:

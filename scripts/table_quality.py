@@ -66,7 +66,7 @@ def randomized(table, N, tile, sym, rng, projections="nets", randomize="owen", s
     ``randomize='owen'`` the digits from the third shifted one to the 1D strata then
     nested-scrambled (``art_core.scramble.owen_digits_np``), as the sampler does.  ``spaced``:
     with the table's spaced net flips where it has them (``art_core.nets``)."""
-    from art_core.nets import SHARED_SHIFT_DIGITS
+    from art_core.flips import SHARED_SHIFT_DIGITS
     from art_core.scramble import owen_digits_np
     from art_core.sequence import apply_symmetry_digits_np, prefix_np, uniform_bits
     bits, m = uniform_bits(table, N, projections=projections), N.bit_length() - 1

@@ -127,12 +127,12 @@ def test_text_file_as_table(tmp_path):
 
 
 def test_corrupt_spaced_nets_file_caught_at_load(tmp_path, monkeypatch):
-    from art_core import nets
+    from art_core import flips
     name = art_core.table.DEFAULT_TABLE
-    data = (nets.NETS_DIR / f"{name}.npz").read_bytes()
+    data = (flips.NETS_DIR / f"{name}.npz").read_bytes()
     (tmp_path / f"{name}.npz").write_bytes(data[:len(data) // 3])
-    monkeypatch.setattr(nets, "NETS_DIR", tmp_path)
-    monkeypatch.setattr(nets, "_flips_cache", type(nets._flips_cache)())
+    monkeypatch.setattr(flips, "NETS_DIR", tmp_path)
+    monkeypatch.setattr(flips, "_flips_cache", type(flips._flips_cache)())
     with pytest.raises(RuntimeError) as e:
         mi.load_dict({"type": "art", "sample_count": 16})
     assert f"{name}.npz" in str(e.value) and "spaced nets file" in str(e.value)

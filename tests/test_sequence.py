@@ -245,11 +245,11 @@ def test_prefix_of_count_samples_equals_the_descent(table4, llvm, rng):
     same 24 leading digits (those delivered as float32) as the descent; a count
     past r^(2*depth) is refused."""
     from art_core.device import DeviceTable
-    from art_core.sequence import sample_fixed
+    from art_core.sequence import device_prefix, sample_fixed
     U = llvm.UInt32
     tile = U(rng.integers(0, table4.size, 4000).astype(np.uint32))
     idx = U(rng.integers(0, 64, 4000).astype(np.uint32))
-    assert DeviceTable.get(table4, U).prefix(64) is not None
+    assert device_prefix(DeviceTable.get(table4, U), 64) is not None
     got = [v.numpy() for v in sample_fixed(table4, tile, idx, depth=2, count=64)]
     ref = [v.numpy() for v in sample_fixed(table4, tile, idx)]            # the while_loop descent
     for g, r in zip(got, ref):
