@@ -19,7 +19,7 @@ from pathlib import Path
 
 
 def main(argv=None):
-    from mitsuba_art import study
+    from softshadow import study  # scripts/softshadow/, beside this script
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     d = study.StudyConfig()
     ap.add_argument("--scene", default="all", help="scene XML, or 'all' (default): every shipped scene")

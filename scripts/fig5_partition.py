@@ -66,7 +66,7 @@ def main(argv=None):
     fig.tight_layout()
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    from mitsuba_art.study import _figure_to_array, write_png
+    from softshadow.study import _figure_to_array, write_png
     write_png(out, _figure_to_array(fig))
     out.with_suffix(".json").write_text(json.dumps(stats, indent=2))
     for name, s in stats.items():

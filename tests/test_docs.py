@@ -1,4 +1,4 @@
-"""Every docstring example in art_core and mitsuba_art runs and prints what it says."""
+"""Every docstring example in art_core, mitsuba_art and the study (softshadow) runs and prints what it says."""
 import doctest
 import importlib
 import pkgutil
@@ -7,9 +7,11 @@ import pytest
 
 import art_core
 import mitsuba_art
+import softshadow
 
 MODULES = sorted({f"art_core.{m.name}" for m in pkgutil.iter_modules(art_core.__path__)} | {"art_core"}
-                 | {f"mitsuba_art.{m.name}" for m in pkgutil.iter_modules(mitsuba_art.__path__)} | {"mitsuba_art"})
+                 | {f"mitsuba_art.{m.name}" for m in pkgutil.iter_modules(mitsuba_art.__path__)} | {"mitsuba_art"}
+                 | {f"softshadow.{m.name}" for m in pkgutil.iter_modules(softshadow.__path__)})
 
 
 @pytest.mark.parametrize("name", MODULES)
@@ -28,8 +30,9 @@ def test_examples_exist():
 
 
 def test_tests_use_the_checkout():
-    """conftest.py maps mitsuba_art to plugin/ and art_core to this checkout."""
+    """conftest.py maps mitsuba_art to plugin/, softshadow to scripts/softshadow/ and art_core to this checkout."""
     from pathlib import Path
     root = Path(__file__).resolve().parents[1]
     assert Path(mitsuba_art.__file__).resolve().parent == root / "plugin"
+    assert Path(softshadow.__file__).resolve().parent == root / "scripts" / "softshadow"
     assert Path(art_core.__file__).resolve().parent == root / "art_core"

@@ -127,6 +127,6 @@ def test_union_polish_separates_classes_and_keeps_strata():
 
 def test_study_lookup_finds_the_c4_table():
     pytest.importorskip("mitsuba")
-    from mitsuba_art import study
+    from softshadow import study
     assert study._multiclass_table(4) == "art_mc4_n15"
     assert study._multiclass_table(2) == "art_mc2_n15"

@@ -14,8 +14,8 @@ from art_core.sequence import window_stride
 
 mi = pytest.importorskip("mitsuba")
 import mitsuba_art  # noqa: E402
-from mitsuba_art import study  # noqa: E402
-from mitsuba_art.exr import read_exr, write_exr  # noqa: E402
+from softshadow import study  # noqa: E402
+from softshadow.exr import read_exr, write_exr  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -7,8 +7,8 @@ import pytest
 import art_core
 
 mi = pytest.importorskip("mitsuba")
-from mitsuba_art import study  # noqa: E402
-from mitsuba_art.exr import read_exr, write_exr  # noqa: E402
+from softshadow import study  # noqa: E402
+from softshadow.exr import read_exr, write_exr  # noqa: E402
 
 
 @pytest.fixture(scope="module")

@@ -54,10 +54,8 @@ PSF_SIGMAS = (1, 2)
 SPECTRUM_SAMPLERS = ("independent", "ldsampler", "ld_grouped", "zsobol", "art")
 #: Samplers of the ``path`` setting (the light groups serve ``direct`` only).
 PATH_SAMPLERS = ("art", "ld_grouped") + MITSUBA_SAMPLERS
-# Installed: the scenes ship inside the package; in a checkout they sit beside plugin/.
-SCENES_DIR = next(d for d in (Path(__file__).resolve().parent / "scenes",
-                              Path(__file__).resolve().parents[1] / "scenes", Path("scenes")) if d.is_dir() or
-                  d == Path("scenes"))
+#: The checkout's scenes (the study runs from the checkout: scripts/softshadow/ -> scenes/).
+SCENES_DIR = Path(__file__).resolve().parents[2] / "scenes"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -261,7 +259,7 @@ def _multiclass_fits(cfg, p):
 
 def _multiclass_table(classes):
     """The shipped multi-class table with ``classes`` classes (the sampler's own lookup)."""
-    from .config import multiclass_table
+    from mitsuba_art.config import multiclass_table
     return multiclass_table(classes)
 
 
