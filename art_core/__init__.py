@@ -16,7 +16,9 @@ Modules, one per concept of the paper:
 ``samples``   what the sampler delivers to a pixel's dimension (NumPy reference), the ``ART`` engine
 ``lattice``   uniform level-0 lattices, aperiodic and periodic
 ``device``    Dr.Jit building blocks: device tables, symmetries, the digital shift
+``flips``     the spaced nets' flips as data (``nets``: their build-time search)
 ``density``   densities and their max-pyramid for adaptive sampling (§5.2)
+``adaptive_setup``  the tile grid, arguments and results both adaptive paths share
 ``adaptive``  adaptive sampling and importance sampling, NumPy reference (§5.2)
 ``adaptive_drjit``  the same descent in Dr.Jit
 ``analysis``  spectra, spacing and integration error of point sets
