@@ -16,7 +16,9 @@ Modules, one per concept of the paper:
 ``samples``   what the sampler delivers to a pixel's dimension (NumPy reference), the ``ART`` engine
 ``lattice``   uniform level-0 lattices, aperiodic and periodic
 ``device``    Dr.Jit building blocks: device tables, symmetries, the digital shift
+``flips``     the spaced nets' flips as data (``nets``: their build-time search)
 ``density``   densities and their max-pyramid for adaptive sampling (§5.2)
+``adaptive_setup``  the tile grid, arguments and results both adaptive paths share
 ``adaptive``  adaptive sampling and importance sampling, NumPy reference (§5.2)
 ``adaptive_drjit``  the same descent in Dr.Jit
 ``analysis``  spectra, spacing and integration error of point sets
@@ -29,6 +31,7 @@ Modules, one per concept of the paper:
 """
 
 from . import _llvm
+from ._version import __version__
 
 _llvm.configure_environment()  # no-op when the start-up hook already ran or drjit is loaded
 
@@ -37,8 +40,6 @@ from .lattice import lattice, lattice_np  # noqa: E402
 from .samples import ART  # noqa: E402
 from .sequence import sample, sample_np  # noqa: E402
 from .table import Table, TableError, load_table, random_table, tables  # noqa: E402
-
-__version__ = "0.1.0"
 
 __all__ = ["ThueMorseIDs", "periodic_environment", "thue_morse", "Table", "TableError",
            "load_table", "random_table", "tables", "ART", "sample", "sample_np",
