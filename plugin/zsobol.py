@@ -25,6 +25,8 @@ import itertools
 
 import numpy as np
 
+from art_core.scramble import mix_np as _mix32
+
 from . import ld
 
 __all__ = ["PERMUTATIONS", "index_bits", "morton_np", "index_np", "point_np", "dimension_key_np",
@@ -50,13 +52,8 @@ def index_bits(width: int, height: int, spp: int):
 # ---- NumPy reference ---------------------------------------------------------------
 
 def mix_np(x):
-    """Wellons' lowbias32 (the plugin's ``_mix``) on uint64 arrays holding 32-bit values."""
-    x = np.asarray(x, dtype=np.uint64) & _M32
-    x ^= x >> np.uint64(16)
-    x = (x * np.uint64(0x7FEB352D)) & _M32
-    x ^= x >> np.uint64(15)
-    x = (x * np.uint64(0x846CA68B)) & _M32
-    return x ^ (x >> np.uint64(16))
+    """:func:`art_core.scramble.mix_np` (Wellons' lowbias32) on uint64 arrays holding 32-bit values."""
+    return _mix32(np.asarray(x, dtype=np.uint64) & _M32).astype(np.uint64)
 
 
 def morton_np(x, y):
