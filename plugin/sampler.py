@@ -59,6 +59,7 @@ def make_classes(mi, dr):
             self._pass = 0
             self._seeded = self._drew = False
             self._ended = None  # (trace, dimension) of the last pass before advance()
+            self._known, self._film_cell = None, None  # the dimension drawn, if known while tracing
             self._trace = [0, None]  # trace-time dimension counter, kind of the last draw
             self._dim = 0  # the dimension while it is known at trace time, else None
             self.m_pixel_seed = mi.UInt32(0)
@@ -96,6 +97,7 @@ def make_classes(mi, dr):
             self.m_sample_index = mi.UInt32(self.m_lane_sample)
             self.m_dimension = dr.opaque(mi.UInt32, 0)
             self._trace, self._dim, self._ended = [0, None], 0, None
+            self._film_cell = None  # the film's cells, traced with its draw (see _progressive)
             self._seeded = True
             self._seed_group()
 
@@ -127,6 +129,7 @@ def make_classes(mi, dr):
             self.m_sample_index = self.m_lane_sample + dr.opaque(mi.UInt32, self._pass * self.cfg.samples_per_pass)
             self.m_dimension = dr.opaque(mi.UInt32, 0)
             self._trace, self._dim = [0, None], 0
+            self._film_cell = None
 
         def _state(self):
             return ("m_pixel_seed", "m_lane_sample", "m_sample_index", "m_dimension")
@@ -149,10 +152,11 @@ def make_classes(mi, dr):
             dim = self.m_dimension
             if self._dim is not None and not dr.flag(dr.JitFlag.SymbolicScope):
                 # known while tracing: an opaque value, so that every dimension runs the same kernel
+                self._known = self._dim
                 self._dim += 1
                 self.m_dimension = dr.opaque(mi.UInt32, self._dim)
             else:  # inside (or after) a recorded loop
-                self._dim = None
+                self._dim = self._known = None
                 self.m_dimension = dim + 1
             return dim
 
@@ -241,6 +245,7 @@ def make_classes(mi, dr):
                     v = getattr(self, a)
                     setattr(other, a, type(v)(v))
                 other._pass, other._seeded, other._trace, other._dim = self._pass, True, list(self._trace), self._dim
+                other._known, other._film_cell = self._known, self._film_cell
             return other
 
         def clone(self):
@@ -539,13 +544,20 @@ def make_classes(mi, dr):
             bits = uniform_bits(table, self._index_range(), projections=cfg.projections, count=n)
             depth = depth_for(table, n)  # unrolled levels: all indices used
             h0, h1, h2, h3 = self._keys(dim)
-            j = self._scrambled_index(h1 >> 3, h2)
-            if cfg.net_orthogonal:
-                j = dr.select(dim == 0, j, self._net_orthogonal_index(dim, h0, h1, h2, h3, n, depth, bits))
+            known = self._known  # the dimension, where known while tracing (else None)
+            if cfg.net_orthogonal and known != 0:
+                oa = self._net_orthogonal_index(dim, h0, h1, h2, h3, n, depth, bits)
+                j = oa if known is not None else dr.select(dim == 0, self._scrambled_index(h1 >> 3, h2), oa)
+            else:
+                j = self._scrambled_index(h1 >> 3, h2)
             kx, ky = self._shift_keys(h2 ^ h0, h3, bits)
             # the shift replaces every digit below `bits` <= 16: 16 stored digits suffice
             X, Y = sample_fixed(table, h0 % table.size, j, depth=depth, check=False, digits=self._digits(bits),
                                 count=n, projections=cfg.projections)
+            if cfg.net_orthogonal and known == 0:  # later dimensions read the film's cell from here
+                m = (n.bit_length() - 1) // 2
+                self._film_cell = (*_cell_after_symmetry(X, Y, h1 & 7, m),
+                                   dr.mul_hi(_mix(h0 ^ _OA_PAIR), mi.UInt32((1 << m) - 1)))
             p = to_unit(X, Y, h1 & 7, kx, ky, self._scramble(bits, n.bit_length() - 1, h0, h3))
             return mi.Point2f(p.x, p.y)
 
@@ -553,15 +565,9 @@ def make_classes(mi, dr):
             """The final s x s cell (after the symmetry; the shift and scramble act below
             it) of index ``j`` of the tile and symmetry keyed by ``h0``, ``h1``: (cx, cy)."""
             cfg, table = self.cfg, self.cfg.progressive_table
-            m = (n.bit_length() - 1) // 2
             X, Y = sample_fixed(table, h0 % table.size, j, depth=depth, check=False, digits=self._digits(bits),
                                 count=n, projections=cfg.projections)
-            sym = h1 & 7
-            swap = (sym & 4) != 0
-            X, Y = dr.select(swap, Y, X), dr.select(swap, X, Y)
-            cx = (X >> (32 - m)) ^ dr.select((sym & 1) != 0, mi.UInt32((1 << m) - 1), mi.UInt32(0))
-            cy = (Y >> (32 - m)) ^ dr.select((sym & 2) != 0, mi.UInt32((1 << m) - 1), mi.UInt32(0))
-            return cx, cy
+            return _cell_after_symmetry(X, Y, h1 & 7, (n.bit_length() - 1) // 2)
 
         def _net_orthogonal_index(self, dim, h0, h1, h2, h3, n, depth, bits):
             """The index of dimension ``dim`` >= 1 for N = 4^m: the one whose final cell is
@@ -573,9 +579,13 @@ def make_classes(mi, dr):
             cfg, table = self.cfg, self.cfg.progressive_table
             m = (n.bit_length() - 1) // 2
             s = 1 << m
-            f0, f1, f2, _ = self._keys(mi.UInt32(0))
-            a, b = self._net_cell(f0, f1, self._scrambled_index(f1 >> 3, f2), n, depth, bits)
-            t = (dim - 1 + dr.mul_hi(_mix(f0 ^ _OA_PAIR), mi.UInt32(s - 1))) % (s - 1)
+            if self._film_cell is not None:  # the film's cell and start, from its draw in this trace
+                a, b, start = self._film_cell
+            else:  # drawn again
+                f0, f1, f2, _ = self._keys(mi.UInt32(0))
+                a, b = self._net_cell(f0, f1, self._scrambled_index(f1 >> 3, f2), n, depth, bits)
+                start = dr.mul_hi(_mix(f0 ^ _OA_PAIR), mi.UInt32(s - 1))
+            t = (dim - 1 + start) % (s - 1)
             l1, l2 = 1 + (2 * t) % (s - 1), 1 + (2 * t + 1) % (s - 1)
             mul = _gf_mul_table(m)
             u, v = _mix(h2 ^ _OA_X) >> (32 - m), _mix(h3 ^ _OA_Y) >> (32 - m)
@@ -913,6 +923,16 @@ def make_classes(mi, dr):
 
 
 _DEVICE_ARRAYS = {}  # (variant, what, ...) -> UInt32 array
+
+
+def _cell_after_symmetry(X, Y, sym, m):
+    """The 2^m x 2^m cell ``(cx, cy)`` of 32-bit digits ``X, Y`` after the symmetry ``sym``
+    (swap, then mirrors: :func:`art_core.device.to_unit`); the shift and scramble act below."""
+    import drjit as dr
+    swap, full = (sym & 4) != 0, type(X)((1 << m) - 1)
+    X, Y = dr.select(swap, Y, X), dr.select(swap, X, Y)
+    return ((X >> (32 - m)) ^ dr.select((sym & 1) != 0, full, 0),
+            (Y >> (32 - m)) ^ dr.select((sym & 2) != 0, full, 0))
 
 
 def _gf_mul_table(m):
