@@ -14,7 +14,9 @@ ordering the pixels by their Morton codes).  Both treat ``light_samples`` consec
 
 from __future__ import annotations
 
-from art_core.device import ONE_MINUS
+import numpy as np
+
+from art_core.device import ONE_MINUS, DeviceTable
 from art_core.flips import SHARED_SHIFT_DIGITS
 from art_core.samples import JITTER as _JITTER
 from art_core.samples import OA_PAIR as _OA_PAIR
@@ -26,6 +28,7 @@ from art_core.samples import STRATA_Y as _STRATA_Y
 from art_core.samples import gf_mul_np, net_inverse_np, pixel_seed, seed_hash
 from art_core.scramble import kensler_pow2 as _permute_pow2
 from art_core.scramble import mix as _mix
+from art_core.sequence import prefix_np
 
 from .config import LDConfig, SamplerConfig, ZSobolConfig
 
@@ -545,15 +548,19 @@ def make_classes(mi, dr):
             depth = depth_for(table, n)  # unrolled levels: all indices used
             h0, h1, h2, h3 = self._keys(dim)
             known = self._known  # the dimension, where known while tracing (else None)
-            if cfg.net_orthogonal and known != 0:
-                oa = self._net_orthogonal_index(dim, h0, h1, h2, h3, n, depth, bits)
-                j = oa if known is not None else dr.select(dim == 0, self._scrambled_index(h1 >> 3, h2), oa)
-            else:
-                j = self._scrambled_index(h1 >> 3, h2)
             kx, ky = self._shift_keys(h2 ^ h0, h3, bits)
-            # the shift replaces every digit below `bits` <= 16: 16 stored digits suffice
-            X, Y = sample_fixed(table, h0 % table.size, j, depth=depth, check=False, digits=self._digits(bits),
-                                count=n, projections=cfg.projections)
+            if cfg.net_orthogonal and known != 0:
+                # the tile's sample in the orthogonal-array cell, read from its cell-ordered prefix
+                X, Y = self._in_net_cell(h0, self._net_orthogonal_cell(dim, h1, h2, h3, n, depth, bits), n, bits)
+            if not cfg.net_orthogonal or known is None or known == 0:
+                # the shift replaces every digit below `bits` <= 16: 16 stored digits suffice
+                j = self._scrambled_index(h1 >> 3, h2)
+                Xj, Yj = sample_fixed(table, h0 % table.size, j, depth=depth, check=False,
+                                      digits=self._digits(bits), count=n, projections=cfg.projections)
+                if cfg.net_orthogonal and known is None:
+                    X, Y = dr.select(dim == 0, Xj, X), dr.select(dim == 0, Yj, Y)
+                else:
+                    X, Y = Xj, Yj
             if cfg.net_orthogonal and known == 0:  # later dimensions read the film's cell from here
                 m = (n.bit_length() - 1) // 2
                 self._film_cell = (*_cell_after_symmetry(X, Y, h1 & 7, m),
@@ -569,14 +576,25 @@ def make_classes(mi, dr):
                                 count=n, projections=cfg.projections)
             return _cell_after_symmetry(X, Y, h1 & 7, (n.bit_length() - 1) // 2)
 
-        def _net_orthogonal_index(self, dim, h0, h1, h2, h3, n, depth, bits):
-            """The index of dimension ``dim`` >= 1 for N = 4^m: the one whose final cell is
-            (a + l1 b + u, a + l2 b + v) over GF(2^m), (a, b) the film's cell -- two columns
-            of the orthogonal array OA(s^2, s + 1, s, 2) (Bose), l1 != l2 nonzero, cycled over
-            the dimensions from a random start per pixel.  Uniform: the XOR shifts u, v make
-            the cell uniform and independent of the tile and symmetry, and a net's cells are
-            a bijection of its indices."""
+        def _in_net_cell(self, h0, cell, n, bits):
+            """The 32-bit digits of the sample of the tile keyed by ``h0`` in its own cell
+            ``cell = cy * s + cx`` (a net has one): one gather from the prefix in cell order."""
             cfg, table = self.cfg, self.cfg.progressive_table
+            digits = self._digits(bits)
+            pre = _cell_prefix(table, n, digits, cfg.projections)
+            j = (h0 % table.size) * n + cell
+            if digits == 16:
+                v = dr.gather(mi.UInt32, pre, j)
+                return v << 16, v & 0xFFFF0000
+            return gather_pair(pre, j)
+
+        def _net_orthogonal_cell(self, dim, h1, h2, h3, n, depth, bits):
+            """The tile's own cell ``cy * s + cx`` of dimension ``dim`` >= 1 for N = 4^m: the
+            one whose final cell is (a + l1 b + u, a + l2 b + v) over GF(2^m), (a, b) the
+            film's cell -- two columns of the orthogonal array OA(s^2, s + 1, s, 2) (Bose),
+            l1 != l2 nonzero, cycled over the dimensions from a random start per pixel.
+            Uniform: the XOR shifts u, v make the cell uniform and independent of the tile
+            and symmetry, and a net's cells are a bijection of its indices."""
             m = (n.bit_length() - 1) // 2
             s = 1 << m
             if self._film_cell is not None:  # the film's cell and start, from its draw in this trace
@@ -597,8 +615,7 @@ def make_classes(mi, dr):
             gy = fy ^ dr.select((sym & 2) != 0, mi.UInt32(s - 1), mi.UInt32(0))
             swap = (sym & 4) != 0
             cx, cy = dr.select(swap, gy, gx), dr.select(swap, gx, gy)
-            inv = _net_inverse(table, n, cfg.projections)
-            return dr.gather(mi.UInt32, inv, (h0 % table.size) * n + cy * s + cx)
+            return cy * s + cx
 
         def _multijittered(self, dim):
             """Dimension ``dim`` for N = s t samples, N not a power of two: a correlated
@@ -944,13 +961,17 @@ def _gf_mul_table(m):
     return _DEVICE_ARRAYS[key]
 
 
-def _net_inverse(table, n, projections):
-    """:func:`art_core.samples.net_inverse_np` as a UInt32 array, ``tile * n + cell``."""
+def _cell_prefix(table, n, digits, projections):
+    """The first ``n = 4^m`` (net) samples of every tile in the order of their cells
+    (:func:`art_core.samples.net_inverse_np`), packed as the sampler's prefix is
+    (:func:`art_core.sequence.device_prefix`): entry ``tile * n + cy * s + cx``."""
     import mitsuba as mi
-    key = (mi.variant(), "inverse", table.checksum(), n, projections)
-    if key not in _DEVICE_ARRAYS:
-        _DEVICE_ARRAYS[key] = mi.UInt32(net_inverse_np(table, n, projections).ravel())
-    return _DEVICE_ARRAYS[key]
+
+    def make(t):
+        pre = prefix_np(t, n, projections)
+        P = pre[np.arange(pre.shape[0])[:, None], net_inverse_np(t, n, projections)].reshape(-1, 2)
+        return (P[:, 0] >> 16) | (P[:, 1] & np.uint32(0xFFFF0000)) if digits == 16 else P
+    return DeviceTable.get(table, mi.UInt32).derived(("cell prefix", n, digits, projections), make)
 
 
 def _hash4(seed, dim, salt=0):
