@@ -527,3 +527,36 @@ def test_zsobol_takes_the_film_from_the_scene_and_is_unbiased():
     means = [mi.render(full, seed=s).numpy().mean() for s in range(8)]
     se = np.std(means, ddof=1) / np.sqrt(len(means))
     assert abs(np.mean(means) - ref.mean()) < 4 * se + 2e-3 * ref.mean()
+
+
+@pytest.mark.parametrize("spp,per_pass", [(16, 4), (9, 3)])
+def test_paired_counts_work_in_passes_path_prb_and_spectral(tpath, spp, per_pass):
+    """The orthogonal-array pairing of later dimensions with the film (N = 4^m over GF(2^m),
+    N = s^2 over GF(s)) under passes (the film's cell is re-read in each pass's trace), the
+    recorded loops of `path` and `prb`, and a spectral variant."""
+    desc = {"type": "art", "sample_count": spp, "table": tpath}
+    s = mi.load_dict(desc)
+    assert s.cfg.net_orthogonal or s.cfg.orthogonal
+    one = mi.render(shadow_scene(desc, res=16), seed=3).numpy()
+    d = {"type": "direct", "emitter_samples": 4, "bsdf_samples": 0, "samples_per_pass": per_pass}
+    two = mi.render(shadow_scene(dict(desc, samples_per_pass=per_pass), res=16),
+                    integrator=mi.load_dict(d), seed=3).numpy()
+    np.testing.assert_allclose(two, one, rtol=1e-4, atol=1e-5)
+    # path: unbiased against independent sampling at equal spp, over a few seeds
+    path = [mi.render(shadow_scene(desc, "path", res=16), seed=i).numpy().mean() for i in range(6)]
+    ind = [mi.render(shadow_scene({"type": "independent", "sample_count": 64}, "path", res=16),
+                     seed=50 + i).numpy().mean() for i in range(6)]
+    assert abs(np.mean(path) - np.mean(ind)) < 4 * np.std(ind, ddof=1) / np.sqrt(6) + 2e-3 * np.mean(ind)
+    sc = shadow_scene(desc, "prb", res=16)
+    params = mi.traverse(sc)
+    key = "floor.bsdf.reflectance.value"
+    dr.enable_grad(params[key])
+    params.update()
+    dr.backward(dr.mean(mi.render(sc, params, seed=0, spp=spp)))
+    assert np.all(np.isfinite(dr.grad(params[key]).numpy()))
+    mi.set_variant("llvm_ad_spectral")
+    try:
+        img = mi.render(shadow_scene(desc, res=16), seed=0).numpy()
+        assert np.all(np.isfinite(img)) and img.mean() > 0
+    finally:
+        mi.set_variant("llvm_ad_rgb")
