@@ -27,6 +27,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import weakref
 
 import numpy as np
 
@@ -173,17 +174,17 @@ def gf_mul_np(m: int) -> np.ndarray:
     return out
 
 
-_NET_INVERSE = {}  # (table checksum, n, projections) -> inverse
+_NET_INVERSE = weakref.WeakKeyDictionary()  # Table -> {(n, projections): inverse}, freed with the table
 
 
 def net_inverse_np(table: Table, n: int, projections: str) -> np.ndarray:
     """Per tile, the index of each of the s x s cells of its first ``n = 4^m`` (projected)
     samples, a net: ``inv[tile, cy * s + cx]`` (read-only; ``ValueError`` if they are not
     a net)."""
-    key = (table.checksum(), n, projections)
-    if key not in _NET_INVERSE:
-        _NET_INVERSE[key] = _net_inverse(table, n, projections)
-    return _NET_INVERSE[key]
+    cache = _NET_INVERSE.setdefault(table, {})
+    if (n, projections) not in cache:
+        cache[n, projections] = _net_inverse(table, n, projections)
+    return cache[n, projections]
 
 
 def _net_inverse(table: Table, n: int, projections: str) -> np.ndarray:
