@@ -25,7 +25,8 @@ __all__ = ["set_default_table", "register", "check_variant", "check_scene", "loa
            "ZSobolConfig", "SAMPLERS", "film_size"]
 
 #: The plugin names this package registers.
-SAMPLERS = ("art", "art_tiled", "art_multiclass", "ld_grouped", "ld_grouped_xor", "zsobol")
+SAMPLERS = ("art", "art_tiled", "art_multiclass", "art_screen", "art_tiled_screen", "art_multiclass_screen",
+            "ld_grouped", "ld_grouped_xor", "zsobol")
 
 _classes = {}
 
@@ -74,10 +75,13 @@ def register(variant=None):
             _classes[variant] = make_classes(mi, dr)
         return _classes[variant]
 
-    def art(mode):
-        return lambda props: classes(f"art_{mode}" if mode else "art")["art"](props, mode=mode)
+    def art(mode, screen=None):
+        name = "_".join(["art"] + ([mode] if mode else []) + (["screen"] if screen else []))
+        return lambda props: classes(name)["art"](props, mode=mode, screen_space=screen)
 
     constructors = {"art": art(None), "art_tiled": art("tiled"), "art_multiclass": art("multiclass"),
+                    "art_screen": art(None, "morton"), "art_tiled_screen": art("tiled", "morton"),
+                    "art_multiclass_screen": art("multiclass", "morton"),
                     "ld_grouped": lambda props: classes("ld_grouped")["ld_grouped"](props),
                     "ld_grouped_xor": lambda props: classes("ld_grouped_xor")["ld_grouped"](props, scramble="xor"),
                     "zsobol": lambda props: classes("zsobol")["zsobol"](props)}
@@ -124,7 +128,7 @@ def film_size(sensor):
 def check_scene(scene, sensor=0):
     """Fit a scene's ``art`` sampler to its integrator and sensor, and check it.
 
-    Sets the film size of a ``zsobol`` sampler; resolves the automatic values (``light_samples=0``: the ``direct``
+    Sets the film size of a ``zsobol`` sampler and of an ``art`` sampler with ``screen_space``; resolves the automatic values (``light_samples=0``: the ``direct``
     integrator's ``emitter_samples``; an unset ``light_dimension``: the
     dimensions this sensor draws first).  In the ``tiled`` and ``multiclass``
     modes the light group must be exactly the ``emitter_samples`` of a
@@ -139,7 +143,7 @@ def check_scene(scene, sensor=0):
     cfg = getattr(s, "cfg", None)
     if not isinstance(cfg, GroupConfig):
         return None
-    if isinstance(cfg, ZSobolConfig):
+    if isinstance(cfg, ZSobolConfig) or getattr(cfg, "screen_space", "none") != "none":
         cfg.set_film(*film_size(sensor))
     if not cfg.grouped:
         return s

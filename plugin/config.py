@@ -14,14 +14,18 @@ from art_core.samples import (
     strata_for,
 )
 from art_core.samples import INDEX_SCRAMBLES as SCRAMBLES
+from art_core.screen import SCREEN_POINTS, screen_levels
 from art_core.sequence import PROJECTIONS as CORE_PROJECTIONS
 from art_core.table import TableError, load_table, tables
 from art_core.validate import integer
 
 __all__ = ["MODES", "SCRAMBLES", "RANDOMIZE", "PROJECTIONS", "AUTO_PROJECTIONS", "STRATA_LIMIT", "LD_SCRAMBLES",
-           "GroupConfig", "SamplerConfig", "LDConfig", "multiclass_table"]
+           "SCREEN_SPACE", "GroupConfig", "SamplerConfig", "LDConfig", "multiclass_table"]
 
 MODES = ("progressive", "tiled", "multiclass")
+#: How pixels relate: each its own randomization, or consecutive chunks of one ART
+#: sequence per block of pixels, in a randomized Morton order (Ahmed & Wonka 2020).
+SCREEN_SPACE = ("none", "morton")
 #: What a pixel's N samples of a dimension are made: a net, N-rooks, or the table's own.
 PROJECTIONS = ("auto",) + CORE_PROJECTIONS
 #: Scrambling of the ``ld_grouped`` (0,2)-sequences.
@@ -106,7 +110,7 @@ class SamplerConfig(GroupConfig):
 
     def __init__(self, sample_count, seed=0, table=None, mode="progressive", light_samples=1,
                  light_dimension=-1, samples_per_pass=0, index_scramble="permute", randomize="owen",
-                 projections="auto", spectral=False):
+                 projections="auto", screen_space="none", film_width=0, film_height=0, spectral=False):
         if mode not in MODES:
             raise ValueError(f"art sampler: unknown 'mode' {mode!r}; accepted values: {', '.join(MODES)}")
         self.mode = mode
@@ -116,6 +120,13 @@ class SamplerConfig(GroupConfig):
             if value not in accepted:
                 raise ValueError(f"art sampler: unknown '{name}' {value!r}; accepted values: {', '.join(accepted)}")
         self.index_scramble, self.randomize, self.projections_option = index_scramble, randomize, projections
+        if screen_space not in SCREEN_SPACE:
+            raise ValueError(f"art sampler: unknown 'screen_space' {screen_space!r}; accepted values: "
+                             f"{', '.join(SCREEN_SPACE)}")
+        self.screen_space = screen_space
+        why = "the film's (crop) size in pixels; 0 = unset, filled by mitsuba_art.load_file/check_scene"
+        self.set_film(integer("film_width", film_width, 0, 1 << 16, who="art sampler", why=why),
+                      integer("film_height", film_height, 0, 1 << 16, who="art sampler", why=why))
         super().__init__(sample_count, seed, light_samples, light_dimension, samples_per_pass, spectral)
         # mode 'multiclass' without a table: the shipped one whose classes match sample_count
         self.table_auto = mode == "multiclass" and table is None
@@ -173,6 +184,20 @@ class SamplerConfig(GroupConfig):
         self.orthogonal = bool(self.strata) and self.strata[0] == self.strata[1] and odd_prime(self.strata[0])
         # N = 4^m >= 16 with nets: later dimensions' cells over GF(2^m) (see the sampler)
         self.net_orthogonal = net_orthogonal(spp, self.projections, self.index_scramble)
+        if self.screen_space != "none":
+            if spp & (spp - 1) or self.projections != "nets":
+                raise ValueError(f"art sampler: screen_space={self.screen_space!r} needs a power-of-two "
+                                 f"'sample_count' up to {SCREEN_POINTS // 4} with the net projections (pixels "
+                                 f"share one precomputed (0, 2)-sequence), got sample_count={spp}, "
+                                 f"projections={self.projections!r}: use screen_space='none'")
+            self.screen_levels = screen_levels(spp)
+
+    def set_film(self, width, height):
+        """The film size whose pixels the lanes number row-major (0, 0: unset), which
+        ``screen_space`` needs."""
+        if (width == 0) != (height == 0):
+            raise ValueError(f"art sampler: set both 'film_width' and 'film_height', got {width} x {height}")
+        self.film_width, self.film_height = int(width), int(height)
 
     def _strata(self, spp):
         """``(s, t, stride)`` where a pixel's ``spp`` samples of a progressive dimension are a
@@ -187,17 +212,22 @@ class SamplerConfig(GroupConfig):
         return resolve_projections(self.projections_option, spp, self.randomize, used, who="art sampler")
 
     @classmethod
-    def from_properties(cls, props, spectral, mode=None):
+    def from_properties(cls, props, spectral, mode=None, screen_space=None):
         """Parse Mitsuba properties; ``mode`` presets the mode (the ``art_tiled`` and
-        ``art_multiclass`` plugin names), whose light count then defaults to auto."""
+        ``art_multiclass`` plugin names), whose light count then defaults to auto, and
+        ``screen_space`` the pixel order (the ``art_screen`` plugin name)."""
         known = {"sample_count": 4, "seed": 0, "table": _DEFAULTS["table"], "mode": mode or "progressive",
                  "light_samples": 0 if mode else 1, "light_dimension": -1, "samples_per_pass": 0,
-                 "index_scramble": "permute", "randomize": "owen", "projections": "auto"}
+                 "index_scramble": "permute", "randomize": "owen", "projections": "auto", "screen_space": screen_space or "none",
+                 "film_width": 0, "film_height": 0}
         if mode == "multiclass" and "table" not in props:
             known["table"] = None  # the multi-class table matching sample_count
         values = cls.parse(props, known)
         if mode and values["mode"] != mode:
             raise ValueError(f"art sampler: plugin 'art_{mode}' has mode '{mode}', got mode={values['mode']!r}")
+        if screen_space and values["screen_space"] != screen_space:
+            raise ValueError(f"art sampler: the '_screen' plugins have screen_space '{screen_space}', got "
+                             f"screen_space={values['screen_space']!r}")
         return cls(spectral=spectral, **values)
 
 

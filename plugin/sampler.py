@@ -28,12 +28,13 @@ from art_core.samples import STRATA_Y as _STRATA_Y
 from art_core.samples import gf_mul_np, net_inverse_np, pixel_seed, seed_hash
 from art_core.scramble import kensler_pow2 as _permute_pow2
 from art_core.scramble import mix as _mix
+from art_core.screen import device_screen, screen_tiles, screen_uniform_bits
 from art_core.sequence import prefix_np
 
 from .config import LDConfig, SamplerConfig, ZSobolConfig
 
 #: Hash inputs that separate the per-pixel group keys from the per-dimension ones.
-_WINDOW_KEY, _GROUP_KEY = 0x7A11ED5, 0x6E0C1A55
+_WINDOW_KEY, _GROUP_KEY, _SCREEN_KEY = 0x7A11ED5, 0x6E0C1A55, 0x5C4EE17
 
 
 def make_classes(mi, dr):
@@ -110,13 +111,15 @@ def make_classes(mi, dr):
         def _seed_of(self, pixel):
             return pixel_seed(self._base_hash, pixel)
 
-        def _per_pixel(self, make):
+        def _per_pixel(self, make, seed_of=None):
             """Values that depend on the pixel alone: ``make(pixel seeds)`` (a tuple of
             UInt32 vectors) evaluated once per pixel here, then read per lane with one
-            packet gather each -- not re-hashed in every kernel that draws a sample."""
+            packet gather each -- not re-hashed in every kernel that draws a sample.
+            ``seed_of(pixels)``: the seeds (default: one hash per pixel)."""
             pixels = dr.arange(mi.UInt32, self._pixels)
             out = []
-            for v in make(self._seed_of(pixels)):
+            seeds = pixel_seed(self._base_hash, pixels) if seed_of is None else seed_of(pixels)
+            for v in make(seeds):
                 flat = dr.zeros(mi.UInt32, len(v) * self._pixels)
                 dr.scatter(flat, v, pixels)
                 dr.eval(flat)
@@ -429,17 +432,78 @@ def make_classes(mi, dr):
         #: (half the cost of Kensler's hash, the same MSE in the study).
         _pow2_permutation = staticmethod(_owen_index)
 
-        def __init__(self, props=None, config=None, mode=None):
+        def __init__(self, props=None, config=None, mode=None, screen_space=None):
             props = mi.Properties() if props is None else props
-            super().__init__(props, config or SamplerConfig.from_properties(props, mi.is_spectral, mode))
+            super().__init__(props, config or SamplerConfig.from_properties(props, mi.is_spectral, mode,
+                                                                            screen_space))
             self.m_window = mi.Vector4u(0)
             self.m_group = mi.Vector4u(0)
             self.m_group_index = mi.UInt32(0)
+            self.m_block_code = mi.UInt32(0)
+            self.m_group_code = mi.UInt32(0)
 
         def _state(self):
-            return super()._state() + ("m_window", "m_group", "m_group_index")
+            return super()._state() + ("m_window", "m_group", "m_group_index", "m_block_code", "m_group_code")
+
+        def _seed_of(self, pixel):
+            """The hash behind every dimension's keys: the pixel's, or with ``screen_space``
+            its block's (one sequence per block and dimension)."""
+            cfg = self.cfg
+            if cfg.screen_space == "none":
+                return super()._seed_of(pixel)
+            return self._block_seed(pixel, cfg.screen_levels)
+
+        def _block_seed(self, pixel, K, salt=0):
+            """The hash of the 2^K x 2^K block of pixels that holds ``pixel``."""
+            w = max(self.cfg.film_width, 1)
+            x, y = pixel % w, pixel // w
+            return pixel_seed(self._base_hash ^ salt, (y >> K) * ((w + (1 << K) - 1) >> K) + (x >> K))
+
+        def _seed_screen(self):
+            """``screen_space``: the film must number the lanes; each lane's Morton code in
+            its block of 2^K x 2^K pixels."""
+            cfg = self.cfg
+            w, h, spw = cfg.film_width, cfg.film_height, cfg.samples_per_pass
+            W = self.wavefront_size()  # 1: mi.render's re-seed once the render is done
+            if W > 1 and w == 0:
+                raise RuntimeError("art sampler: screen_space needs the film size: load the scene with "
+                                   "mitsuba_art.load_file() or call mitsuba_art.check_scene(scene), or set "
+                                   "film_width and film_height")
+            if W > 1 and W != w * h * spw:
+                raise RuntimeError(f"art sampler: screen_space: a wavefront of {W} lanes is not film_width x "
+                                   f"film_height x samples_per_pass = {w} x {h} x {spw}: set the film's crop "
+                                   f"size (mitsuba_art.check_scene does)")
+            px = self._lane_pixel
+            x, y = px % max(w, 1), px // max(w, 1)
+            mask, gmask = (1 << cfg.screen_levels) - 1, (1 << self._group_levels()) - 1
+            self.m_block_code = zsobol.morton(x & mask, y & mask)
+            self.m_group_code = zsobol.morton(x & gmask, y & gmask)
+
+        def _group_levels(self):
+            """``screen_space`` in mode ``tiled``: the Morton levels ``K_g`` of the blocks
+            whose pixels share one window and take consecutive parts of its (0, 2)-sequence
+            of ``4^K_g p k`` points, the most that :func:`~art_core.sequence.window_stride`
+            precomputes (0: each pixel its own window, as in mode ``multiclass``)."""
+            c = self.cfg
+            if c.screen_space == "none" or c.mode != "tiled" or c.projections != "nets":
+                return 0
+            n, K = _pow2(c.sample_count), 0
+            while window_stride(c.table, n << 2 * (K + 1), c.window):
+                K += 1
+            return K if window_stride(c.table, n << 2 * K, c.window) else 0
+
+        def _chunk(self, key):
+            """``screen_space``: this lane's pixel's chunk in its block's sequence for the
+            dimension keyed by ``key`` -- its Morton code, every base-4 digit permuted by a
+            hash of the digits above it (Ahmed & Wonka 2020): uniform over the block's
+            4^K chunks.  None without ``screen_space``."""
+            if self.cfg.screen_space == "none":
+                return None
+            return zsobol.index_code(self.m_block_code, self.cfg.screen_levels, 0, _mix(key ^ _SCREEN_KEY))
 
         def _seed_group(self):
+            if self.cfg.screen_space != "none":
+                self._seed_screen()
             if not self.cfg.grouped:
                 return
             # Tiled modes, once per pixel: window origin, cell shift and symmetry (m_window);
@@ -455,12 +519,18 @@ def make_classes(mi, dr):
                 # the symmetry in its low bits), and the cyclic shift of the cells
                 return (mi.Vector4u((w0 >> 8) % P * 8 + (w0 & 7), (w1 >> 8) % P, (w0 >> 3) % i, (w1 >> 3) % i),
                         mi.Vector4u(g0, g1, gx, gy))
-            self.m_window, self.m_group = self._per_pixel(make)
+            Kg = self._group_levels()
+            seed_of = (lambda px: self._block_seed(px, Kg, _GROUP_KEY)) if Kg else None
+            self.m_window, self.m_group = self._per_pixel(make, seed_of)
             self._group_index()
 
         def _group_index(self):
             """The sequence index every window tile gives pixel sample j (one map per group)."""
             self.m_group_index = self._scrambled_index(self.m_group.x, self.m_group.y)
+            Kg = self._group_levels()
+            if Kg:  # the pixel's chunk of its block's window sequence
+                chunk = zsobol.index_code(self.m_group_code, Kg, 0, _mix(self.m_group.x ^ _SCREEN_KEY))
+                self.m_group_index = chunk * _pow2(self.cfg.sample_count) + self.m_group_index
 
         def advance(self):
             super().advance()
@@ -475,7 +545,12 @@ def make_classes(mi, dr):
             c = self.cfg
             if c.mode != "tiled" or c.projections != "nets":
                 return None
-            return window_stride(c.table, _pow2(c.sample_count), c.window)
+            return window_stride(c.table, self._group_count(), c.window)
+
+        def _group_count(self):
+            """Samples per window cell of the sequence the group reads: the pixel's
+            ``sample_count`` rounded up to a power of two, times its block's 4^K_g pixels."""
+            return _pow2(self.cfg.sample_count) << 2 * self._group_levels()
 
         def _shift_bits(self):
             """Digits a window tile's sample keeps below its cell's: uniform over the
@@ -483,8 +558,9 @@ def make_classes(mi, dr):
             class; window sequences: over the windows)."""
             stride = self._windowed()
             if stride:
-                b, r = self.cfg.window.bit_length() - 1, self._index_range()
-                n = _pow2(self.cfg.sample_count)
+                b, r, n = self.cfg.window.bit_length() - 1, self._index_range(), self._group_count()
+                if r and self._group_levels():  # the pixel's chunk is uniform too: every entry
+                    r = n
                 return window_uniform_bits(self.cfg.table, n, self.cfg.window, r, stride) - b if r else 0
             return uniform_bits(self.cfg.table, self._index_range(), environment=True,
                                 per_class=self.cfg.mode == "multiclass", projections=self.cfg.projections,
@@ -520,7 +596,10 @@ def make_classes(mi, dr):
                     oc = self._orthogonal_cell(dim, h2, s)
                     c = dr.select(dim == 0, c, (oc % s) * s + oc // s)
                 return _in_cell(mi.Float(c), self._jitter(h0, c), N)
-            return mi.radical_inverse_2(self._scrambled_index(h1, h2), h0)
+            j = self._scrambled_index(h1, h2)
+            if self.cfg.screen_space != "none":  # the pixel's chunk of one van der Corput sequence per block
+                j = self._chunk(h0) * self.cfg.sample_count + j
+            return mi.radical_inverse_2(j, h0)
 
         def next_2d(self, active=True):
             dim = self._next_dimension("2d")
@@ -544,19 +623,24 @@ def make_classes(mi, dr):
             if cfg.strata:
                 return self._multijittered(dim)
             n = _pow2(cfg.sample_count)
-            bits = uniform_bits(table, self._index_range(), projections=cfg.projections, count=n)
             depth = depth_for(table, n)  # unrolled levels: all indices used
             h0, h1, h2, h3 = self._keys(dim)
+            chunk = self._chunk(h0)
+            if chunk is None:  # the pixel's own sequence: its n-prefix
+                bits = uniform_bits(table, self._index_range(), projections=cfg.projections, count=n)
+                strata = n.bit_length() - 1
+            else:  # the block's sequence of n 4^K samples
+                bits = screen_uniform_bits(table, n)
+                strata = n.bit_length() - 1 + 2 * cfg.screen_levels
             known = self._known  # the dimension, where known while tracing (else None)
             kx, ky = self._shift_keys(h2 ^ h0, h3, bits)
             if cfg.net_orthogonal and known != 0:
                 # the tile's sample in the orthogonal-array cell, read from its cell-ordered prefix
-                X, Y = self._in_net_cell(h0, self._net_orthogonal_cell(dim, h1, h2, h3, n, depth, bits), n, bits)
+                X, Y = self._in_net_cell(h0, self._net_orthogonal_cell(dim, h1, h2, h3, n, depth, bits), n, bits,
+                                         chunk)
             if not cfg.net_orthogonal or known is None or known == 0:
                 # the shift replaces every digit below `bits` <= 16: 16 stored digits suffice
-                j = self._scrambled_index(h1 >> 3, h2)
-                Xj, Yj = sample_fixed(table, h0 % table.size, j, depth=depth, check=False,
-                                      digits=self._digits(bits), count=n, projections=cfg.projections)
+                Xj, Yj = self._fixed(h0, self._scrambled_index(h1 >> 3, h2), n, depth, bits, chunk)
                 if cfg.net_orthogonal and known is None:
                     X, Y = dr.select(dim == 0, Xj, X), dr.select(dim == 0, Yj, Y)
                 else:
@@ -565,21 +649,43 @@ def make_classes(mi, dr):
                 m = (n.bit_length() - 1) // 2
                 self._film_cell = (*_cell_after_symmetry(X, Y, h1 & 7, m),
                                    dr.mul_hi(_mix(h0 ^ _OA_PAIR), mi.UInt32((1 << m) - 1)))
-            p = to_unit(X, Y, h1 & 7, kx, ky, self._scramble(bits, n.bit_length() - 1, h0, h3))
+            p = to_unit(X, Y, h1 & 7, kx, ky, self._scramble(bits, strata, h0, h3))
             return mi.Point2f(p.x, p.y)
+
+        def _fixed(self, h0, j, n, depth, bits, chunk=None):
+            """The 32-bit digits (before the symmetry) of sample ``j < n`` of the tile keyed
+            by ``h0``: of its n-prefix, or with ``screen_space`` sample ``chunk * n + j`` of
+            its block's sequence (:func:`art_core.screen.screen_prefix_np`)."""
+            cfg, table = self.cfg, self.cfg.progressive_table
+            if chunk is None:
+                return sample_fixed(table, h0 % table.size, j, depth=depth, check=False,
+                                    digits=self._digits(bits), count=n, projections=cfg.projections)
+            return self._screen_read(h0, chunk * n + j, n, bits, cells=False)
+
+        def _screen_read(self, h0, entry, n, bits, cells):
+            """Entry ``entry`` of the block sequence (or, with ``cells``, of its cell-ordered
+            chunks) of the screen tile keyed by ``h0``."""
+            table, digits = self.cfg.progressive_table, self._digits(bits)
+            pre = device_screen(DeviceTable.get(table, mi.UInt32), n, digits, cells)
+            j = (h0 % len(screen_tiles(table))) * (n << 2 * self.cfg.screen_levels) + entry
+            if digits == 16:
+                v = dr.gather(mi.UInt32, pre, j)
+                return v << 16, v & 0xFFFF0000
+            return gather_pair(pre, j)
 
         def _net_cell(self, h0, h1, j, n, depth, bits):
             """The final s x s cell (after the symmetry; the shift and scramble act below
             it) of index ``j`` of the tile and symmetry keyed by ``h0``, ``h1``: (cx, cy)."""
-            cfg, table = self.cfg, self.cfg.progressive_table
-            X, Y = sample_fixed(table, h0 % table.size, j, depth=depth, check=False, digits=self._digits(bits),
-                                count=n, projections=cfg.projections)
+            X, Y = self._fixed(h0, j, n, depth, bits, self._chunk(h0))
             return _cell_after_symmetry(X, Y, h1 & 7, (n.bit_length() - 1) // 2)
 
-        def _in_net_cell(self, h0, cell, n, bits):
+        def _in_net_cell(self, h0, cell, n, bits, chunk=None):
             """The 32-bit digits of the sample of the tile keyed by ``h0`` in its own cell
-            ``cell = cy * s + cx`` (a net has one): one gather from the prefix in cell order."""
+            ``cell = cy * s + cx`` (a net has one): one gather from the prefix in cell order
+            (with ``screen_space``, of the pixel's chunk of the block's sequence)."""
             cfg, table = self.cfg, self.cfg.progressive_table
+            if chunk is not None:
+                return self._screen_read(h0, chunk * n + cell, n, bits, cells=True)
             digits = self._digits(bits)
             pre = _cell_prefix(table, n, digits, cfg.projections)
             j = (h0 % table.size) * n + cell
@@ -606,6 +712,8 @@ def make_classes(mi, dr):
             t = (dim - 1 + start) % (s - 1)
             l1, l2 = 1 + (2 * t) % (s - 1), 1 + (2 * t + 1) % (s - 1)
             mul = _gf_mul_table(m)
+            if self.cfg.screen_space != "none":  # each pixel of the block pairs its dimensions its own way
+                h2, h3 = _mix(h2 ^ (self.m_block_code * 0x9E3779B9)), _mix(h3 ^ (self.m_block_code * 0x85EBCA6B))
             u, v = _mix(h2 ^ _OA_X) >> (32 - m), _mix(h3 ^ _OA_Y) >> (32 - m)
             fx = a ^ dr.gather(mi.UInt32, mul, l1 * s + b) ^ u
             fy = a ^ dr.gather(mi.UInt32, mul, l2 * s + b) ^ v
@@ -720,7 +828,10 @@ def make_classes(mi, dr):
             stride = self._windowed()
             if stride:
                 # sample j of cell (wx, wy) of window (ox, oy) of the precomputed ones, the window's
-                # digits (its 1D strata: 2^(m + 2b)), then the symmetry and the shift
+                # digits (its 1D strata: 2^(m + 2b)), then the symmetry and the shift; with
+                # screen_space the window's sequence serves the block's pixels, one chunk each
+                n = self._group_count()
+                m = n.bit_length() - 1
                 Q = -(-table.period // stride)
                 j = (((oy * Q + (ox >> 3)) * n + self.m_group_index) * i + wy) * i + wx
                 X, Y = gather_pair(device_windows(dev, n, i, stride), j)
@@ -751,7 +862,7 @@ def make_classes(mi, dr):
             return (f"ARTSampler[\n  sample_count = {c.sample_count},\n  mode = {c.mode},\n"
                     f"  table = {c.table!r},\n  light_samples = {c.light_samples},\n"
                     f"  light_dimension = {c.light_dimension},\n  randomize = {c.randomize},\n"
-                    f"  seed = {c.seed}\n]")
+                    f"  screen_space = {c.screen_space},\n  seed = {c.seed}\n]")
 
     def _add_mod(a, b, i):
         """``(a + b) mod i`` for ``a, b < i``."""

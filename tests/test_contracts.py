@@ -25,13 +25,15 @@ def tpath(tmp_path_factory):
 
 SAMPLERS = [{"type": "art"}, {"type": "art", "index_scramble": "xor"}, {"type": "art_tiled", "light_samples": 4},
             {"type": "art_multiclass", "light_samples": 4}, {"type": "ld_grouped", "light_samples": 4},
-            {"type": "zsobol"}]
+            {"type": "zsobol"}, {"type": "art_screen"}, {"type": "art_tiled_screen", "light_samples": 4}]
 
 
 def _film(desc, pixels):
-    """``desc`` with the square film of ``pixels`` pixels that ``zsobol`` needs to number its lanes."""
+    """``desc`` with the square film of ``pixels`` pixels that ``zsobol`` and the screen-space
+    ``art`` samplers need to number their lanes."""
     side = int(np.sqrt(pixels))
-    return dict(desc, film_width=side, film_height=side) if desc["type"] == "zsobol" else desc
+    screen = desc["type"] == "zsobol" or desc["type"].endswith("_screen")
+    return dict(desc, film_width=side, film_height=side) if screen else desc
 
 
 def draws(s, kinds):

@@ -34,6 +34,9 @@ def moments_ok(x, n_eff):
     assert not bad, bad
 
 
+FILM = {"film_width": 128, "film_height": 64}
+
+
 # Pixels are independent draws of the randomization; within a pixel the samples are
 # stratified (not independent), so the effective count is the number of pixels.
 @pytest.mark.parametrize("desc,p,k", [
@@ -44,7 +47,10 @@ def moments_ok(x, n_eff):
     ({"type": "art_tiled", "randomize": "owen"}, 128, 4),
     ({"type": "ld_grouped"}, 4, 16), ({"type": "ld_grouped", "scramble": "xor"}, 4, 4),
     ({"type": "art"}, 3, 1), ({"type": "art"}, 9, 1), ({"type": "art"}, 25, 1), ({"type": "art"}, 49, 1),
-    ({"type": "art"}, 100, 1), ({"type": "art", "randomize": "digits"}, 12, 1), ({"type": "art_tiled"}, 9, 4)])
+    ({"type": "art"}, 100, 1), ({"type": "art", "randomize": "digits"}, 12, 1), ({"type": "art_tiled"}, 9, 4),
+    # screen-space order: the 2^13 pixels a 128 x 64 film (blocks of pixels share one sequence)
+    ({"type": "art_screen", **FILM}, 4, 1), ({"type": "art_screen", **FILM}, 64, 1),
+    ({"type": "art_tiled_screen", **FILM}, 4, 16), ({"type": "art_multiclass_screen", **FILM}, 4, 4)])
 def test_one_sample_is_uniform_including_the_edge_bands(desc, p, k):
     """Each light dimension and pixel sample on its own: uniform over pixels and seeds
     (in the tiled modes one dimension is stratified within a pixel, so uniformity is a

@@ -43,7 +43,8 @@ ART_SAMPLERS = ("art", "art_tiled", "art_multiclass")
 #: ``mse_vs_ld_grouped`` ratios compare with the stronger of the two at each budget).
 YARDSTICKS = ("ld_grouped", "ld_grouped_xor")
 #: The screen-space yardstick (Ahmed & Wonka 2020): the anchor of the perceptual error.
-SCREEN_SAMPLERS = ("zsobol",)
+#: ``art_screen``: the ``art`` sampler with ``screen_space='morton'``.
+SCREEN_SAMPLERS = ("zsobol", "art_screen", "art_tiled_screen", "art_multiclass_screen")
 ALL_SAMPLERS = ART_SAMPLERS + YARDSTICKS + SCREEN_SAMPLERS + MITSUBA_SAMPLERS
 DEFAULT_SAMPLERS = ART_SAMPLERS + YARDSTICKS + SCREEN_SAMPLERS + MITSUBA_SAMPLERS
 #: The perceptual error: the error image filtered by a normalized Gaussian of these sigmas
@@ -51,7 +52,7 @@ DEFAULT_SAMPLERS = ART_SAMPLERS + YARDSTICKS + SCREEN_SAMPLERS + MITSUBA_SAMPLER
 #: Optimization for Monte Carlo Rendering").
 PSF_SIGMAS = (1, 2)
 #: The samplers of the error-spectrum figure, in this order (those the study has).
-SPECTRUM_SAMPLERS = ("independent", "ldsampler", "ld_grouped", "zsobol", "art")
+SPECTRUM_SAMPLERS = ("independent", "ldsampler", "ld_grouped", "zsobol", "art", "art_screen")
 #: Samplers of the ``path`` setting (the light groups serve ``direct`` only).
 PATH_SAMPLERS = ("art", "ld_grouped") + MITSUBA_SAMPLERS
 #: The checkout's scenes (the study runs from the checkout: scripts/softshadow/ -> scenes/).
@@ -192,10 +193,12 @@ def plan(cfg: StudyConfig):
     cells = []
     for s in cfg.samplers:
         for b in cfg.budgets:
-            note = ""
-            if s in ("art_tiled", "art_multiclass") and math.isqrt(b.k) ** 2 != b.k:
+            note, base = "", s.removesuffix("_screen")
+            if base in ("art_tiled", "art_multiclass") and math.isqrt(b.k) ** 2 != b.k:
                 raise ValueError(f"budget {b}: sampler {s} needs a square light count k (1, 4, 9, 16, ...)")
-            if s == "art_multiclass":
+            if s.endswith("_screen") and b.p & (b.p - 1):
+                continue  # the screen-space order serves power-of-two pixel-sample counts
+            if base == "art_multiclass":
                 # one pixel sample per class: budgets of other p are skipped (said in the notes),
                 # and an error is raised only when no budget fits
                 fits = [bb for bb in cfg.budgets if _multiclass_fits(cfg, bb.p)]
@@ -206,7 +209,7 @@ def plan(cfg: StudyConfig):
                     continue
             desc = {"type": s, "sample_count": b.p}
             if s.startswith("art"):
-                desc["table"] = cfg.table or (_multiclass_table(b.p) if s == "art_multiclass" else table.name)
+                desc["table"] = cfg.table or (_multiclass_table(b.p) if base == "art_multiclass" else table.name)
             actual = mi.load_dict(desc).sample_count()
             if actual != b.p:
                 # a sampler is compared only at the counts it renders
@@ -567,7 +570,7 @@ def run(cfg: StudyConfig):
     bar = tqdm(total=len(cells) * cfg.seeds, desc=f"renders {Path(cfg.scene).stem} ({cfg.integrator})",
                disable=not cfg.progress)
     for sampler, b, actual, note in cells:
-        table = cfg.table or (_multiclass_table(b.p) if sampler == "art_multiclass" else None)
+        table = cfg.table or (_multiclass_table(b.p) if sampler.startswith("art_multiclass") else None)
         scene = _load(cfg, sampler, b.p, b.k, table)
         images, times = [], []
         for r in range(cfg.seeds):
@@ -946,7 +949,7 @@ def figures(cfg: StudyConfig, rows, progress=None):
     it = progress(cells, desc=f"figures {Path(cfg.scene).stem} ({res}²)", leave=False) if progress else cells
     (out / f"renders_{res}").mkdir(parents=True, exist_ok=True)
     for sampler, p, k in it:
-        table = cfg.table or (_multiclass_table(p) if sampler == "art_multiclass" else None)
+        table = cfg.table or (_multiclass_table(p) if sampler.startswith("art_multiclass") else None)
         img, _ = render(_load(fcfg, sampler, p, k, table), seed=1)
         images[(sampler, f"{p}x{k}")] = img
         write_exr(out / f"renders_{res}" / f"{sampler}_{p}x{k}.exr", img,

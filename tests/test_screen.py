@@ -1,0 +1,223 @@
+"""The screen-space option of the ``art`` sampler: neighbouring pixels take complementary,
+consecutive chunks of one ART sequence per block, every sample stays uniform, and the
+film it needs comes from the scene or gives a clear error."""
+import numpy as np
+import pytest
+
+import art_core
+
+mi = pytest.importorskip("mitsuba")
+from helpers import chi2_limit  # noqa: E402
+
+import mitsuba_art  # noqa: E402
+from art_core.screen import screen_levels, screen_prefix_np, screen_uniform_bits  # noqa: E402
+from art_core.sequence import _uniform_level  # noqa: E402
+
+
+@pytest.fixture(scope="module", autouse=True)
+def variant():
+    mi.set_variant("llvm_ad_rgb")
+
+
+def nets(v, m):
+    """Is every set along axis -2 of points in [0, 1)^2 a (0, m, 2)-net?"""
+    for a in range(m + 1):
+        cells = np.floor(v[..., 0] * 2 ** a).astype(int) * 2 ** (m - a) + np.floor(v[..., 1] * 2 ** (m - a))
+        if not all(len(np.unique(c)) == c.size for c in cells.reshape(-1, cells.shape[-1])):
+            return False
+    return True
+
+
+def draws(desc, w, h, spp, seed, dims=3, kinds=None):
+    """The 2D draws (and 1D ones where ``kinds`` says) of a w x h film: per draw (h, w, spp[, 2])."""
+    s = mi.load_dict(dict(desc, sample_count=spp, film_width=w, film_height=h))
+    s.seed(seed, w * h * spp)
+    out = []
+    for kind in kinds or ["2d"] * dims:
+        v = s.next_2d() if kind == "2d" else s.next_1d()
+        a = np.stack([v.x.numpy(), v.y.numpy()], -1) if kind == "2d" else v.numpy()
+        out.append(a.reshape(h, w, spp, *a.shape[1:]))
+    return out
+
+
+def blocks(v, b):
+    """The aligned b x b pixel blocks of (h, w, spp, ...) as sets (blocks, b*b*spp, ...)."""
+    h, w = v.shape[:2]
+    x = v[:h // b * b, :w // b * b].reshape(h // b, b, w // b, b, *v.shape[2:])
+    return x.transpose(0, 2, 1, 3, *range(4, x.ndim)).reshape(-1, b * b * v.shape[2], *v.shape[3:])
+
+
+def test_the_block_sequence_is_a_02_sequence_in_chunks():
+    """The precomputed block sets: every aligned run of 4^k chunks of n points is a net."""
+    t = art_core.load_table()
+    n = 4
+    F = screen_prefix_np(t, n)[:3].astype(np.float64) * 2.0**-32        # 3 tiles, 4096 points each
+    K = screen_levels(n)
+    assert F.shape[1] == n * 4 ** K
+    for k in range(K + 1):
+        run = n * 4 ** k
+        assert nets(F.reshape(3, -1, run, 2), run.bit_length() - 1), k
+    assert screen_uniform_bits(t, n) >= (F.shape[1].bit_length() - 1) // 2
+
+
+def test_screen_uniform_bits_are_exact_and_the_test_sees_one_too_many():
+    """The level counted over (tile, symmetry, entry): one level finer, some cell differs."""
+    t = art_core.load_table()
+    b = screen_uniform_bits(t, 16)
+    F = screen_prefix_np(t, 16).reshape(-1, 2)
+    assert _uniform_level(F, b) == b
+    X, Y = F[:, 0] >> np.uint32(32 - b - 1), F[:, 1] >> np.uint32(32 - b - 1)
+    counts = np.bincount((X.astype(np.int64) << (b + 1)) | Y, minlength=1 << (2 * b + 2))
+    assert counts.min() != counts.max() or b == 16
+
+
+@pytest.mark.parametrize("spp,w,h", [(1, 16, 16), (4, 12, 10), (16, 8, 8), (64, 8, 4)])
+def test_pixel_blocks_are_nets_and_pixels_complementary(spp, w, h):
+    """Every pixel's spp samples of a dimension are a (0, log2 spp, 2)-net, every aligned
+    2^k x 2^k block of pixels a (0, 2k + log2 spp, 2)-net (within the sampler's blocks),
+    for films of any size; 1D draws fill the 1D strata of each block the same way."""
+    desc = {"type": "art_screen"}
+    got = draws(desc, w, h, spp, seed=5, kinds=["2d", "2d", "1d", "2d"])
+    m, K = spp.bit_length() - 1, screen_levels(spp)
+    for k in range(0, min(K, 3) + 1):
+        b = 1 << k
+        if b > min(w, h):
+            break
+        for v in got:
+            B = blocks(v, b)
+            if v.ndim == 4:
+                assert nets(B, 2 * k + m), (k, spp)
+            else:
+                strata = np.floor(B * 2 ** (2 * k + m)).astype(int)
+                assert all(len(np.unique(s)) == s.size for s in strata), (k, spp)
+    # independent pixels are not: the same test fails on the plain sampler's 2 x 2 blocks
+    plain = draws({"type": "art"}, w, h, spp, seed=5, dims=2)
+    assert not nets(blocks(plain[1], 2), 2 + m)
+
+
+def test_tiled_groups_of_neighbouring_pixels_are_one_net():
+    """Mode ``tiled``: the p k shadow samples of the pixels of an aligned 2^Kg x 2^Kg
+    block are one (0, 2], 2)-net (they share a window's (0, 2)-sequence), each pixel
+    sample's k points a net as before."""
+    p, k, w = 4, 4, 8
+    s = mi.load_dict({"type": "art_tiled_screen", "sample_count": p, "light_samples": k, "film_width": w,
+                      "film_height": w})
+    Kg = s._group_levels()
+    assert Kg >= 1
+    s.seed(3, w * w * p)
+    s.next_2d()
+    pts = np.stack([np.stack([(v := s.next_2d()).x.numpy(), v.y.numpy()], -1) for _ in range(k)], 1)
+    pts = pts.reshape(w, w, p, k, 2)                                   # (y, x, j, q, 2)
+    assert nets(pts.reshape(-1, k, 2), 2)                              # each pixel sample's k points
+    b = 1 << Kg
+    B = blocks(pts.reshape(w, w, p * k, 2), b)
+    assert nets(B, (b * b * p * k).bit_length() - 1)
+
+
+@pytest.mark.parametrize("desc,spp,k", [({"type": "art_screen"}, 1, 1), ({"type": "art_screen"}, 4, 1),
+                                        ({"type": "art_screen"}, 16, 1), ({"type": "art_screen"}, 64, 1),
+                                        ({"type": "art_tiled_screen"}, 4, 4),
+                                        ({"type": "art_tiled_screen"}, 4, 16),
+                                        ({"type": "art_multiclass_screen"}, 4, 4)])
+def test_every_sample_is_uniform(desc, spp, k):
+    """One sample of one pixel, over seeds, in the film, light and a later dimension: the
+    moments, the edge bands and a chi-square over 8 x 8 cells; pixels at a block's corner,
+    its middle and the film's last."""
+    from test_unbiased import chi2_fine_cells, moments_ok
+    w, h, seeds = 8, 6, 1536
+    picks = [(0, 0, 0), (3, 4, spp - 1), (h - 1, w - 1, spp // 2)]
+    got = []
+    for seed in range(seeds):
+        s = mi.load_dict(dict(desc, sample_count=spp, light_samples=k, film_width=w, film_height=h))
+        s.seed(seed, w * h * spp)
+        row = []
+        for _ in range(2 + k):
+            v = s.next_2d()
+            a = np.stack([v.x.numpy(), v.y.numpy()], -1).reshape(h, w, spp, 2)
+            row.append([a[p] for p in picks])
+        got.append(row)
+    got = np.asarray(got)                                              # (seeds, dims, picks, 2)
+    for d in {0, 1, 1 + k}:
+        for i in range(len(picks)):
+            pts = got[:, d, i]
+            for axis in (0, 1):
+                moments_ok(pts[:, axis], seeds)
+            c, dof = chi2_fine_cells(pts, 3)
+            assert c < chi2_limit(dof), (d, i, c)
+
+
+def test_parameters_are_validated():
+    with pytest.raises(RuntimeError, match="'screen_space'.*accepted values: none, morton"):
+        mi.load_dict({"type": "art", "screen_space": "hilbert"})
+    with pytest.raises(RuntimeError, match="screen_space='morton' needs a power-of-two 'sample_count'"):
+        mi.load_dict({"type": "art_screen", "sample_count": 9})
+    with pytest.raises(RuntimeError, match="set both 'film_width' and 'film_height'"):
+        mi.load_dict({"type": "art_screen", "film_width": 8})
+    with pytest.raises(RuntimeError, match="the '_screen' plugins have screen_space 'morton'"):
+        mi.load_dict({"type": "art_screen", "screen_space": "none"})
+    s = mi.load_dict({"type": "art_screen"})
+    with pytest.raises(RuntimeError, match="screen_space needs the film size"):
+        s.seed(0, 64)
+    s = mi.load_dict({"type": "art_screen", "film_width": 4, "film_height": 4})
+    with pytest.raises(RuntimeError, match="is not film_width x film_height"):
+        s.seed(0, 60)
+    s.seed(0, 1)                                                       # mi.render's re-seed after a render
+    assert "screen_space = morton" in str(mi.load_dict({"type": "art_screen"}))
+
+
+def _scene(sampler, crop=False, res=16, integrator=None):
+    T = mi.ScalarTransform4f
+    film = {"type": "hdrfilm", "width": res, "height": res - 4, "rfilter": {"type": "box"}}
+    if crop:
+        film.update(width=20, height=14, crop_offset_x=3, crop_offset_y=2, crop_width=13, crop_height=9)
+    return mi.load_dict({"type": "scene",
+                         "integrator": integrator or {"type": "direct", "emitter_samples": 4, "bsdf_samples": 0},
+                         "sensor": {"type": "perspective", "fov": 50, "film": film, "sampler": sampler,
+                                    "to_world": T().look_at(origin=[0, 3, 3], target=[0, 0, 0], up=[0, 1, 0])},
+                         "floor": {"type": "rectangle", "to_world": T().scale(3).rotate([1, 0, 0], -90)},
+                         "occluder": {"type": "sphere", "center": [0.2, 0.6, 0], "radius": 0.4},
+                         "light": {"type": "rectangle", "to_world": T().translate([0, 2.5, 0]).rotate(
+                             [1, 0, 0], 90).scale(0.7), "emitter": {"type": "area",
+                                                                    "radiance": {"type": "rgb", "value": 8.0}}}})
+
+
+@pytest.mark.parametrize("plugin", ["art_screen", "art_tiled_screen", "art_multiclass_screen"])
+def test_renders_with_the_scenes_film_and_is_unbiased(plugin):
+    """``check_scene`` gives the sampler the film's crop size (a crop window, a non-square
+    film); renders repeat per seed, and their mean agrees with ``independent``'s."""
+    sc = _scene({"type": plugin, "sample_count": 4}, crop=True)
+    with pytest.raises(RuntimeError):                                  # the film is unknown
+        mi.render(sc, seed=0)
+    s = mitsuba_art.check_scene(sc)
+    assert (s.cfg.film_width, s.cfg.film_height) == (13, 9)
+    a = mi.render(sc, seed=0).numpy()
+    assert a.shape == (9, 13, 3) and np.array_equal(a, mi.render(sc, seed=0).numpy())
+    assert not np.array_equal(a, mi.render(sc, seed=1).numpy())
+    full, ind = _scene({"type": plugin, "sample_count": 4}), _scene({"type": "independent", "sample_count": 64})
+    mitsuba_art.check_scene(full)
+    ref = np.mean([mi.render(ind, seed=100 + i).numpy() for i in range(4)], 0)
+    means = [mi.render(full, seed=s).numpy().mean() for s in range(8)]
+    se = np.std(means, ddof=1) / np.sqrt(len(means))
+    assert abs(np.mean(means) - ref.mean()) < 4 * se + 2e-3 * ref.mean()
+
+
+def test_passes_path_and_spectral():
+    """Passes (the sample index runs on), ``path`` (draws inside a recorded loop) and a
+    spectral variant render, and the passes' image equals no other seed's."""
+    sc = _scene({"type": "art_screen", "sample_count": 16, "samples_per_pass": 4},
+                integrator={"type": "direct", "emitter_samples": 1, "bsdf_samples": 0, "samples_per_pass": 4})
+    mitsuba_art.check_scene(sc)
+    a = mi.render(sc, seed=0).numpy()
+    assert np.isfinite(a).all() and a.mean() > 0
+    sc = _scene({"type": "art_screen", "sample_count": 16}, integrator={"type": "path", "max_depth": 4})
+    mitsuba_art.check_scene(sc)
+    b = mi.render(sc, seed=0).numpy()
+    assert np.isfinite(b).all() and b.mean() > 0
+    mi.set_variant("llvm_ad_spectral")
+    try:
+        sc = _scene({"type": "art_screen", "sample_count": 4})
+        mitsuba_art.check_scene(sc)
+        c = mi.render(sc, seed=0).numpy()
+        assert np.isfinite(c).all() and c.mean() > 0
+    finally:
+        mi.set_variant("llvm_ad_rgb")
