@@ -387,6 +387,26 @@ def make_classes(mi, dr):
              window instead (see ``_multijittered``).  ``auto`` (default):
              ``nets`` while the precomputed sets fit (``sample_count`` <= 1024 for
              the shipped tables when randomized), ``table`` beyond.
+         * - screen_space
+           - |string|
+           - ``none`` (default): every pixel its own randomization.  ``morton``
+             (plugins ``art_screen``, ``art_tiled_screen``, ``art_multiclass_screen``):
+             the pixels of a 2^K x 2^K block take consecutive chunks of one
+             randomized ART sequence per dimension, the first ``sample_count`` 4^K
+             <= 4096 samples of a tile made a scrambled (0, 2)-sequence in chunks
+             (:mod:`art_core.screen`), in a Morton order whose base-4 digits are
+             permuted by hashes of the digits above (Ahmed & Wonka 2020): every pixel's
+             set and every aligned sub-block's is a net, the error image blue noise.
+             Each sample stays uniform: the pixel's chunk is uniform over the block's
+             (and its index within the chunk over the chunk), so the argument below
+             holds for the block's sequence.  Mode ``tiled``: the pixels of a block of
+             ``4^K_g p k <= 256`` samples share one window's sequence; ``multiclass``:
+             the light group stays per pixel.  Power-of-two ``sample_count`` up to 1024.
+         * - film_width, film_height
+           - |int|
+           - The film's crop size (with the border when the film samples it), which
+             ``screen_space`` needs to number the lanes' pixels; 0 = unset (default),
+             filled by ``mitsuba_art.load_file``/``check_scene``.
          * - samples_per_pass
            - |int|
            - Must equal the integrator's ``samples_per_pass`` when that (deprecated)
@@ -526,7 +546,7 @@ def make_classes(mi, dr):
 
         def _group_index(self):
             """The sequence index every window tile gives pixel sample j (one map per group)."""
-            self.m_group_index = self._scrambled_index(self.m_group.x, self.m_group.y)
+            self.m_group_index = self._scrambled_index(self.m_group.x, self.m_group.y, self.m_group_code)
             Kg = self._group_levels()
             if Kg:  # the pixel's chunk of its block's window sequence
                 chunk = zsobol.index_code(self.m_group_code, Kg, 0, _mix(self.m_group.x ^ _SCREEN_KEY))
@@ -570,8 +590,14 @@ def make_classes(mi, dr):
             c = self.cfg
             return {"permute": c.sample_count, "xor": _pow2(c.sample_count), "none": 0}[c.index_scramble]
 
-        def _scrambled_index(self, key, rot):
+        def _scrambled_index(self, key, rot, code=None):
+            """Pixel sample j's index in its sequence (with ``screen_space`` in its pixel's chunk,
+            the keys mixed with the pixel's Morton ``code``, default its block's: every pixel
+            of a block orders its chunk its own way)."""
             mode = self.cfg.index_scramble
+            if self.cfg.screen_space != "none":
+                code = self.m_block_code if code is None else code
+                key, rot = _mix(key ^ (code * 0x9E3779B9)), _mix(rot ^ (code * 0x85EBCA6B))
             if mode == "permute":
                 return self._index(key, rot)
             if mode == "xor":
@@ -606,7 +632,9 @@ def make_classes(mi, dr):
             cfg = self.cfg
             # a group of one light sample is one cell: at counts that are not powers of two it
             # takes the progressive dimension's multi-jittered (and orthogonal-array) set
-            if not cfg.grouped or (cfg.strata and cfg.light_samples == 1 and cfg.mode == "tiled"):
+            # (with screen_space, the progressive dimension's block sequence)
+            one_cell = cfg.light_samples == 1 and cfg.mode == "tiled" and (cfg.strata or cfg.screen_space != "none")
+            if not cfg.grouped or one_cell:
                 return self._progressive(dim)
             q = self._group_position(dim)
             if q is None:  # outside the light group (known while tracing)

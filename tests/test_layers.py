@@ -19,7 +19,7 @@ LAYERS = [
     ["art_core.lattice", "art_core.flips"],
     # Algorithm 2, projections, windows, the uniform level; then what the sampler delivers
     ["art_core.sequence"],
-    ["art_core.samples"],
+    ["art_core.samples", "art_core.screen"],
     # measurement of point sets
     ["art_core.analysis"],
     # construction

@@ -46,7 +46,7 @@ YARDSTICKS = ("ld_grouped", "ld_grouped_xor")
 #: ``art_screen``: the ``art`` sampler with ``screen_space='morton'``.
 SCREEN_SAMPLERS = ("zsobol", "art_screen", "art_tiled_screen", "art_multiclass_screen")
 ALL_SAMPLERS = ART_SAMPLERS + YARDSTICKS + SCREEN_SAMPLERS + MITSUBA_SAMPLERS
-DEFAULT_SAMPLERS = ART_SAMPLERS + YARDSTICKS + SCREEN_SAMPLERS + MITSUBA_SAMPLERS
+DEFAULT_SAMPLERS = ART_SAMPLERS + YARDSTICKS + SCREEN_SAMPLERS[:3] + MITSUBA_SAMPLERS
 #: The perceptual error: the error image filtered by a normalized Gaussian of these sigmas
 #: (pixels), a simple point-spread function (Chizhov et al. 2022, "Perceptual Error
 #: Optimization for Monte Carlo Rendering").
@@ -107,7 +107,7 @@ class StudyConfig:
     samplers: tuple = DEFAULT_SAMPLERS
     # powers of two and prime squares (Mitsuba's orthogonal renders only the latter) at one
     # light sample per pixel sample, and the Fig. 9 series 4 x k
-    budgets: tuple = tuple(parse_budgets("4x1,9x1,16x1,25x1,49x1,64x1,4x4,4x16"))
+    budgets: tuple = tuple(parse_budgets("1x1,4x1,9x1,16x1,25x1,49x1,64x1,4x4,4x16"))
     res: int = 128
     seeds: int = 8
     #: ``direct`` (the scene file's, emitter_samples = k) or ``path`` (max_depth, k = 1)
