@@ -128,7 +128,8 @@ def film_size(sensor):
 def check_scene(scene, sensor=0):
     """Fit a scene's ``art`` sampler to its integrator and sensor, and check it.
 
-    Sets the film size of a ``zsobol`` sampler and of an ``art`` sampler with ``screen_space``; resolves the automatic values (``light_samples=0``: the ``direct``
+    Sets the film size of a ``zsobol`` sampler and of an ``art`` sampler with
+    ``screen_space``; resolves the automatic values (``light_samples=0``: the ``direct``
     integrator's ``emitter_samples``; an unset ``light_dimension``: the
     dimensions this sensor draws first).  In the ``tiled`` and ``multiclass``
     modes the light group must be exactly the ``emitter_samples`` of a

@@ -218,8 +218,8 @@ class SamplerConfig(GroupConfig):
         ``screen_space`` the pixel order (the ``art_screen`` plugin name)."""
         known = {"sample_count": 4, "seed": 0, "table": _DEFAULTS["table"], "mode": mode or "progressive",
                  "light_samples": 0 if mode else 1, "light_dimension": -1, "samples_per_pass": 0,
-                 "index_scramble": "permute", "randomize": "owen", "projections": "auto", "screen_space": screen_space or "none",
-                 "film_width": 0, "film_height": 0}
+                 "index_scramble": "permute", "randomize": "owen", "projections": "auto",
+                 "screen_space": screen_space or "none", "film_width": 0, "film_height": 0}
         if mode == "multiclass" and "table" not in props:
             known["table"] = None  # the multi-class table matching sample_count
         values = cls.parse(props, known)
