@@ -56,3 +56,12 @@ def check_nested_scramble(scramble, first=0, last=32, n=1 << 13, seed=0):
         lead = ((o << np.uint32(first)) >> np.uint32(32 - w)).astype(np.int64) if w else np.zeros(n, np.int64)
         c, dof = chi2(np.bincount(lead, minlength=1 << w))
         assert c < chi2_limit(dof), (v, c)
+
+
+def nets(v, m):
+    """Is every set along axis -2 of points in [0, 1)^2 a (0, m, 2)-net?"""
+    for a in range(m + 1):
+        cells = np.floor(v[..., 0] * 2 ** a).astype(int) * 2 ** (m - a) + np.floor(v[..., 1] * 2 ** (m - a))
+        if not all(len(np.unique(c)) == c.size for c in cells.reshape(-1, cells.shape[-1])):
+            return False
+    return True

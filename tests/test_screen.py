@@ -7,7 +7,7 @@ import pytest
 import art_core
 
 mi = pytest.importorskip("mitsuba")
-from helpers import chi2_limit  # noqa: E402
+from helpers import chi2_limit, nets  # noqa: E402
 
 import mitsuba_art  # noqa: E402
 from art_core.screen import screen_levels, screen_prefix_np, screen_uniform_bits  # noqa: E402
@@ -17,15 +17,6 @@ from art_core.sequence import _uniform_level  # noqa: E402
 @pytest.fixture(scope="module", autouse=True)
 def variant():
     mi.set_variant("llvm_ad_rgb")
-
-
-def nets(v, m):
-    """Is every set along axis -2 of points in [0, 1)^2 a (0, m, 2)-net?"""
-    for a in range(m + 1):
-        cells = np.floor(v[..., 0] * 2 ** a).astype(int) * 2 ** (m - a) + np.floor(v[..., 1] * 2 ** (m - a))
-        if not all(len(np.unique(c)) == c.size for c in cells.reshape(-1, cells.shape[-1])):
-            return False
-    return True
 
 
 def draws(desc, w, h, spp, seed, dims=3, kinds=None):
@@ -156,7 +147,7 @@ def test_parameters_are_validated():
     with pytest.raises(RuntimeError, match="the '_screen' plugins have screen_space 'morton'"):
         mi.load_dict({"type": "art_screen", "screen_space": "none"})
     s = mi.load_dict({"type": "art_screen"})
-    with pytest.raises(RuntimeError, match="screen_space needs the film size"):
+    with pytest.raises(RuntimeError, match="screen_space: the film size is unknown"):
         s.seed(0, 64)
     s = mi.load_dict({"type": "art_screen", "film_width": 4, "film_height": 4})
     with pytest.raises(RuntimeError, match="is not film_width x film_height"):

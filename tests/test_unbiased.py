@@ -9,7 +9,7 @@ import pytest
 import art_core
 
 mi = pytest.importorskip("mitsuba")
-from helpers import check_nested_scramble, chi2, chi2_limit, u32  # noqa: E402
+from helpers import check_nested_scramble, chi2, chi2_limit, nets, u32  # noqa: E402
 
 import mitsuba_art  # noqa: E402,F401
 from art_core.device import stratified_bits  # noqa: E402
@@ -508,13 +508,7 @@ def test_delivered_pixel_sets_are_nets(mode, p, k, randomize):
                 assert len(np.unique(cells)) == p, (px, q, a)
 
 
-def _nets(v, m):
-    """Is every set along axis -2 of points in [0, 1)^2 a (0, m, 2)-net?"""
-    for a in range(m + 1):
-        cells = np.floor(v[..., 0] * 2 ** a).astype(int) * 2 ** (m - a) + np.floor(v[..., 1] * 2 ** (m - a))
-        if not all(len(np.unique(c)) == c.size for c in cells.reshape(-1, cells.shape[-1])):
-            return False
-    return True
+_nets = nets
 
 
 @pytest.mark.parametrize("p,k,randomize", [(4, 4, "owen"), (4, 16, "owen"), (16, 4, "digits"), (2, 16, "none"),
