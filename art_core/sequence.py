@@ -286,7 +286,7 @@ def window_stride(table: Table, p: int, i: int):
     return s if (-(-P // s)) ** 2 >= MIN_WINDOWS else None
 
 
-def window_sequences_np(table: Table, p: int, i: int, stride: int = 1) -> np.ndarray:
+def window_sequences_np(table: Table, p: int, i: int, stride: int = 1, classes: bool = False) -> np.ndarray:
     """The light group's sets of windows of the periodic environment, as one scrambled
     (0, 2)-sequence each: ``(Q, Q, p, i*i, 2)`` uint32, ``Q = ceil(P / stride)``
     (read-only, cached).
@@ -298,17 +298,24 @@ def window_sequences_np(table: Table, p: int, i: int, stride: int = 1) -> np.nda
     points then listed by the cell they fall in.  So the ``i^2`` points of every pixel sample form
     a (0, 2 log2 i, 2)-net, all ``p i^2`` a (0, log2(p i^2), 2)-net, and each cell
     holds one point of every pixel sample.  ``p`` and ``i`` powers of two.
+
+    With ``classes`` (a multi-class table, ``p`` its class count): block ``j`` holds
+    class ``j``'s points of the cells' tiles instead of their sample ``j`` -- the
+    multi-class light group of §5.1 (Fig. 5e) made a (0, 2)-sequence the same way.
     """
     p, i, stride = integer("p", p, 1), integer("i", i, 1), integer("stride", stride, 1)
     if p & (p - 1) or i & (i - 1):
         raise ValueError(f"window_sequences_np needs powers of two, got p={p}, i={i}")
+    if classes and p != table.classes:
+        raise ValueError(f"window_sequences_np: classes=True takes p = the table's {table.classes} classes, got {p}")
     cache = _window_cache.setdefault(table, {})
-    if (p, i, stride) not in cache:
+    if (p, i, stride, bool(classes)) not in cache:
         b, k, Q = i.bit_length() - 1, i * i, -(-table.period // stride)
         wy, wx = np.divmod(np.arange(k), i)
         oy, ox = (stride * v for v in np.divmod(np.arange(Q * Q), Q))
         tile = cell_ids_np(table, ox[:, None] + wx, oy[:, None] + wy, periodic=True)     # (Q*Q, k)
-        pts = prefix_np(table, p).astype(np.uint64)[tile].transpose(0, 2, 1, 3)           # (Q*Q, p, k, 2)
+        pts = (class_points_np(table) if classes else prefix_np(table, p)).astype(np.uint64)
+        pts = pts[tile].transpose(0, 2, 1, 3)                                              # (Q*Q, p, k, 2)
         lead = lambda w: (w.astype(np.uint64) << np.uint64(32 - b)) if b else np.uint64(0)  # noqa: E731
         F = np.stack([lead(wx) | (pts[..., 0] >> np.uint64(b)),
                       lead(wy) | (pts[..., 1] >> np.uint64(b))], -1).astype(np.uint32)
@@ -318,8 +325,8 @@ def window_sequences_np(table: Table, p: int, i: int, stride: int = 1) -> np.nda
             F = np.take_along_axis(F, np.argsort(cell, axis=-1)[..., None], axis=2)
         F = np.ascontiguousarray(F.reshape(Q, Q, p, k, 2))
         F.flags.writeable = False
-        cache[(p, i, stride)] = F
-    return cache[(p, i, stride)]
+        cache[(p, i, stride, bool(classes))] = F
+    return cache[(p, i, stride, bool(classes))]
 
 
 def strata_grid(n: int):
@@ -456,17 +463,23 @@ def uniform_bits(table: Table, index_range: int, environment: bool = False, per_
     return cache[key]
 
 
-def window_uniform_bits(table: Table, p: int, i: int, index_range: int, stride: int = 1) -> int:
+def window_uniform_bits(table: Table, p: int, i: int, index_range: int, stride: int = 1,
+                        classes: bool = False) -> int:
     """:func:`uniform_bits` of the light group's sample read from
-    :func:`window_sequences_np` (``stride``): over a uniform window, cell, symmetry and
-    index ``0 .. index_range-1``, the largest ``b`` at which every ``2^-b x 2^-b``
-    cell of the window's unit square receives the same number of draws (counted on
-    the 32-bit digits; at least the cell's ``log2 i`` digits).  Cached per table."""
-    key = ("window", p, i, index_range, stride)
+    :func:`window_sequences_np` (``stride``, ``classes``): over a uniform window, cell,
+    symmetry and index ``0 .. index_range-1``, the largest ``b`` at which every
+    ``2^-b x 2^-b`` cell of the window's unit square receives the same number of draws
+    (counted on the 32-bit digits; at least the cell's ``log2 i`` digits).
+    ``index_range`` 0: the index is not drawn (pixel sample j reads block j), and
+    the least ``b`` over the blocks is returned.  Cached per table."""
+    key = ("window", p, i, index_range, stride, bool(classes))
     cache = _uniform_cache.setdefault(table, {})
     if key not in cache:
-        F = window_sequences_np(table, p, i, stride)[:, :, :index_range].reshape(-1, 2)
-        cache[key] = _uniform_level(F, 0)
+        W = window_sequences_np(table, p, i, stride, classes)
+        if index_range:
+            cache[key] = _uniform_level(W[:, :, :index_range].reshape(-1, 2), 0)
+        else:
+            cache[key] = min(_uniform_level(W[:, :, j].reshape(-1, 2), 0) for j in range(p))
     return cache[key]
 
 
@@ -536,10 +549,11 @@ def device_prefix(dev: DeviceTable, count: int, digits: int = 32, projections: s
     return dev.derived(("prefix", count, digits, projections), make)
 
 
-def device_windows(dev: DeviceTable, p: int, i: int, stride: int):
-    """:func:`window_sequences_np` of ``p`` samples and ``i x i`` windows on the device
-    table ``dev``, as 32-bit fractions, x and y side by side (one packet gather per sample)."""
-    return dev.derived(("windows", p, i, stride), lambda table: window_sequences_np(table, p, i, stride))
+def device_windows(dev: DeviceTable, p: int, i: int, stride: int, classes: bool = False):
+    """:func:`window_sequences_np` of ``p`` samples (or classes) and ``i x i`` windows on the
+    device table ``dev``, as 32-bit fractions, x and y side by side (one packet gather per sample)."""
+    return dev.derived(("windows", p, i, stride, bool(classes)),
+                       lambda table: window_sequences_np(table, p, i, stride, classes))
 
 
 def device_strata(dev: DeviceTable, s: int, t: int, stride: int):

@@ -108,6 +108,22 @@ def make_classes(mi, dr):
         def _seed_group(self):
             pass
 
+        def _check_film(self, who):
+            """The film width, after checking that the film's size numbers the lanes
+            (``pixel * samples_per_pass + j``, pixels row-major)."""
+            cfg = self.cfg
+            w, h, spw = cfg.film_width, cfg.film_height, cfg.samples_per_pass
+            W = self.wavefront_size()  # 1: mi.render's re-seed once the render is done
+            if W > 1 and w == 0:
+                raise RuntimeError(f"{who}: the film size is unknown: load the scene with "
+                                   f"mitsuba_art.load_file() or call mitsuba_art.check_scene(scene), or set "
+                                   f"film_width and film_height")
+            if W > 1 and W != w * h * spw:
+                raise RuntimeError(f"{who}: a wavefront of {W} lanes is not film_width x film_height x "
+                                   f"samples_per_pass = {w} x {h} x {spw}: set the film's crop size "
+                                   f"(mitsuba_art.check_scene does)")
+            return w
+
         def _seed_of(self, pixel):
             return pixel_seed(self._base_hash, pixel)
 
@@ -483,16 +499,7 @@ def make_classes(mi, dr):
             """``screen_space``: the film must number the lanes; each lane's Morton code in
             its block of 2^K x 2^K pixels."""
             cfg = self.cfg
-            w, h, spw = cfg.film_width, cfg.film_height, cfg.samples_per_pass
-            W = self.wavefront_size()  # 1: mi.render's re-seed once the render is done
-            if W > 1 and w == 0:
-                raise RuntimeError("art sampler: screen_space needs the film size: load the scene with "
-                                   "mitsuba_art.load_file() or call mitsuba_art.check_scene(scene), or set "
-                                   "film_width and film_height")
-            if W > 1 and W != w * h * spw:
-                raise RuntimeError(f"art sampler: screen_space: a wavefront of {W} lanes is not film_width x "
-                                   f"film_height x samples_per_pass = {w} x {h} x {spw}: set the film's crop "
-                                   f"size (mitsuba_art.check_scene does)")
+            w = self._check_film("art sampler: screen_space")
             px = self._lane_pixel
             x, y = px % max(w, 1), px // max(w, 1)
             mask, gmask = (1 << cfg.screen_levels) - 1, (1 << self._group_levels()) - 1
@@ -559,11 +566,11 @@ def make_classes(mi, dr):
 
         def _windowed(self):
             """The stride of the window origins when the group reads its window as one
-            scrambled (0, 2)-sequence (:func:`art_core.sequence.window_sequences_np`):
-            tiled mode with the net projections, where :func:`~art_core.sequence.window_stride`
-            finds one; else None."""
+            scrambled (0, 2)-sequence (:func:`art_core.sequence.window_sequences_np`; in mode
+            ``multiclass`` of the tiles' classes) with the net projections, where
+            :func:`~art_core.sequence.window_stride` finds one; else None."""
             c = self.cfg
-            if c.mode != "tiled" or c.projections != "nets":
+            if c.mode == "progressive" or c.projections != "nets":
                 return None
             return window_stride(c.table, self._group_count(), c.window)
 
@@ -581,7 +588,8 @@ def make_classes(mi, dr):
                 b, r, n = self.cfg.window.bit_length() - 1, self._index_range(), self._group_count()
                 if r and self._group_levels():  # the pixel's chunk is uniform too: every entry
                     r = n
-                return window_uniform_bits(self.cfg.table, n, self.cfg.window, r, stride) - b if r else 0
+                classes = self.cfg.mode == "multiclass"
+                return window_uniform_bits(self.cfg.table, n, self.cfg.window, r, stride, classes) - b if r else 0
             return uniform_bits(self.cfg.table, self._index_range(), environment=True,
                                 per_class=self.cfg.mode == "multiclass", projections=self.cfg.projections,
                                 count=_pow2(self.cfg.sample_count))
@@ -862,7 +870,7 @@ def make_classes(mi, dr):
                 m = n.bit_length() - 1
                 Q = -(-table.period // stride)
                 j = (((oy * Q + (ox >> 3)) * n + self.m_group_index) * i + wy) * i + wx
-                X, Y = gather_pair(device_windows(dev, n, i, stride), j)
+                X, Y = gather_pair(device_windows(dev, n, i, stride, cfg.mode == "multiclass"), j)
                 p = to_unit(X, Y, sym_w, kx >> b, ky >> b, self._scramble(b + gbits, m + 2 * b, g0, g1))
                 return mi.Point2f(p.x, p.y)
             # The window is cut from the periodic environment: for i <= 2*rho+1 its
@@ -1040,16 +1048,7 @@ def make_classes(mi, dr):
 
         def _seed_group(self):
             cfg = self.cfg
-            w, h, spw = cfg.film_width, cfg.film_height, cfg.samples_per_pass
-            W = self.wavefront_size()  # 1: mi.render's re-seed once the render is done
-            if W > 1 and w == 0:
-                raise RuntimeError("zsobol sampler: the film size is unknown: load the scene with "
-                                   "mitsuba_art.load_file() or call mitsuba_art.check_scene(scene), or set "
-                                   "film_width and film_height")
-            if W > 1 and W != w * h * spw:
-                raise RuntimeError(f"zsobol sampler: a wavefront of {W} lanes is not "
-                                   f"film_width x film_height x samples_per_pass = {w} x {h} x {spw}: set the "
-                                   f"film's crop size (mitsuba_art.check_scene does)")
+            w, h = self._check_film("zsobol sampler"), cfg.film_height
             self._bits = zsobol.index_bits(max(w, 1), max(h, 1), cfg.sample_count)
             px = self._lane_pixel
             self.m_code = zsobol.morton(px % max(w, 1), px // max(w, 1)) << self._bits[1]
