@@ -117,6 +117,14 @@ SHIPPED = {
                         union_polish_iterations=200, stratify=True),
     "art_mc2_n15": dict(n=15, ratio=2, rho=1, seed=20260105, classes=2, union_step=1.0, final_passes=3,
                         union_polish_iterations=200, stratify=True),
+    # 8 and 16 classes, for art_multiclass at 8 and 16 spp: the same passes, no quadrant strata
+    # (one per class needs C <= 4); the sampler's window sequences stratify the union instead.
+    "art_mc8_n15": dict(n=15, ratio=2, rho=1, seed=20261218, classes=8, union_step=1.0, final_passes=3,
+                        union_polish_iterations=200),
+    "art_mc16_n15": dict(n=15, ratio=2, rho=1, seed=20261219, classes=16, union_step=1.0, final_passes=3,
+                         union_polish_iterations=200),
+    "art_mc64_n15": dict(n=15, ratio=2, rho=1, seed=20261220, classes=64, union_step=1.0, final_passes=3,
+                         union_polish_iterations=200),
 }
 
 
@@ -173,8 +181,8 @@ def build(name: str, n: int = 21, ratio: int = 2, rho: int = 6, seed: int = 0,
     _check("seed", seed, isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and seed >= 0,
            "an integer >= 0")
     _check("rho", rho, isinstance(rho, (int, np.integer)) and rho >= 1, "an integer >= 1")
-    _check("classes", classes, isinstance(classes, (int, np.integer)) and 1 <= classes <= 16,
-           "an integer in 1..16")
+    _check("classes", classes, isinstance(classes, (int, np.integer)) and 1 <= classes <= 64,
+           "an integer in 1..64")
     accepted = dict(DEFAULTS, **(MULTICLASS_DEFAULTS if classes > 1 else {}))
     unknown = sorted(set(options) - set(accepted))
     if unknown:

@@ -130,8 +130,10 @@ def index(x, y, j, levels, m, key):
     return index_code((morton(x, y) << m) | j if m < 32 else j, levels, m, key)
 
 
-def index_code(code, levels, m, key):
-    """:func:`index` of the unpermuted index ``code`` (Morton code, then sample bits)."""
+def index_code(code, levels, m, key, shared=0):
+    """:func:`index` of the unpermuted index ``code`` (Morton code, then sample bits).
+    ``shared``: the lowest ``shared`` base-4 digits take one permutation per level (keyed
+    by ``key`` alone, not by the digits above)."""
     import drjit as dr
     UInt = type(key)
     total, low = 2 * levels + m, m & 1
@@ -139,6 +141,8 @@ def index_code(code, levels, m, key):
     out = UInt(0)
     for shift in range(low, total, 2):
         higher = code >> (shift + 2) if shift + 2 < 32 else UInt(0)
+        if shift < low + 2 * shared:
+            higher = UInt(0)
         h = mix(higher ^ mix(key + (shift * _LEVEL_SALT & _M32)))
         p = dr.gather(UInt, perms, ((h >> 8) * 24) >> 24)
         d = (code >> shift) & 3

@@ -212,3 +212,27 @@ def test_passes_path_and_spectral():
         assert np.isfinite(c).all() and c.mean() > 0
     finally:
         mi.set_variant("llvm_ad_rgb")
+
+
+def test_the_pixel_order_is_a_bijection_and_every_window_holds_all_residues():
+    """The chunk map (Morton code, digits permuted): a bijection of each block's chunks for
+    every key; with the lowest two levels shared by the block, every 2 x 2 and 4 x 4 window
+    of pixels -- aligned or not -- holds every chunk residue mod 4 and mod 16, which the
+    map with every level hashed (Ahmed & Wonka's) does not."""
+    import drjit as dr
+    from mitsuba_art import zsobol
+    from mitsuba_art.sampler import SHARED_LEVELS
+    K = 4
+    y, x = np.divmod(np.arange(16 * 16), 16)
+    code = zsobol.morton(mi.UInt32(x), mi.UInt32(y))
+    for key in (1, 0xBEEF, 0x12345678):
+        maps = {s: zsobol.index_code(code, K, 0, mi.UInt32(key), s).numpy().reshape(16, 16)
+                for s in (0, SHARED_LEVELS)}
+        for c in maps.values():
+            assert sorted(c.ravel()) == list(range(256))
+        for w in (2, 4):
+            windows = np.lib.stride_tricks.sliding_window_view(maps[SHARED_LEVELS] % (w * w), (w, w))
+            assert all(len(set(v.ravel())) == w * w for v in windows.reshape(-1, w, w))
+        hashed = np.lib.stride_tricks.sliding_window_view(maps[0] % 4, (2, 2)).reshape(-1, 4)
+        assert not all(len(set(v)) == 4 for v in hashed)
+    dr.eval()

@@ -527,6 +527,28 @@ def test_tiled_window_is_a_02_sequence(p, k, randomize):
     assert not _nets(rooks, mk) and not _nets(rooks.reshape(48, p * k, 2), mpk)
 
 
+@pytest.mark.parametrize("p,k", [(2, 4), (4, 4), (4, 16), (8, 4), (8, 16)])
+def test_multiclass_window_is_a_02_sequence_of_the_classes(p, k):
+    """Multi-class mode: the window's class points made one (0, 2)-sequence -- each pixel
+    sample's k light samples (one class, one per cell) a net, the pixel's p k a net -- and
+    every sample uniform in the cells one digit finer than the counted level (chi-square)."""
+    from art_core import sequence
+    pts = light_samples({"type": "art_multiclass"}, p, k, pixels=48, seed=5)             # (px, p, k, 2)
+    mk, mpk = k.bit_length() - 1, (p * k).bit_length() - 1
+    assert _nets(pts, mk) and _nets(pts.reshape(48, p * k, 2), mpk)
+    i = int(np.sqrt(k))
+    assert (np.floor(pts * i).astype(int) == np.floor(pts[:, :1] * i).astype(int)).all()   # q's cell, every j
+    from mitsuba_art.config import multiclass_table
+    t = art_core.load_table(multiclass_table(p))
+    b = sequence.window_uniform_bits(t, p, i, p, sequence.window_stride(t, p, i), classes=True)
+    assert b >= mpk // 2                                             # at least what the union's net guarantees
+    pixels = 1 << 14
+    got = light_samples({"type": "art_multiclass"}, p, k, pixels=pixels, seed=7)
+    for j in {0, p - 1}:
+        chi2v, dof = chi2_fine_cells(got[:, j, 0], b + 1)
+        assert chi2v < dof + 5 * np.sqrt(2 * dof), (j, chi2v)
+
+
 @pytest.mark.parametrize("p,k", [(4, 4), (4, 16)])
 def test_window_uniform_bits_are_exact_and_the_test_sees_one_too_many(p, k, monkeypatch):
     """Tiled mode reading window sequences: one light sample falls uniformly into the 2D
