@@ -62,6 +62,7 @@ True
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
 import numpy as np
 
@@ -97,7 +98,7 @@ class ImportanceSamples:
     ``sum(g(x) * weights)`` estimates the integral of ``g`` over the rectangle, unbiased
     (the sample count is random with expectation ``n``)."""
 
-    points: np.ndarray
+    points: Any  # (n, 2) float64 (NumPy), or the Dr.Jit method's Array2f
     pdf: np.ndarray
     weights: np.ndarray
     n: float
@@ -198,9 +199,10 @@ def adaptive_sample_np(density, n, *, table=None, rect=None, tile_size=None, ori
 
     state = (g.ids.copy(), np.zeros(g.count, np.int64), np.zeros(g.count, np.int64),
              np.zeros(g.count, np.int64), np.arange(g.count, dtype=np.int64))
-    out = {"x": [], "y": [], "index": [], "tile": [], "value": []}
+    out: dict[str, list] = {"x": [], "y": [], "index": [], "tile": [], "value": []}
     total = visited = max_active = 0
-    L, parent = 0, None
+    L = 0
+    parent: tuple[np.ndarray, ...] = ()
     while True:
         # level L: decide every sub-tile of `state` (the level-0 tiles, then the viable
         # children of the active level-(L-1) sub-tiles), in chunks of parents to bound memory
@@ -214,7 +216,8 @@ def adaptive_sample_np(density, n, *, table=None, rect=None, tile_size=None, ori
             else:
                 sub, new = tuple(a[lo:hi] for a in state), np.ones(hi - lo, bool)
             visited += len(sub[0])
-            emit, descend, x, y, f, KB = evaluate(L, *sub, new)
+            tid, X, Y, j, tile = sub
+            emit, descend, x, y, f, KB = evaluate(L, tid, X, Y, j, tile, new)
             for key, v in (("x", x), ("y", y), ("index", sub[3]), ("tile", sub[4]), ("value", f)):
                 out[key].append(v[emit])
             total += int(emit.sum())

@@ -14,12 +14,16 @@ Results are lattice coordinates: cell ``(X, Y)`` covers ``[X, X+1) x [Y, Y+1)``.
 from __future__ import annotations
 
 import weakref
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .device import DeviceTable, _array2f, _check_uint
 from .ids import ThueMorseIDs
 from .table import Table
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
 
 __all__ = ["cell_ids_np", "lattice_np", "cell_ids", "lattice", "environment_points"]
 
@@ -43,14 +47,14 @@ def lattice_np(table: Table, X, Y, periodic: bool = False, cls: int = 0) -> np.n
     return np.stack([X + p[..., 0], Y + p[..., 1]], -1)
 
 
-def environment_points(table: Table, cls=0) -> np.ndarray:
+def environment_points(table: Table, cls: int | Sequence[int] = 0) -> np.ndarray:
     """Level-0 samples of the whole ``P x P`` periodic environment, scaled to [0, 1)^2.
 
     ``cls`` may be an int or a sequence of classes (their union is returned).
     """
     P = table.period
     Y, X = np.mgrid[0:P, 0:P]
-    classes = [cls] if np.isscalar(cls) else list(cls)
+    classes = [cls] if isinstance(cls, (int, np.integer)) else [int(c) for c in cls]
     pts = np.concatenate([lattice_np(table, X.ravel(), Y.ravel(), True, c) for c in classes])
     return pts / P
 
@@ -76,8 +80,8 @@ class _WindowHash:
         self.Q, self.lut = Q, lut
 
 
-_hashes = {}
-_device = weakref.WeakKeyDictionary()
+_hashes: dict = {}
+_device: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def _column_ids(n: int, X, UInt, lut):

@@ -174,7 +174,8 @@ def gf_mul_np(m: int) -> np.ndarray:
     return out
 
 
-_NET_INVERSE = weakref.WeakKeyDictionary()  # Table -> {(n, projections): inverse}, freed with the table
+#: Table -> {(n, projections): inverse}, freed with the table
+_NET_INVERSE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def net_inverse_np(table: Table, n: int, projections: str) -> np.ndarray:
@@ -296,7 +297,7 @@ def scrambled_index_np(j, count: int, mode: str, key, rot) -> np.ndarray:
     return j
 
 
-def _fixed(plan: Plan, tile, index) -> tuple:
+def _fixed(plan: Plan, tile, index) -> tuple[np.ndarray, np.ndarray]:
     """The 32-bit digits the sampler's retrieval reads (``sample_fixed`` with the plan's
     depth, count, digits and projections): the precomputed prefix where it fits, else
     the unrolled descent of Algorithm 2."""
@@ -369,12 +370,19 @@ def _in_cell_np(c, local, count: int) -> np.ndarray:
     return np.minimum(np.minimum(g, up.view(np.float32)), ONE_MINUS)
 
 
+def _strata(plan: Plan) -> tuple:
+    """``plan.strata``, which a multi-jittered dimension needs (``ValueError`` if the plan has none)."""
+    if plan.strata is None:
+        raise ValueError(f"a plan of {plan.count} samples (a power of two) has no multi-jittered strata")
+    return plan.strata
+
+
 def _orthogonal_cell_np(plan: Plan, dim: int, key, film_keys) -> np.ndarray:
     """The cell of every pixel sample in dimension ``dim >= 1`` for ``N = s^2``, ``s`` an odd
     prime: columns ``a + l b + u`` and ``a + (l + 1) b + v`` (mod ``s``) of the Bose
     orthogonal array over the film's cell ``(a, b)`` (Jarosz et al. 2019), ``l = 2k + 1``
     for the ``k``-th column pair, cycled over the dimensions from a random start."""
-    s = plan.strata[0]
+    s = _strata(plan)[0]
     f0, f1, f2, _ = (np.uint32(np.asarray(h).reshape(())) for h in film_keys)
     c0 = index_np(np.arange(plan.count), plan.count, f1 >> np.uint32(3), f2).astype(np.int64)
     b, a = np.divmod(c0, s)
@@ -391,7 +399,7 @@ def multijittered_np(plan: Plan, keys, j, dim: int = 0, film_keys=None, symmetry
     cells (or, for ``dim >= 1`` of an orthogonal plan, the orthogonal-array cell over the
     film's, whose keys are ``film_keys``), x-sub-stratum ``rho_x[cy] + tau_x`` (mod ``t``),
     y-sub-stratum ``rho_y[cx] + tau_y`` (mod ``s``), jittered, then a symmetry."""
-    (s, t, stride), N = plan.strata, plan.count
+    (s, t, stride), N = _strata(plan), plan.count
     h0, h1, h2, h3 = (np.uint32(np.asarray(h).reshape(())) for h in keys)
     j = np.asarray(j, dtype=np.int64)
     c = index_np(j, N, h1 >> np.uint32(3), h2).astype(np.int64)
@@ -521,10 +529,12 @@ class ART:
             raise ValueError(f"ART.random: a pixel of the sampler has sample_count={self.sample_count} samples; "
                              f"{self.num_generated} were drawn, so at most {left} remain, not {n}: construct "
                              f"ART(sample_count=...) with the total to draw them in several calls")
-        out = np.empty((n, 2))
+        out, plan = np.empty((n, 2)), self.plan
+        if plan is None:  # n == 0 before any draw
+            return out
         for lo in range(0, n, self.CHUNK):
             j = np.arange(self.num_generated + lo, self.num_generated + min(n, lo + self.CHUNK))
-            out[lo:lo + len(j)] = delivered_np(self.plan, self.keys, j, self.dimension, self._film_keys,
+            out[lo:lo + len(j)] = delivered_np(plan, self.keys, j, self.dimension, self._film_keys,
                                                self._tile, self._symmetry)
         self.num_generated += n
         return out

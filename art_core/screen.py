@@ -40,7 +40,7 @@ __all__ = ["SCREEN_POINTS", "SCREEN_TILES", "screen_levels", "screen_tiles", "sc
 #: tiles precomputed: 256 x 4096 points, 4 MB on the device at 16 digits.
 SCREEN_POINTS, SCREEN_TILES = 1 << 12, 256
 
-_cache = weakref.WeakKeyDictionary()  # Table -> {key: array}
+_cache: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # Table -> {key: array}
 
 
 def screen_levels(n: int) -> int:

@@ -240,7 +240,7 @@ def load_table(table=None, *, validate: bool = True) -> Table:
     return _read(path, validate)
 
 
-_SHIPPED = {}  # shipped name -> Table
+_SHIPPED: dict = {}  # shipped name -> Table
 
 
 def _read(path: Path, validate: bool) -> Table:

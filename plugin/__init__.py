@@ -15,10 +15,18 @@ to install instead of letting LLVM abort the process.  Scalar variants are not
 supported (the sampler is vectorized): loading it there raises a clear error.
 """
 
+from __future__ import annotations
+
+import os
+from typing import TYPE_CHECKING, Any
+
 import art_core  # noqa: F401  (configures DRJIT_LIBLLVM_PATH if still possible)
 from art_core._llvm import llvm_status, require_working_llvm
 
 from .config import MODES, GroupConfig, LDConfig, SamplerConfig, ZSobolConfig
+
+if TYPE_CHECKING:
+    from art_core.table import Table
 
 __all__ = ["set_default_table", "register", "check_variant", "check_scene", "load_file", "light_dimension",
            "llvm_status", "require_working_llvm", "MODES", "SamplerConfig", "LDConfig",
@@ -28,10 +36,10 @@ __all__ = ["set_default_table", "register", "check_variant", "check_scene", "loa
 SAMPLERS = ("art", "art_tiled", "art_multiclass", "art_screen", "art_tiled_screen", "art_multiclass_screen",
             "ld_grouped", "ld_grouped_xor", "zsobol")
 
-_classes = {}
+_classes: dict = {}
 
 
-def set_default_table(table=None):
+def set_default_table(table: str | os.PathLike | Table | None = None) -> str | os.PathLike | Table | None:
     """Use ``table`` (a shipped name, a file or a ``Table``; None: the shipped default)
     for every ``art`` sampler that names none, e.g. in scene files shared with
     Mitsuba's samplers.  Returns the previous setting."""
@@ -44,7 +52,7 @@ def set_default_table(table=None):
     return old
 
 
-def check_variant(variant=None, plugin="art"):
+def check_variant(variant: str | None = None, plugin: str = "art") -> str:
     """Raise ``RuntimeError`` if ``variant`` (default: Mitsuba's current one) cannot
     run the ``plugin`` sampler (one of :data:`SAMPLERS`): a scalar variant, or an
     ``llvm_*`` one with a broken LLVM."""
@@ -60,7 +68,7 @@ def check_variant(variant=None, plugin="art"):
     return variant
 
 
-def register(variant=None):
+def register(variant: str | None = None) -> None:
     """Register the ``art`` sampler for the current Mitsuba variant (idempotent)."""
     import drjit as dr
     import mitsuba as mi
@@ -104,16 +112,16 @@ def _install():
 _install()
 
 
-def light_dimension(sensor):
+def light_dimension(sensor) -> int:
     """Index of the first dimension after the camera's own for ``sensor`` (Mitsuba 3 order):
     film position (2D), then aperture (2D, thin lens), time (1D, motion blur),
     wavelength (1D, spectral variants)."""
     import mitsuba as mi
     return (1 + int(sensor.needs_aperture_sample()) + int(sensor.shutter_open_time() > 0)
-            + int(mi.is_spectral))
+            + int(bool(mi.is_spectral)))
 
 
-def film_size(sensor):
+def film_size(sensor) -> tuple[int, int]:
     """The film size whose pixels a wavefront numbers row-major: the crop size, plus the
     reconstruction filter's border on each side when the film samples it (as Mitsuba's
     integrators do)."""
@@ -125,7 +133,7 @@ def film_size(sensor):
     return w, h
 
 
-def check_scene(scene, sensor=0):
+def check_scene(scene, sensor: int = 0):
     """Fit a scene's ``art`` sampler to its integrator and sensor, and check it.
 
     Sets the film size of a ``zsobol`` sampler and of an ``art`` sampler with
@@ -139,13 +147,13 @@ def check_scene(scene, sensor=0):
     parameter to change; returns the sampler (or None if it is not ``art``).
     """
     import re
-    sensor = scene.sensors()[sensor]
-    s = sensor.sampler()
+    camera = scene.sensors()[sensor]
+    s = camera.sampler()
     cfg = getattr(s, "cfg", None)
     if not isinstance(cfg, GroupConfig):
         return None
-    if isinstance(cfg, ZSobolConfig) or getattr(cfg, "screen_space", "none") != "none":
-        cfg.set_film(*film_size(sensor))
+    if isinstance(cfg, ZSobolConfig) or (isinstance(cfg, SamplerConfig) and cfg.screen_space != "none"):
+        cfg.set_film(*film_size(camera))
     if not cfg.grouped:
         return s
     integ = scene.integrator()
@@ -156,7 +164,7 @@ def check_scene(scene, sensor=0):
                              f"integrator, not {integ.class_name()}: set light_samples")
         cfg.set_light_samples(int(m.group(1)))
     if cfg.light_dimension_auto:
-        cfg.light_dimension = light_dimension(sensor)
+        cfg.light_dimension = light_dimension(camera)
     k = cfg.light_samples
     if integ.class_name() != "DirectIntegrator":
         if k > 1:
@@ -167,14 +175,14 @@ def check_scene(scene, sensor=0):
     if m and int(m.group(1)) != k:
         raise ValueError(f"{cfg.plugin} sampler: 'light_samples' ({k}) must equal the direct integrator's "
                          f"emitter_samples ({m.group(1)})")
-    expect = light_dimension(sensor)
+    expect = light_dimension(camera)
     if cfg.light_dimension != expect:
         raise ValueError(f"{cfg.plugin} sampler: 'light_dimension' is {cfg.light_dimension}, but this sensor draws "
                          f"{expect} dimension(s) before the emitter samples: set light_dimension={expect}")
     return s
 
 
-def integrator_samples_per_pass(path, **params):
+def integrator_samples_per_pass(path: str | os.PathLike, **params) -> int | None:
     """The ``samples_per_pass`` of the scene file's integrator (``$name`` resolved from
     ``params`` and the file's ``<default>`` elements), or None when it has none.
 
@@ -190,17 +198,17 @@ def integrator_samples_per_pass(path, **params):
         for e in integ:
             if e.get("name") == "samples_per_pass":
                 v = e.get("value", "")
-                v = defaults.get(v[1:], v) if v.startswith("$") else v
-                return int(v)
+                return int(defaults.get(v[1:]) or v if v.startswith("$") else v)
     return None
 
 
-def load_file(path, **params):
+def load_file(path: str | os.PathLike, **params):
     """``mi.load_file`` followed by :func:`check_scene` (resolving automatic values), and
     the sampler's pass size fitted to the integrator's ``samples_per_pass`` if the
     file sets one (an explicit, different sampler value raises ``ValueError``)."""
     import mitsuba as mi
-    scene = mi.load_file(str(path), **{k: str(v) for k, v in params.items()})
+    values: dict[str, Any] = {k: str(v) for k, v in params.items()}
+    scene = mi.load_file(str(path), **values)
     s = check_scene(scene)
     spp_pass = integrator_samples_per_pass(path, **params)
     cfg = getattr(s, "cfg", None)

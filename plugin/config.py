@@ -35,7 +35,7 @@ LD_SCRAMBLES = ("owen", "xor")
 MAX_LIGHT_DIMENSION = 4
 
 #: Table used when an ``art`` sampler names none (``mitsuba_art.set_default_table``).
-_DEFAULTS = {"table": None}
+_DEFAULTS: dict = {"table": None}
 
 
 def multiclass_table(classes: int) -> str:
@@ -60,6 +60,7 @@ class GroupConfig:
 
     plugin = "art"
     grouped = True
+    mode: str  # each sampler's own (SamplerConfig: its parameter)
 
     def __init__(self, sample_count, seed=0, light_samples=1, light_dimension=-1, samples_per_pass=0,
                  spectral=False):

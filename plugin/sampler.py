@@ -345,8 +345,13 @@ def make_classes(mi, dr):
              one scrambled (0, 2)-sequence
              (:func:`art_core.sequence.window_sequences_np`): each pixel sample's *k*
              points a net, all *p·k* a net; else each tile's own net.  ``multiclass`` (Fig. 5e): as
-             ``tiled`` with a multi-class table, pixel sample *j* taking class *j*
-             (its other dimensions use the default single-class table).
+             ``tiled`` with a multi-class table (shipped: 2, 4, 8, 16 and 64 classes),
+             pixel sample *j* taking class pi(*j*) of every window tile, where the
+             window's class points are made one scrambled (0, 2)-sequence the same way
+             (one block per class; *c·k* <= 256): each pixel sample's *k* points a
+             net, all *c·k* a net, each class's blue noise kept as far as the
+             projection's flips allow.  Its other dimensions use the default
+             single-class table.
          * - light_samples
            - |int|
            - *k*, the ``emitter_samples`` of the ``direct`` integrator; a square in
@@ -400,9 +405,9 @@ def make_classes(mi, dr):
              (:mod:`art_core.nets`: still a net, the same 1D strata and offsets).
              ``rooks``: only the per-axis ranks (N-rooks).  ``table``: the table's
              points.  Every sub-tile keeps its share of points.  In mode ``tiled`` ``nets`` reads the
-             window sequences where they fit (see ``mode``); in mode
-             ``multiclass`` each tile's class points are projected like a prefix
-             (*N* the class count).  A ``sample_count`` that is not a power of two
+             window sequences where they fit (see ``mode``), in mode
+             ``multiclass`` the class sequences; where they do not, each tile's class
+             points are projected like a prefix (*N* the class count).  A ``sample_count`` that is not a power of two
              (with ``permute``) gives the progressive dimensions correlated
              multi-jittered sets whose sub-strata permutations come from an ART
              window instead (see ``_multijittered``).  ``auto`` (default):
@@ -890,7 +895,7 @@ def make_classes(mi, dr):
             if cfg.mode == "tiled":
                 X, Y = sample_fixed(table, wtile, self.m_group_index, depth=depth_for(table, n), check=False,
                                     digits=self._digits(gbits), count=n, projections=cfg.projections)
-            else:  # multiclass: class j's point of the window tile, level 0
+            else:  # multiclass without window sequences: class j's point of the window tile, level 0
                 X, Y = device_fixed(dev, wtile, dr.minimum(self.m_sample_index, table.classes - 1), cfg.projections)
             # The window's symmetry on the cell and the point within it, after the shift
             if i == 1 << b:  # i = 2^b: the cell's digits lead the point's, all exact

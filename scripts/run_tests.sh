@@ -9,4 +9,5 @@ VENV=${ART_VENV:-.venv}
 "$VENV/bin/python" -m pip install -q --upgrade pip
 "$VENV/bin/python" -m pip install -q ".[test]"
 "$VENV/bin/python" -m ruff check art_core plugin scripts tests
+"$VENV/bin/python" -m mypy
 exec "$VENV/bin/python" -m pytest -q tests "$@"

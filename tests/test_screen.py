@@ -220,6 +220,7 @@ def test_the_pixel_order_is_a_bijection_and_every_window_holds_all_residues():
     of pixels -- aligned or not -- holds every chunk residue mod 4 and mod 16, which the
     map with every level hashed (Ahmed & Wonka's) does not."""
     import drjit as dr
+
     from mitsuba_art import zsobol
     from mitsuba_art.sampler import SHARED_LEVELS
     K = 4

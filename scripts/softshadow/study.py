@@ -107,7 +107,7 @@ class StudyConfig:
     samplers: tuple = DEFAULT_SAMPLERS
     # powers of two and prime squares (Mitsuba's orthogonal renders only the latter) at one
     # light sample per pixel sample, and the Fig. 9 series 4 x k
-    budgets: tuple = tuple(parse_budgets("1x1,4x1,9x1,16x1,25x1,49x1,64x1,4x4,4x16"))
+    budgets: tuple = tuple(parse_budgets("1x1,4x1,9x1,16x1,25x1,49x1,64x1,4x4,4x16,16x4,16x16"))
     res: int = 128
     seeds: int = 8
     #: ``direct`` (the scene file's, emitter_samples = k) or ``path`` (max_depth, k = 1)
