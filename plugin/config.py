@@ -132,7 +132,7 @@ class SamplerConfig(GroupConfig):
         # mode 'multiclass' without a table: the shipped one whose classes match sample_count
         self.table_auto = mode == "multiclass" and table is None
         if self.table_auto:
-            table = multiclass_table(self.sample_count)
+            table = self._multiclass_for(self.sample_count)
         try:
             self.table = load_table(table)
         except TableError as e:
@@ -161,10 +161,22 @@ class SamplerConfig(GroupConfig):
             raise ValueError(f"art sampler: mode '{self.mode}' needs a square 'light_samples' "
                              f"(1, 4, 9, 16, 25, ...: an i x i window of tiles; 0 = auto), got {k}")
 
+    def _multiclass_for(self, spp):
+        """The shipped multi-class table for ``spp`` pixel samples: with ``screen_space`` the
+        one of 4 ``spp`` classes where shipped (2 x 2 pixels share a window's classes)."""
+        if self.screen_space != "none":
+            try:
+                return multiclass_table(4 * spp)
+            except ValueError:
+                pass
+        return multiclass_table(spp)
+
     def check_sample_count(self, spp):
-        if self.mode == "multiclass" and spp != self.table.classes:
+        blocks = self.table.classes // spp if self.mode == "multiclass" and self.table.classes % spp == 0 else 0
+        shared = blocks in (1, 4) and (blocks == 1 or self.screen_space != "none")
+        if self.mode == "multiclass" and not shared:
             if self.table_auto:
-                self.table = load_table(multiclass_table(spp))
+                self.table = load_table(self._multiclass_for(spp))
             else:
                 raise ValueError(
                     f"art sampler: mode 'multiclass' takes one pixel sample per class: 'sample_count' must be "

@@ -520,10 +520,15 @@ def make_classes(mi, dr):
             """``screen_space`` in mode ``tiled``: the Morton levels ``K_g`` of the blocks
             whose pixels share one window and take consecutive parts of its (0, 2)-sequence
             of ``4^K_g p k`` points, the most that :func:`~art_core.sequence.window_stride`
-            precomputes (0: each pixel its own window, as in mode ``multiclass``)."""
+            precomputes; in mode ``multiclass`` 1 where the table has 4 p classes (2 x 2
+            pixels share a window, each pixel p classes of it); else 0 (each pixel its own
+            window)."""
             c = self.cfg
-            if c.screen_space == "none" or c.mode != "tiled" or c.projections != "nets":
+            if c.screen_space == "none" or c.mode == "progressive" or c.projections != "nets":
                 return 0
+            if c.mode == "multiclass":  # a table of 4 p classes: each pixel of 2 x 2 takes p of them
+                K = int(c.table.classes == 4 * c.sample_count)
+                return K if K and window_stride(c.table, c.table.classes, c.window) else 0
             n, K = _pow2(c.sample_count), 0
             while window_stride(c.table, n << 2 * (K + 1), c.window):
                 K += 1
@@ -587,6 +592,8 @@ def make_classes(mi, dr):
             c = self.cfg
             if c.mode == "progressive" or c.projections != "nets":
                 return None
+            if c.mode == "multiclass" and self._group_count() != c.table.classes:
+                return None  # a 4 p-class table whose windows do not fit: each pixel's first p classes
             return window_stride(c.table, self._group_count(), c.window)
 
         def _group_count(self):

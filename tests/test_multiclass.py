@@ -104,6 +104,9 @@ def test_shipped_multiclass_table(name):
     assert (t.m, t.period) == (44, 48)
     fin = t.provenance["history"]["final"]
     assert min(fin["class_min_distance"]) > 0.3 and fin["min_distance"] >= 0.6
+    if t.classes > 4:  # no quadrant strata (one per class): the union polish alone
+        assert not spec.get("stratify") and fin["union_min_distance"] > 0.2
+        return
     assert spec.get("stratify") and fin["union_min_distance"] > 0.3     # union polish: no near-collisions
     q = np.floor(t.points * 2).astype(int) @ np.array([1, 2])           # one class per quadrant
     assert all(len(set(row)) == t.classes for row in q)

@@ -86,12 +86,13 @@ def test_pixel_blocks_are_nets_and_pixels_complementary(spp, w, h):
     assert not nets(blocks(plain[1], 2), 2 + m)
 
 
-def test_tiled_groups_of_neighbouring_pixels_are_one_net():
-    """Mode ``tiled``: the p k shadow samples of the pixels of an aligned 2^Kg x 2^Kg
-    block are one (0, 2], 2)-net (they share a window's (0, 2)-sequence), each pixel
-    sample's k points a net as before."""
+@pytest.mark.parametrize("plugin", ["art_tiled_screen", "art_multiclass_screen"])
+def test_light_groups_of_neighbouring_pixels_are_one_net(plugin):
+    """Modes ``tiled`` and ``multiclass``: the p k shadow samples of the pixels of an aligned
+    2^Kg x 2^Kg block are one net (they share a window's (0, 2)-sequence: multi-class, a
+    table of 4 p classes, p per pixel), each pixel sample's k points a net as before."""
     p, k, w = 4, 4, 8
-    s = mi.load_dict({"type": "art_tiled_screen", "sample_count": p, "light_samples": k, "film_width": w,
+    s = mi.load_dict({"type": plugin, "sample_count": p, "light_samples": k, "film_width": w,
                       "film_height": w})
     Kg = s._group_levels()
     assert Kg >= 1
