@@ -65,3 +65,19 @@ def nets(v, m):
         if not all(len(np.unique(c)) == c.size for c in cells.reshape(-1, cells.shape[-1])):
             return False
     return True
+
+
+def check_film_errors(mi, plugin):
+    """A sampler that numbers its lanes by the film's pixels (``zsobol``, the ``*_screen``
+    samplers): both sizes or none, a clear error when unset or when the wavefront is not
+    the film's, and mi.render's one-lane re-seed after a render accepted."""
+    import pytest
+    with pytest.raises(RuntimeError, match="set both 'film_width' and 'film_height'"):
+        mi.load_dict({"type": plugin, "film_width": 8})
+    s = mi.load_dict({"type": plugin})
+    with pytest.raises(RuntimeError, match="the film size is unknown"):
+        s.seed(0, 64)
+    s = mi.load_dict({"type": plugin, "film_width": 4, "film_height": 4})
+    with pytest.raises(RuntimeError, match="is not film_width x film_height"):
+        s.seed(0, 60)
+    s.seed(0, 1)

@@ -7,7 +7,7 @@ import pytest
 import art_core
 
 mi = pytest.importorskip("mitsuba")
-from helpers import chi2_limit, nets  # noqa: E402
+from helpers import check_film_errors, chi2_limit, nets  # noqa: E402
 
 import mitsuba_art  # noqa: E402
 from art_core.screen import screen_levels, screen_prefix_np, screen_uniform_bits  # noqa: E402
@@ -143,17 +143,9 @@ def test_parameters_are_validated():
         mi.load_dict({"type": "art", "screen_space": "hilbert"})
     with pytest.raises(RuntimeError, match="screen_space='morton' needs a power-of-two 'sample_count'"):
         mi.load_dict({"type": "art_screen", "sample_count": 9})
-    with pytest.raises(RuntimeError, match="set both 'film_width' and 'film_height'"):
-        mi.load_dict({"type": "art_screen", "film_width": 8})
     with pytest.raises(RuntimeError, match="the '_screen' plugins have screen_space 'morton'"):
         mi.load_dict({"type": "art_screen", "screen_space": "none"})
-    s = mi.load_dict({"type": "art_screen"})
-    with pytest.raises(RuntimeError, match="screen_space: the film size is unknown"):
-        s.seed(0, 64)
-    s = mi.load_dict({"type": "art_screen", "film_width": 4, "film_height": 4})
-    with pytest.raises(RuntimeError, match="is not film_width x film_height"):
-        s.seed(0, 60)
-    s.seed(0, 1)                                                       # mi.render's re-seed after a render
+    check_film_errors(mi, "art_screen")
     assert "screen_space = morton" in str(mi.load_dict({"type": "art_screen"}))
 
 

@@ -9,7 +9,7 @@ import pytest
 import art_core
 
 mi = pytest.importorskip("mitsuba")
-from helpers import check_nested_scramble, chi2, chi2_limit, nets, u32  # noqa: E402
+from helpers import check_film_errors, check_nested_scramble, chi2, chi2_limit, nets, u32  # noqa: E402
 
 import mitsuba_art  # noqa: E402,F401
 from art_core.device import stratified_bits  # noqa: E402
@@ -666,14 +666,6 @@ def test_zsobol_loads_and_validates():
     s = mi.load_string('<sampler type="zsobol" version="3.0.0"><integer name="sample_count" value="8"/>'
                        '<integer name="film_width" value="64"/><integer name="film_height" value="32"/></sampler>')
     assert s.sample_count() == 8 and "ZSobolSampler" in str(s) and s.cfg.film_width == 64
-    with pytest.raises(RuntimeError, match="set both 'film_width' and 'film_height'"):
-        mi.load_dict({"type": "zsobol", "film_width": 8})
     with pytest.raises(RuntimeError, match="more than 32"):
         mi.load_dict({"type": "zsobol", "film_width": 65536, "film_height": 4, "sample_count": 4})
-    s = mi.load_dict({"type": "zsobol"})
-    with pytest.raises(RuntimeError, match="the film size is unknown"):
-        s.seed(0, 64)
-    s = mi.load_dict({"type": "zsobol", "film_width": 4, "film_height": 4})
-    with pytest.raises(RuntimeError, match="is not film_width x film_height"):
-        s.seed(0, 63)
-    s.seed(0, 1)                                                     # mi.render's re-seed after a render
+    check_film_errors(mi, "zsobol")
