@@ -1,8 +1,9 @@
 """The ``art``, ``ld_grouped`` and ``zsobol`` samplers as Mitsuba 3 sampler plugins.
 
 Registered from Python (``mi.register_sampler``) for every JIT variant; see
-``mitsuba_art.register``.  The classes are created per variant because
-``mi.Sampler`` is a different type in each.
+``mitsuba_art.register``.  The classes are defined once, here; ``mi.Sampler`` is a
+different type in each variant, so :func:`make_classes` gives each of them that
+variant's base.
 
 All three number the lanes of a wavefront ``pixel * samples_per_pass + j``.
 ``art`` and ``ld_grouped`` keep one hash per pixel, from which every dimension
@@ -14,9 +15,11 @@ ordering the pixels by their Morton codes).  Both treat ``light_samples`` consec
 
 from __future__ import annotations
 
+import drjit as dr
+import mitsuba as mi
 import numpy as np
 
-from art_core.device import ONE_MINUS, DeviceTable
+from art_core.device import ONE_MINUS, DeviceTable, apply_symmetry, below, gather_pair, to_unit
 from art_core.flips import SHARED_SHIFT_DIGITS
 from art_core.samples import JITTER as _JITTER
 from art_core.samples import OA_PAIR as _OA_PAIR
@@ -29,8 +32,19 @@ from art_core.samples import gf_mul_np, net_inverse_np, pixel_seed, seed_hash
 from art_core.scramble import kensler_pow2 as _permute_pow2
 from art_core.scramble import mix as _mix
 from art_core.screen import device_screen, screen_tiles, screen_uniform_bits
-from art_core.sequence import prefix_np
+from art_core.sequence import (
+    depth_for,
+    device_fixed,
+    device_strata,
+    device_windows,
+    prefix_np,
+    sample_fixed,
+    uniform_bits,
+    window_stride,
+    window_uniform_bits,
+)
 
+from . import ld, zsobol
 from .config import LDConfig, SamplerConfig, ZSobolConfig
 
 #: ``screen_space``: the lowest Morton levels whose digit permutation is shared by the
@@ -42,1070 +56,12 @@ SHARED_LEVELS = 2
 _WINDOW_KEY, _GROUP_KEY, _SCREEN_KEY = 0x7A11ED5, 0x6E0C1A55, 0x5C4EE17
 
 
-def make_classes(mi, dr):
-    """``{'art': ARTSampler, 'ld_grouped': LDGroupedSampler, 'zsobol': ZSobolSampler}`` for the current variant."""
-    from art_core.device import DeviceTable, apply_symmetry, below, gather_pair, to_unit
-    from art_core.sequence import (
-        depth_for,
-        device_fixed,
-        device_strata,
-        device_windows,
-        sample_fixed,
-        uniform_bits,
-        window_stride,
-        window_uniform_bits,
-    )
-
-    from . import ld, zsobol
-
-    class GroupedSampler(mi.Sampler):
-        """Seeding, passes, copies and the light-group bookkeeping of both samplers."""
-
-        def __init__(self, props, config):
-            super().__init__(props)
-            self.cfg = config
-            super().set_sample_count(self.cfg.sample_count)
-            self._pass = 0
-            self._seeded = self._drew = False
-            self._ended = None  # (trace, dimension) of the last pass before advance()
-            self._known, self._film_cell = None, None  # the dimension drawn, if known while tracing
-            self._trace = [0, None]  # trace-time dimension counter, kind of the last draw
-            self._dim = 0  # the dimension while it is known at trace time, else None
-            self.m_pixel_seed = mi.UInt32(0)
-            self.m_lane_sample = mi.UInt32(0)
-            self.m_sample_index = mi.UInt32(0)
-            self.m_dimension = mi.UInt32(0)
-
-        # -- sample count and seeding --------------------------------------------
-        def set_sample_count(self, spp):
-            spp = int(spp)
-            if self.cfg.samples_per_pass_auto:
-                self.cfg.samples_per_pass = max(1, spp)  # mi.render(scene, spp=N): one pass of N
-            self.cfg.check_sample_count(spp)
-            self.cfg.sample_count = spp
-            super().set_sample_count(spp)
-
-        def seed(self, seed, wavefront_size=2**32 - 1):
-            W = int(wavefront_size)
-            if W == 1:  # mi.render re-seeds to one lane once the render is done
-                self._check_trace()
-            spw = self.cfg.samples_per_pass  # lane = pixel * spw + sample within the pass
-            if W < 1:
-                raise ValueError(f"{self.cfg.plugin} sampler: seed(): 'wavefront_size' must be >= 1 (one lane per "
-                                 f"pixel sample of a pass), got {W}")
-            super().seed(seed, W)
-            lane = dr.arange(mi.UInt32, W)
-            base = mi.UInt32(self.cfg.seed) + mi.UInt32(seed)  # a JIT value: re-seeding reuses kernels
-            dr.make_opaque(base)
-            # one integer hash per pixel (the per-dimension keys hash it again with TEA)
-            self._base_hash = seed_hash(base)
-            self._pixels, self._lane_pixel = (W + spw - 1) // spw, lane // spw
-            self.m_pixel_seed = self._seed_of(self._lane_pixel)
-            self.m_lane_sample = lane % spw
-            self._pass = 0
-            self.m_sample_index = mi.UInt32(self.m_lane_sample)
-            self.m_dimension = dr.opaque(mi.UInt32, 0)
-            self._trace, self._dim, self._ended = [0, None], 0, None
-            self._film_cell = None  # the film's cells, traced with its draw (see _progressive)
-            self._seeded = True
-            self._seed_group()
-
-        def _seed_group(self):
-            pass
-
-        def _check_film(self, who):
-            """The film width, after checking that the film's size numbers the lanes
-            (``pixel * samples_per_pass + j``, pixels row-major)."""
-            cfg = self.cfg
-            w, h, spw = cfg.film_width, cfg.film_height, cfg.samples_per_pass
-            W = self.wavefront_size()  # 1: mi.render's re-seed once the render is done
-            if W > 1 and w == 0:
-                raise RuntimeError(f"{who}: the film size is unknown: load the scene with "
-                                   f"mitsuba_art.load_file() or call mitsuba_art.check_scene(scene), or set "
-                                   f"film_width and film_height")
-            if W > 1 and W != w * h * spw:
-                raise RuntimeError(f"{who}: a wavefront of {W} lanes is not film_width x film_height x "
-                                   f"samples_per_pass = {w} x {h} x {spw}: set the film's crop size "
-                                   f"(mitsuba_art.check_scene does)")
-            return w
-
-        def _seed_of(self, pixel):
-            return pixel_seed(self._base_hash, pixel)
-
-        def _per_pixel(self, make, seed_of=None):
-            """Values that depend on the pixel alone: ``make(pixel seeds)`` (a tuple of
-            UInt32 vectors) evaluated once per pixel here, then read per lane with one
-            packet gather each -- not re-hashed in every kernel that draws a sample.
-            ``seed_of(pixels)``: the seeds (default: one hash per pixel)."""
-            pixels = dr.arange(mi.UInt32, self._pixels)
-            out = []
-            seeds = pixel_seed(self._base_hash, pixels) if seed_of is None else seed_of(pixels)
-            for v in make(seeds):
-                flat = dr.zeros(mi.UInt32, len(v) * self._pixels)
-                dr.scatter(flat, v, pixels)
-                dr.eval(flat)
-                out.append(dr.gather(type(v), flat, self._lane_pixel))
-            return out
-
-        # (Calling a base method through super() re-enters the Python override once
-        # via the trampoline; seed and set_sample_count are idempotent, advance and
-        # schedule_state do not call the base, whose counters these samplers never read.)
-        def advance(self):
-            self._ended = (self._trace, self._dim)  # the pass just traced, for _check_trace
-            self._pass += 1
-            self.m_sample_index = self.m_lane_sample + dr.opaque(mi.UInt32, self._pass * self.cfg.samples_per_pass)
-            self.m_dimension = dr.opaque(mi.UInt32, 0)
-            self._trace, self._dim = [0, None], 0
-            self._film_cell = None
-
-        def _state(self):
-            return ("m_pixel_seed", "m_lane_sample", "m_sample_index", "m_dimension")
-
-        def schedule_state(self):
-            dr.schedule(*(getattr(self, a) for a in self._state()))
-
-        def _next_dimension(self, kind):
-            cfg = self.cfg
-            if not self._seeded:
-                raise RuntimeError(f"{cfg.plugin} sampler: seed() must be called before drawing samples")
-            if self._pass * cfg.samples_per_pass >= cfg.sample_count:
-                raise RuntimeError(
-                    f"{cfg.plugin} sampler: pass {self._pass} runs past sample_count={cfg.sample_count}; if the "
-                    f"integrator renders in passes (its 'samples_per_pass', or Mitsuba's own split when "
-                    f"pixels x spp exceeds 2^32), give the sampler the same 'samples_per_pass'")
-            if cfg.grouped:
-                self._check_group(kind)
-            self._drew = True
-            dim = self.m_dimension
-            if self._dim is not None and not dr.flag(dr.JitFlag.SymbolicScope):
-                # known while tracing: an opaque value, so that every dimension runs the same kernel
-                self._known = self._dim
-                self._dim += 1
-                self.m_dimension = dr.opaque(mi.UInt32, self._dim)
-            else:  # inside (or after) a recorded loop
-                self._dim = self._known = None
-                self.m_dimension = dim + 1
-            return dim
-
-        def _check_group(self, kind):
-            """What the sampler can see of its integrator, checked while the kernel is
-            traced: the light group must be k consecutive 2D draws, as the ``direct``
-            integrator's emitter samples are.  A 1D draw inside the group means fewer
-            emitter samples than ``light_samples`` (followed by a BSDF sample) or
-            another integrator (``path`` draws BSDF and Russian-roulette samples
-            between its emitter samples).  ``direct``'s BSDF samples may follow the
-            group (a 2D and a 1D draw each, in either order), but two 2D draws right
-            after it, with no 1D between, mean more emitter samples than
-            ``light_samples``; :meth:`_check_trace` catches the rest when the trace ends."""
-            cfg = self.cfg
-            d, last = self._trace
-            self._trace = [d + 1, kind]
-            k, a = cfg.light_samples, cfg.light_dimension
-            if k == 0:
-                if kind == "2d":
-                    raise RuntimeError(
-                        f"{cfg.plugin} sampler: 'light_samples' is auto (0) and was never resolved: load the scene "
-                        f"with mitsuba_art.load_file() or call mitsuba_art.check_scene(scene), or set "
-                        f"light_samples to the direct integrator's emitter_samples")
-                return
-            if kind == "1d" and a <= d < a + k and k > 1:
-                raise RuntimeError(
-                    f"{cfg.plugin} sampler (mode '{cfg.mode}'): dimension {d} inside the light group "
-                    f"[{a}, {a + k}) was drawn as a 1D sample: either the 'direct' integrator has fewer "
-                    f"emitter_samples than light_samples={k} (set light_samples to its emitter_samples), or the "
-                    f"integrator is not 'direct' (e.g. 'path'), whose samples the group cannot serve: use sampler "
-                    f"'art' (progressive) or light_samples=1")
-            if kind == "2d" and d == a + k + 1 and last == "2d":
-                raise RuntimeError(self._too_many())
-
-        def _too_many(self):
-            cfg = self.cfg
-            return (f"{cfg.plugin} sampler (mode '{cfg.mode}'): the integrator draws more consecutive 2D samples "
-                    f"than light_samples={cfg.light_samples} from dimension {cfg.light_dimension}: set "
-                    f"light_samples to the 'direct' integrator's emitter_samples, and light_dimension to the "
-                    f"sensor's dimension count (mitsuba_art.load_file does both)")
-
-        def _check_trace(self):
-            """After a render (``mi.render`` re-seeds the sampler to one lane when it is
-            done): a sampler ``samples_per_pass`` the integrator followed (``advance``
-            between passes); the light
-            group was drawn whole, and not followed by one lone 2D draw (an emitter
-            sample more than ``light_samples``; ``direct``'s BSDF samples add a 1D)."""
-            cfg = self.cfg
-            drew, self._drew = self._drew, False
-            if not (self._seeded and drew):
-                return
-            if not cfg.samples_per_pass_auto and self._pass == 0 and cfg.samples_per_pass < cfg.sample_count:
-                raise RuntimeError(
-                    f"{cfg.plugin} sampler: 'samples_per_pass' is {cfg.samples_per_pass}, but the integrator "
-                    f"rendered all sample_count={cfg.sample_count} samples in one pass: remove samples_per_pass "
-                    f"from the sampler, or give the integrator the same samples_per_pass")
-            (d, last), dim = (self._trace, self._dim) if self._trace[0] or not self._ended else self._ended
-            if not (cfg.grouped and cfg.light_samples and dim is not None):
-                return
-            k, a = cfg.light_samples, cfg.light_dimension
-            if a < d < a + k:
-                raise RuntimeError(
-                    f"{cfg.plugin} sampler (mode '{cfg.mode}'): the integrator drew {d - a} of the light group's "
-                    f"light_samples={k} emitter samples (dimensions {a}..{a + k - 1}): set light_samples to the "
-                    f"'direct' integrator's emitter_samples (mitsuba_art.load_file does it)")
-            if d == a + k + 1 and last == "2d":
-                raise RuntimeError(self._too_many())
-
-        def _group_position(self, dim):
-            """Where dimension ``dim`` stands in the light group: ``q`` (a Python int) inside
-            it, None outside -- both known while tracing outside recorded loops, from the
-            trace-time counter -- or, inside a recorded loop (``path``), ``dim -
-            light_dimension`` as a UInt32 (wrapping to a huge value below the group)."""
-            cfg = self.cfg
-            if dr.flag(dr.JitFlag.SymbolicScope):
-                return dim - cfg.light_dimension
-            q = self._trace[0] - 1 - cfg.light_dimension
-            return q if 0 <= q < cfg.light_samples else None
-
-        # -- copies ----------------------------------------------------------------
-        def _copy(self, with_state):
-            other = type(self)(config=self.cfg.copy())
-            if with_state and self._seeded:
-                mi.Sampler.seed(other, 0, self.wavefront_size())
-                for a in self._state():
-                    v = getattr(self, a)
-                    setattr(other, a, type(v)(v))
-                other._pass, other._seeded, other._trace, other._dim = self._pass, True, list(self._trace), self._dim
-                other._known, other._film_cell = self._known, self._film_cell
-            return other
-
-        def clone(self):
-            return self._copy(True)
-
-        def fork(self):
-            return self._copy(False)
-
-        def __repr__(self):
-            return self.to_string()
-
-        #: The permutation of 0..N-1 for power-of-two N: Kensler's hash without cycle
-        #: walking (``ld_grouped``: its dimensions are digital sequences, which a nested
-        #: scramble of the index would pair digitally).
-        _pow2_permutation = staticmethod(_permute_pow2)
-
-        def _index(self, key, rot, j=None):
-            """Pixel sample j as a uniformly random permutation index of 0..N-1 per
-            ``key``: a hashed permutation (Kensler's; :attr:`_pow2_permutation` for
-            power-of-two N), then a rotation by ``rot`` (an independent hash), which
-            makes every j land on every index with probability 1/N."""
-            N = self.cfg.sample_count
-            j = self.m_sample_index if j is None else j
-            if N & (N - 1) == 0:
-                return (self._pow2_permutation(j, N, key) + rot) & (N - 1)
-            perm = mi.permute_kensler(j, N, key)
-            r = dr.mul_hi(rot, mi.UInt32(N))
-            return dr.select(perm + r >= N, perm + r - N, perm + r)
-
-        def _keys(self, dim, salt=0):
-            """Four 32-bit hashes of (pixel, dimension): one TEA and two cheap mixes."""
-            return _hash4(self.m_pixel_seed, dim, salt)
-
-    class ARTSampler(GroupedSampler):
-        r"""
-        .. _sampler-art:
-
-        ART sampler (:monosp:`art`, :monosp:`art_tiled`, :monosp:`art_multiclass`)
-        ----------------------------------------------------------------------------
-
-        ART sequences (Ahmed et al. 2017) as a Mitsuba sampler.  The names
-        ``art_tiled`` and ``art_multiclass`` preset ``mode``, so that one scene file
-        with ``<sampler type="$sampler">`` serves Mitsuba's samplers and every ART mode.
-
-        .. pluginparameters::
-
-         * - sample_count
-           - |int|
-           - Pixel samples per pixel (default: 4).
-         * - seed
-           - |int|
-           - Seed offset (default: 0).  The same seed gives bit-identical images.
-         * - table
-           - |string|
-           - A shipped table name (``art_core.tables()``, the default first) or the
-             path of an ART table file.  Mode ``multiclass`` without one takes the
-             shipped multi-class table whose class count is ``sample_count``.
-         * - mode
-           - |string|
-           - ``progressive`` (default): every (pixel, dimension) is its own ART
-             sequence -- a random tile and symmetry from a hash of the seed.
-             ``tiled`` (paper §5.1, Fig. 5d): the ``light_samples`` = *k* = *i*²
-             emitter samples of pixel sample *j* come from an *i* × *i* window of
-             the ART lattice (random per pixel), sample *j* of each cell: each
-             pixel sample gets one point per cell and the pixel's *p·k* shadow
-             samples are one set.  With the net projections, for a power-of-two
-             window and pixel-sample prefix where at least 256 windows fit in
-             2^16 precomputed points (:func:`art_core.sequence.window_stride`; *p·k*
-             <= 256 with the shipped tables: 4 x 4 ... 16 x 16, 4 x 64, 64 x 4), every window is
-             one scrambled (0, 2)-sequence
-             (:func:`art_core.sequence.window_sequences_np`): each pixel sample's *k*
-             points a net, all *p·k* a net; else each tile's own net.  ``multiclass`` (Fig. 5e): as
-             ``tiled`` with a multi-class table (shipped: 2, 4, 8, 16 and 64 classes),
-             pixel sample *j* taking class pi(*j*) of every window tile, where the
-             window's class points are made one scrambled (0, 2)-sequence the same way
-             (one block per class; *c·k* <= 256): each pixel sample's *k* points a
-             net, all *c·k* a net, each class's blue noise kept as far as the
-             projection's flips allow.  Its other dimensions use the default
-             single-class table.
-         * - light_samples
-           - |int|
-           - *k*, the ``emitter_samples`` of the ``direct`` integrator; a square in
-             the tiled modes.  0 = auto: taken from the integrator by
-             ``mitsuba_art.load_file``/``check_scene`` (default: 1 for ``art``,
-             auto for ``art_tiled`` and ``art_multiclass``).
-         * - light_dimension
-           - |int|
-           - Index of the first dimension of the light group, 1..4 (default: 1 in
-             RGB variants, 2 in spectral ones, for a pinhole sensor; a thin-lens
-             sensor adds one).  Dimensions outside the group are progressive.
-         * - index_scramble
-           - |string|
-           - How pixel sample *j* picks its sample in a sequence: ``permute``
-             (default) a hashed random permutation of 0..``sample_count``-1 per
-             (pixel, dimension) -- a nested uniform scramble of the index digits
-             for powers of two, Kensler's otherwise --, so that dimensions pair up independently while
-             each keeps its whole ART set; ``xor`` a random digital shift of *j*;
-             ``none`` *j* itself.  The light group shares one permutation, so every
-             pixel sample takes the same sample of every window tile (of the
-             window's sequence, where one is read: the same block in every cell).
-         * - randomize
-           - |string|
-           - ``owen`` (default): a random digital shift (XOR) of the binary
-             digits below the level at which the sample is already uniform, except
-             that the digits from the third below that level down to the 1D strata
-             of the *N* samples (log2 *N* digits; none for *N* <= 64, nor in the
-             window sequences of power-of-two sample counts) take a
-             nested uniform (Owen) scramble instead, each flip keyed by the digits
-             above it (Burley's hash); key and seed shared by a whole sequence or
-             light group.  Every sample is uniformly distributed (unbiased
-             estimates; the hashes modelled as independent uniform draws, as for
-             the shift keys); every stratum at or above the
-             uniform level keeps its one point per sub-tile; nets, 1D strata and
-             the offsets within them survive; smooth functions converge at the
-             scrambled-net rate (Gaussians at 1024 samples: 1.0-1.2x Owen-Sobol's
-             MSE, against 2.2-2.8x with the shift alone).  ``digits``: the shift alone
-             (identical where no digit is scrambled; at 1024 the spacing is wider, normalized
-             min distance 0.35 instead of 0.32).  ``none``: the table's points as they are
-             (a finite set: biased; for point-set studies).
-         * - projections
-           - |string|
-           - ``nets``: the *N* = 2^m first samples of every tile (*N* the power
-             of two >= ``sample_count``) are made a (0, m, 2)-net -- y's leading *m*
-             digits from its rank, x's those of a net with that y (bit-reversed y,
-             Owen-scrambled with every flip chosen to keep most of the points' own x
-             digits), then the next *m* digits of each axis from the rank of the
-             rest (:func:`art_core.sequence.stratify_projections`); for N = 4, 16,
-             64, 256, 1024 and a table shipped with spaced flips (the default) the flips
-             of the digits the randomization keeps are chosen for spacing instead
-             (:mod:`art_core.nets`: still a net, the same 1D strata and offsets).
-             ``rooks``: only the per-axis ranks (N-rooks).  ``table``: the table's
-             points.  Every sub-tile keeps its share of points.  In mode ``tiled`` ``nets`` reads the
-             window sequences where they fit (see ``mode``), in mode
-             ``multiclass`` the class sequences; where they do not, each tile's class
-             points are projected like a prefix (*N* the class count).  A ``sample_count`` that is not a power of two
-             (with ``permute``) gives the progressive dimensions correlated
-             multi-jittered sets whose sub-strata permutations come from an ART
-             window instead (see ``_multijittered``).  ``auto`` (default):
-             ``nets`` while the precomputed sets fit (``sample_count`` <= 1024 for
-             the shipped tables when randomized), ``table`` beyond.
-         * - screen_space
-           - |string|
-           - ``none`` (default): every pixel its own randomization.  ``morton``
-             (plugins ``art_screen``, ``art_tiled_screen``, ``art_multiclass_screen``):
-             the pixels of a 2^K x 2^K block take consecutive chunks of one
-             randomized ART sequence per dimension, the first ``sample_count`` 4^K
-             <= 4096 samples of a tile made a scrambled (0, 2)-sequence in chunks
-             (:mod:`art_core.screen`), in a Morton order whose base-4 digits are
-             permuted by hashes of the digits above (Ahmed & Wonka 2020): every pixel's
-             set and every aligned sub-block's is a net, the error image blue noise.
-             Each sample stays uniform: the pixel's chunk is uniform over the block's
-             (and its index within the chunk over the chunk), so the argument below
-             holds for the block's sequence.  Mode ``tiled``: the pixels of a block of
-             ``4^K_g p k <= 256`` samples share one window's sequence; ``multiclass``:
-             the light group stays per pixel.  Power-of-two ``sample_count`` up to 1024.
-         * - film_width, film_height
-           - |int|
-           - The film's crop size (with the border when the film samples it), which
-             ``screen_space`` needs to number the lanes' pixels; 0 = unset (default),
-             filled by ``mitsuba_art.load_file``/``check_scene``.
-         * - samples_per_pass
-           - |int|
-           - Must equal the integrator's ``samples_per_pass`` when that (deprecated)
-             option splits the render into passes (default: ``sample_count``).
-             Mitsuba does not tell Python samplers its pass size.
-
-        **Why every sample is uniform.**  With ``permute``, pixel sample *j* reads
-        index π(*j*), uniform over 0..*N*-1; with a uniform tile and symmetry, the
-        draws (tile, symmetry, index) put the same number of samples into every
-        cell of a ``2^-b x 2^-b`` grid -- counted exactly on the table's digits
-        when the sampler is made (:func:`art_core.sequence.uniform_bits`; at least
-        the level-*L* sub-tiles of Algorithm 2, which hold ``N / r^(2L)`` points
-        each; with the net projections ``b = floor(log4 N)``, as fine as *N*
-        points can fill, which past 256 samples is the net's guarantee rather
-        than a count) -- so
-        the cell of a sample is uniform; the digital shift of the digits below
-        *b* with a uniform key is a uniform bijection of each cell onto itself, so
-        the position within it is uniform too (with ``owen`` the scrambled digits
-        come from a hash of the digits above them plus a uniform 32-bit seed:
-        uniform whatever the point).  In the light group the window
-        cell is uniform (a random cyclic shift per pixel of which dimension takes
-        which cell) and the same argument holds within the cell, its tile drawn
-        as the periodic environment holds them (window sequences: the level
-        counted over the windows, :func:`art_core.sequence.window_uniform_bits`).  1D
-        requests (``next_1d``) get a base-2 radical inverse of π(*j*) with a
-        uniform 32-bit digital shift: uniform, and stratified for every
-        power-of-two block (*N* not a power of two: stratum π(*j*) of *N*,
-        jittered).  Multi-jittered sets (*N* not a power of two): the cell π(*j*)
-        is uniform, uniform rotations of the sub-strata and a jitter make the
-        position within it uniform.
-
-        .. tabs::
-            .. code-tab:: xml
-
-                <sampler type="art">
-                    <integer name="sample_count" value="4"/>
-                    <string name="mode" value="tiled"/>
-                    <integer name="light_samples" value="16"/>
-                </sampler>
-        """
-
-        #: Power-of-two sample counts: a nested uniform scramble of the index digits
-        #: (half the cost of Kensler's hash, the same MSE in the study).
-        _pow2_permutation = staticmethod(_owen_index)
-
-        def __init__(self, props=None, config=None, mode=None, screen_space=None):
-            props = mi.Properties() if props is None else props
-            super().__init__(props, config or SamplerConfig.from_properties(props, mi.is_spectral, mode,
-                                                                            screen_space))
-            self.m_window = mi.Vector4u(0)
-            self.m_group = mi.Vector4u(0)
-            self.m_group_index = mi.UInt32(0)
-            self.m_block_code = mi.UInt32(0)
-            self.m_group_code = mi.UInt32(0)
-
-        def _state(self):
-            return super()._state() + ("m_window", "m_group", "m_group_index", "m_block_code", "m_group_code")
-
-        def _seed_of(self, pixel):
-            """The hash behind every dimension's keys: the pixel's, or with ``screen_space``
-            its block's (one sequence per block and dimension)."""
-            cfg = self.cfg
-            if cfg.screen_space == "none":
-                return super()._seed_of(pixel)
-            return self._block_seed(pixel, cfg.screen_levels)
-
-        def _block_seed(self, pixel, K, salt=0):
-            """The hash of the 2^K x 2^K block of pixels that holds ``pixel``."""
-            w = max(self.cfg.film_width, 1)
-            x, y = pixel % w, pixel // w
-            return pixel_seed(self._base_hash ^ salt, (y >> K) * ((w + (1 << K) - 1) >> K) + (x >> K))
-
-        def _seed_screen(self):
-            """``screen_space``: the film must number the lanes; each lane's Morton code in
-            its block of 2^K x 2^K pixels."""
-            cfg = self.cfg
-            w = self._check_film("art sampler: screen_space")
-            px = self._lane_pixel
-            x, y = px % max(w, 1), px // max(w, 1)
-            mask, gmask = (1 << cfg.screen_levels) - 1, (1 << self._group_levels()) - 1
-            self.m_block_code = zsobol.morton(x & mask, y & mask)
-            self.m_group_code = zsobol.morton(x & gmask, y & gmask)
-
-        def _group_levels(self):
-            """``screen_space`` in mode ``tiled``: the Morton levels ``K_g`` of the blocks
-            whose pixels share one window and take consecutive parts of its (0, 2)-sequence
-            of ``4^K_g p k`` points, the most that :func:`~art_core.sequence.window_stride`
-            precomputes; in mode ``multiclass`` 1 where the table has 4 p classes (2 x 2
-            pixels share a window, each pixel p classes of it); else 0 (each pixel its own
-            window)."""
-            c = self.cfg
-            if c.screen_space == "none" or c.mode == "progressive" or c.projections != "nets":
-                return 0
-            if c.mode == "multiclass":  # a table of 4 p classes: each pixel of 2 x 2 takes p of them
-                K = int(c.table.classes == 4 * c.sample_count)
-                return K if K and window_stride(c.table, c.table.classes, c.window) else 0
-            n, K = _pow2(c.sample_count), 0
-            while window_stride(c.table, n << 2 * (K + 1), c.window):
-                K += 1
-            return K if window_stride(c.table, n << 2 * K, c.window) else 0
-
-        def _chunk(self, key):
-            """``screen_space``: this lane's pixel's chunk in its block's sequence for the
-            dimension keyed by ``key`` -- its Morton code, every base-4 digit permuted by a
-            hash of the digits above it (Ahmed & Wonka 2020), except that the lowest
-            :data:`SHARED_LEVELS` digits take one permutation per block and dimension, so
-            that every 2 x 2 and 4 x 4 window of pixels, aligned or not, holds every chunk
-            residue mod 4 and 16: uniform over the block's 4^K chunks.  None without
-            ``screen_space``."""
-            if self.cfg.screen_space == "none":
-                return None
-            return zsobol.index_code(self.m_block_code, self.cfg.screen_levels, 0, _mix(key ^ _SCREEN_KEY),
-                                     SHARED_LEVELS)
-
-        def _seed_group(self):
-            if self.cfg.screen_space != "none":
-                self._seed_screen()
-            if not self.cfg.grouped:
-                return
-            # Tiled modes, once per pixel: window origin, cell shift and symmetry (m_window);
-            # the group's index key, rotation and digital-shift keys (m_group).
-            gbits, stride = self._shift_bits(), self._windowed()
-            i = self.cfg.window
-            P = -(-self.cfg.table.period // stride) if stride else self.cfg.table.period  # window origins
-
-            def make(seed):
-                w0, w1, g0, g1 = _hash4(seed, mi.UInt32(_WINDOW_KEY))
-                gx, gy = self._shift_keys(_mix(g0 ^ _GROUP_KEY), _mix(g1 ^ _GROUP_KEY), gbits)
-                # window origin in the periodic environment, or which precomputed window (x with
-                # the symmetry in its low bits), and the cyclic shift of the cells
-                return (mi.Vector4u((w0 >> 8) % P * 8 + (w0 & 7), (w1 >> 8) % P, (w0 >> 3) % i, (w1 >> 3) % i),
-                        mi.Vector4u(g0, g1, gx, gy))
-            Kg = self._group_levels()
-            seed_of = (lambda px: self._block_seed(px, Kg, _GROUP_KEY)) if Kg else None
-            self.m_window, self.m_group = self._per_pixel(make, seed_of)
-            self._group_index()
-
-        def _group_index(self):
-            """The sequence index every window tile gives pixel sample j (one map per group)."""
-            self.m_group_index = self._scrambled_index(self.m_group.x, self.m_group.y, self.m_group_code)
-            Kg = self._group_levels()
-            if Kg:  # the pixel's chunk of its block's window sequence
-                chunk = zsobol.index_code(self.m_group_code, Kg, 0, _mix(self.m_group.x ^ _SCREEN_KEY),
-                                          SHARED_LEVELS)
-                self.m_group_index = chunk * _pow2(self.cfg.sample_count) + self.m_group_index
-
-        def advance(self):
-            super().advance()
-            if self.cfg.grouped:
-                self._group_index()
-
-        def _windowed(self):
-            """The stride of the window origins when the group reads its window as one
-            scrambled (0, 2)-sequence (:func:`art_core.sequence.window_sequences_np`; in mode
-            ``multiclass`` of the tiles' classes) with the net projections, where
-            :func:`~art_core.sequence.window_stride` finds one; else None."""
-            c = self.cfg
-            if c.mode == "progressive" or c.projections != "nets":
-                return None
-            if c.mode == "multiclass" and self._group_count() != c.table.classes:
-                return None  # a 4 p-class table whose windows do not fit: each pixel's first p classes
-            return window_stride(c.table, self._group_count(), c.window)
-
-        def _group_count(self):
-            """Samples per window cell of the sequence the group reads: the pixel's
-            ``sample_count`` rounded up to a power of two, times its block's 4^K_g pixels."""
-            return _pow2(self.cfg.sample_count) << 2 * self._group_levels()
-
-        def _shift_bits(self):
-            """Digits a window tile's sample keeps below its cell's: uniform over the
-            periodic environment (multiclass: over it and the symmetries, for every
-            class; window sequences: over the windows)."""
-            stride = self._windowed()
-            if stride:
-                b, r, n = self.cfg.window.bit_length() - 1, self._index_range(), self._group_count()
-                if r and self._group_levels():  # the pixel's chunk is uniform too: every entry
-                    r = n
-                classes = self.cfg.mode == "multiclass"
-                return window_uniform_bits(self.cfg.table, n, self.cfg.window, r, stride, classes) - b if r else 0
-            return uniform_bits(self.cfg.table, self._index_range(), environment=True,
-                                per_class=self.cfg.mode == "multiclass", projections=self.cfg.projections,
-                                count=_pow2(self.cfg.sample_count))
-
-        def _index_range(self):
-            c = self.cfg
-            return {"permute": c.sample_count, "xor": _pow2(c.sample_count), "none": 0}[c.index_scramble]
-
-        def _scrambled_index(self, key, rot, code=None):
-            """Pixel sample j's index in its sequence (with ``screen_space`` in its pixel's chunk,
-            the keys mixed with the pixel's Morton ``code``, default its block's: every pixel
-            of a block orders its chunk its own way)."""
-            mode = self.cfg.index_scramble
-            if self.cfg.screen_space != "none":
-                code = self.m_block_code if code is None else code
-                key, rot = _mix(key ^ (code * 0x9E3779B9)), _mix(rot ^ (code * 0x85EBCA6B))
-            if mode == "permute":
-                return self._index(key, rot)
-            if mode == "xor":
-                return self.m_sample_index ^ (key & (_pow2(self.cfg.sample_count) - 1))
-            return self.m_sample_index
-
-        def _shift_keys(self, kx, ky, bits):
-            """The digital-shift keys of one sequence (both axes), masked to the digits
-            below ``bits``; zero when randomization is off."""
-            if self.cfg.randomize == "none":
-                return mi.UInt32(0), mi.UInt32(0)
-            mask = (0xFFFFFFFF >> bits) if bits < 32 else 0
-            return kx & mask, ky & mask
-
-        def next_1d(self, active=True):
-            dim = self._next_dimension("1d")
-            h0, h1, h2, _ = self._keys(dim, 0x5BD1E995)
-            if self.cfg.strata:  # N not a power of two: stratum pi(j) of N, jittered
-                N, c = self.cfg.sample_count, self._index(h1, h2)
-                if self.cfg.orthogonal:  # the cell of an array column pair, read as the N strata
-                    s = self.cfg.strata[0]
-                    oc = self._orthogonal_cell(dim, h2, s)
-                    c = dr.select(dim == 0, c, (oc % s) * s + oc // s)
-                return _in_cell(mi.Float(c), self._jitter(h0, c), N)
-            j = self._scrambled_index(h1, h2)
-            if self.cfg.screen_space != "none":  # the pixel's chunk of one van der Corput sequence per block
-                j = self._chunk(h0) * self.cfg.sample_count + j
-            return mi.radical_inverse_2(j, h0)
-
-        def next_2d(self, active=True):
-            dim = self._next_dimension("2d")
-            cfg = self.cfg
-            # a group of one light sample is one cell: at counts that are not powers of two it
-            # takes the progressive dimension's multi-jittered (and orthogonal-array) set
-            # (with screen_space, the progressive dimension's block sequence)
-            one_cell = cfg.light_samples == 1 and cfg.mode == "tiled" and (cfg.strata or cfg.screen_space != "none")
-            if not cfg.grouped or one_cell:
-                return self._progressive(dim)
-            q = self._group_position(dim)
-            if q is None:  # outside the light group (known while tracing)
-                return self._progressive(dim)
-            if isinstance(q, int):  # inside it, at emitter sample q
-                return self._group_point(q)
-            in_group = q < cfg.light_samples  # not known (a recorded loop): both, selected
-            p, g = self._progressive(dim), self._group_point(dr.select(in_group, q, 0))
-            return mi.Point2f(dr.select(in_group, g.x, p.x), dr.select(in_group, g.y, p.y))
-
-        def _progressive(self, dim):
-            """Dimension ``dim`` of the pixel as its own randomized ART sequence."""
-            cfg, table = self.cfg, self.cfg.progressive_table
-            if cfg.strata:
-                return self._multijittered(dim)
-            n = _pow2(cfg.sample_count)
-            depth = depth_for(table, n)  # unrolled levels: all indices used
-            h0, h1, h2, h3 = self._keys(dim)
-            chunk = self._chunk(h0)
-            if chunk is None:  # the pixel's own sequence: its n-prefix
-                bits = uniform_bits(table, self._index_range(), projections=cfg.projections, count=n)
-                strata = n.bit_length() - 1
-            else:  # the block's sequence of n 4^K samples
-                bits = screen_uniform_bits(table, n)
-                strata = n.bit_length() - 1 + 2 * cfg.screen_levels
-            known = self._known  # the dimension, where known while tracing (else None)
-            kx, ky = self._shift_keys(h2 ^ h0, h3, bits)
-            if cfg.net_orthogonal and known != 0:
-                # the tile's sample in the orthogonal-array cell, read from its cell-ordered prefix
-                X, Y = self._in_net_cell(h0, self._net_orthogonal_cell(dim, h1, h2, h3, n, depth, bits), n, bits,
-                                         chunk)
-            if not cfg.net_orthogonal or known is None or known == 0:
-                # the shift replaces every digit below `bits` <= 16: 16 stored digits suffice
-                Xj, Yj = self._fixed(h0, self._scrambled_index(h1 >> 3, h2), n, depth, bits, chunk)
-                if cfg.net_orthogonal and known is None:
-                    X, Y = dr.select(dim == 0, Xj, X), dr.select(dim == 0, Yj, Y)
-                else:
-                    X, Y = Xj, Yj
-            if cfg.net_orthogonal and known == 0:  # later dimensions read the film's cell from here
-                m = (n.bit_length() - 1) // 2
-                self._film_cell = (*_cell_after_symmetry(X, Y, h1 & 7, m),
-                                   dr.mul_hi(_mix(h0 ^ _OA_PAIR), mi.UInt32((1 << m) - 1)))
-            p = to_unit(X, Y, h1 & 7, kx, ky, self._scramble(bits, strata, h0, h3))
-            return mi.Point2f(p.x, p.y)
-
-        def _fixed(self, h0, j, n, depth, bits, chunk=None):
-            """The 32-bit digits (before the symmetry) of sample ``j < n`` of the tile keyed
-            by ``h0``: of its n-prefix, or with ``screen_space`` sample ``chunk * n + j`` of
-            its block's sequence (:func:`art_core.screen.screen_prefix_np`)."""
-            cfg, table = self.cfg, self.cfg.progressive_table
-            if chunk is None:
-                return sample_fixed(table, h0 % table.size, j, depth=depth, check=False,
-                                    digits=self._digits(bits), count=n, projections=cfg.projections)
-            return self._screen_read(h0, chunk * n + j, n, bits, cells=False)
-
-        def _screen_read(self, h0, entry, n, bits, cells):
-            """Entry ``entry`` of the block sequence (or, with ``cells``, of its cell-ordered
-            chunks) of the screen tile keyed by ``h0``."""
-            table, digits = self.cfg.progressive_table, self._digits(bits)
-            pre = device_screen(DeviceTable.get(table, mi.UInt32), n, digits, cells)
-            j = (h0 % len(screen_tiles(table))) * (n << 2 * self.cfg.screen_levels) + entry
-            if digits == 16:
-                v = dr.gather(mi.UInt32, pre, j)
-                return v << 16, v & 0xFFFF0000
-            return gather_pair(pre, j)
-
-        def _net_cell(self, h0, h1, j, n, depth, bits):
-            """The final s x s cell (after the symmetry; the shift and scramble act below
-            it) of index ``j`` of the tile and symmetry keyed by ``h0``, ``h1``: (cx, cy)."""
-            X, Y = self._fixed(h0, j, n, depth, bits, self._chunk(h0))
-            return _cell_after_symmetry(X, Y, h1 & 7, (n.bit_length() - 1) // 2)
-
-        def _in_net_cell(self, h0, cell, n, bits, chunk=None):
-            """The 32-bit digits of the sample of the tile keyed by ``h0`` in its own cell
-            ``cell = cy * s + cx`` (a net has one): one gather from the prefix in cell order
-            (with ``screen_space``, of the pixel's chunk of the block's sequence)."""
-            cfg, table = self.cfg, self.cfg.progressive_table
-            if chunk is not None:
-                return self._screen_read(h0, chunk * n + cell, n, bits, cells=True)
-            digits = self._digits(bits)
-            pre = _cell_prefix(table, n, digits, cfg.projections)
-            j = (h0 % table.size) * n + cell
-            if digits == 16:
-                v = dr.gather(mi.UInt32, pre, j)
-                return v << 16, v & 0xFFFF0000
-            return gather_pair(pre, j)
-
-        def _net_orthogonal_cell(self, dim, h1, h2, h3, n, depth, bits):
-            """The tile's own cell ``cy * s + cx`` of dimension ``dim`` >= 1 for N = 4^m: the
-            one whose final cell is (a + l1 b + u, a + l2 b + v) over GF(2^m), (a, b) the
-            film's cell -- two columns of the orthogonal array OA(s^2, s + 1, s, 2) (Bose),
-            l1 != l2 nonzero, cycled over the dimensions from a random start per pixel.
-            Uniform: the XOR shifts u, v make the cell uniform and independent of the tile
-            and symmetry, and a net's cells are a bijection of its indices."""
-            m = (n.bit_length() - 1) // 2
-            s = 1 << m
-            if self._film_cell is not None:  # the film's cell and start, from its draw in this trace
-                a, b, start = self._film_cell
-            else:  # drawn again
-                f0, f1, f2, _ = self._keys(mi.UInt32(0))
-                a, b = self._net_cell(f0, f1, self._scrambled_index(f1 >> 3, f2), n, depth, bits)
-                start = dr.mul_hi(_mix(f0 ^ _OA_PAIR), mi.UInt32(s - 1))
-            t = (dim - 1 + start) % (s - 1)
-            l1, l2 = 1 + (2 * t) % (s - 1), 1 + (2 * t + 1) % (s - 1)
-            mul = _gf_mul_table(m)
-            if self.cfg.screen_space != "none":  # each pixel of the block pairs its dimensions its own way
-                h2, h3 = _mix(h2 ^ (self.m_block_code * 0x9E3779B9)), _mix(h3 ^ (self.m_block_code * 0x85EBCA6B))
-            u, v = _mix(h2 ^ _OA_X) >> (32 - m), _mix(h3 ^ _OA_Y) >> (32 - m)
-            fx = a ^ dr.gather(mi.UInt32, mul, l1 * s + b) ^ u
-            fy = a ^ dr.gather(mi.UInt32, mul, l2 * s + b) ^ v
-            # undo this dimension's symmetry (mirror, then swap) to the tile's own cell
-            sym = h1 & 7
-            gx = fx ^ dr.select((sym & 1) != 0, mi.UInt32(s - 1), mi.UInt32(0))
-            gy = fy ^ dr.select((sym & 2) != 0, mi.UInt32(s - 1), mi.UInt32(0))
-            swap = (sym & 4) != 0
-            cx, cy = dr.select(swap, gy, gx), dr.select(swap, gx, gy)
-            return cy * s + cx
-
-        def _multijittered(self, dim):
-            """Dimension ``dim`` for N = s t samples, N not a power of two: a correlated
-            multi-jittered set (Kensler 2013, "Correlated Multi-Jittered Sampling") whose
-            sub-strata permutations come from a random window of the ART lattice
-            (:func:`art_core.sequence.window_strata_np`).  Pixel sample j takes cell
-            pi(j) = (cx, cy) of the s x t cells, x-sub-stratum rho_x[cy] + tau_x (mod t) of its
-            column and y-sub-stratum rho_y[cx] + tau_y (mod s) of its row, jittered within the
-            1/N x 1/N sub-cell, then a symmetry of the square.  Uniform: the cell is uniform
-            (pi(j) is), the rotations tau make the sub-strata uniform and independent of it,
-            the jitter the position within them; every symmetry maps strata onto strata."""
-            cfg = self.cfg
-            (s, t, stride), N = cfg.strata, cfg.sample_count
-            h0, h1, h2, h3 = self._keys(dim)
-            c = self._index(h1 >> 3, h2)
-            if cfg.orthogonal:
-                c = dr.select(dim == 0, c, self._orthogonal_cell(dim, h2, s))
-            cy = c // s
-            cx = c - cy * s
-            W = (-(-cfg.progressive_table.period // stride)) ** 2
-            F = device_strata(DeviceTable.get(cfg.progressive_table, mi.UInt32), s, t, stride)
-            w = (h0 % W) * (s + t)
-            a, b = dr.gather(mi.UInt32, F, w + cy), dr.gather(mi.UInt32, F, w + t + cx)
-            tx, ty, dx, dy = self._strata_randomization(h0, h3, c, s, t)
-            a, b = _add_mod(a, tx, t), _add_mod(b, ty, s)
-            gx, gy = cx * t + a, cy * s + b  # the 1D strata of N, one sample each
-            sym = h1 & 7
-            if s == t:
-                swap = (sym & 4) != 0
-                gx, gy, dx, dy = (dr.select(swap, gy, gx), dr.select(swap, gx, gy),
-                                  dr.select(swap, dy, dx), dr.select(swap, dx, dy))
-            gx = dr.select((sym & 1) != 0, N - 1 - gx, gx)
-            gy = dr.select((sym & 2) != 0, N - 1 - gy, gy)
-            return mi.Point2f(_in_cell(mi.Float(gx), dx, N), _in_cell(mi.Float(gy), dy, N))
-
-        def _orthogonal_cell(self, dim, key, s):
-            """The cell ``cy * s + cx`` of pixel sample j in dimension ``dim`` >= 1 when N = s^2,
-            s an odd prime: two columns of the Bose orthogonal array OA(s^2, s + 1, s, 2) over
-            the film's cell (a, b) (Jarosz et al. 2019, "Orthogonal Array Sampling for Monte
-            Carlo Rendering"): cx = a + l b + u, cy = a + (l + 1) b + v (mod s), l = 2k + 1 for
-            the k-th of the (s - 1) / 2 disjoint column pairs, cycled over the dimensions from a
-            random start per pixel.  So film x and y are stratified jointly (s x s) with each
-            coordinate of every later dimension, and consecutive dimensions with each other
-            (for s >= 5).  Uniform: the film's cell is, and the shifts u, v (uniform per pixel
-            and dimension) make (cx, cy) uniform and independent of it."""
-            f0, f1, f2, _ = self._keys(mi.UInt32(0))
-            c0 = self._index(f1 >> 3, f2)  # the film's cell, as _multijittered gives it
-            b = c0 // s
-            a = c0 - b * s
-            q = (s - 1) // 2
-            k = (dim - 1 + dr.mul_hi(_mix(f0 ^ _OA_PAIR), mi.UInt32(q))) % q
-            lam = 2 * k + 1
-            u, v = dr.mul_hi(_mix(key ^ _OA_X), mi.UInt32(s)), dr.mul_hi(_mix(key ^ _OA_Y), mi.UInt32(s))
-            cx = (a + lam * b + u) % s
-            cy = (a + (lam + 1) * b + v) % s
-            return cy * s + cx
-
-        def _strata_randomization(self, h0, h3, c, s, t):
-            """The rotations (tau_x mod t, tau_y mod s) of the sub-strata and the jitter of
-            one multi-jittered sample; none with ``randomize='none'`` (the set as it is,
-            offsets centred: finite, biased)."""
-            if self.cfg.randomize == "none":
-                return mi.UInt32(0), mi.UInt32(0), mi.Float(0.5), mi.Float(0.5)
-            return (dr.mul_hi(h3, mi.UInt32(t)), dr.mul_hi(_mix(h3 ^ _STRATA_Y), mi.UInt32(s)),
-                    self._jitter(h0, c), self._jitter(h0 ^ _STRATA_Y, c))
-
-        @staticmethod
-        def _jitter(key, c):
-            """A uniform offset in [0, 1) per sample: a hash of the sequence's key and cell."""
-            return mi.Float(_mix(_mix(key ^ _JITTER) + c) >> 8) * (2.0**-24)
-
-        def _digits(self, bits):
-            """Table digits the retrieval must deliver: 16 when the digital shift
-            randomizes everything below ``bits <= 16`` (half the memory traffic)."""
-            return 16 if self.cfg.randomize != "none" and bits <= 16 else 32
-
-        def _scramble(self, uniform, strata, kx, ky):
-            """With ``randomize='owen'``: the nested scramble of digits ``uniform + 3 ..
-            strata - 1`` of both axes, seeded from the sequence's keys (else None)."""
-            first = uniform + SHARED_SHIFT_DIGITS
-            if self.cfg.randomize != "owen" or first >= strata:
-                return None
-            sx, sy = _mix(kx ^ _OWEN_X), _mix(ky ^ _OWEN_Y)
-            return lambda X, Y: (ld.owen_digits(X, first, strata, sx), ld.owen_digits(Y, first, strata, sy))
-
-        def _group_point(self, q):
-            """Emitter sample ``q`` (a Python int or a UInt32) of the pixel's light group:
-            cell (q mod i, q div i) of its i x i window, cyclically shifted per pixel."""
-            cfg, table = self.cfg, self.cfg.table
-            i = cfg.window
-            ox, oy, sx, sy = self.m_window
-            # The random cyclic shift per pixel of which dimension takes which window cell
-            # keeps every dimension uniform on its own.
-            wx, wy = _add_mod(q % i, sx, i), _add_mod(q // i, sy, i)
-            dev = DeviceTable.get(table, mi.UInt32)
-            n = _pow2(cfg.sample_count)
-            m, b = n.bit_length() - 1, i.bit_length() - 1    # a tile's 1D strata: 2^m; cells: 2^b
-            sym_w, kx, ky = ox & 7, self.m_group.z, self.m_group.w
-            gbits, g0, g1 = self._shift_bits(), self.m_group.x, self.m_group.y
-            # One index map and one digital shift for the whole group: pixel sample j
-            # takes the same sample of every cell, and the group moves as one set.
-            stride = self._windowed()
-            if stride:
-                # sample j of cell (wx, wy) of window (ox, oy) of the precomputed ones, the window's
-                # digits (its 1D strata: 2^(m + 2b)), then the symmetry and the shift; with
-                # screen_space the window's sequence serves the block's pixels, one chunk each
-                n = self._group_count()
-                m = n.bit_length() - 1
-                Q = -(-table.period // stride)
-                j = (((oy * Q + (ox >> 3)) * n + self.m_group_index) * i + wy) * i + wx
-                X, Y = gather_pair(device_windows(dev, n, i, stride, cfg.mode == "multiclass"), j)
-                p = to_unit(X, Y, sym_w, kx >> b, ky >> b, self._scramble(b + gbits, m + 2 * b, g0, g1))
-                return mi.Point2f(p.x, p.y)
-            # The window is cut from the periodic environment: for i <= 2*rho+1 its
-            # columns and rows are factors of T, i.e. a window of the aperiodic lattice.
-            ids = dev.periodic(table.period + i)
-            wtile = dr.gather(mi.UInt32, ids, oy + wy) * table.m + dr.gather(mi.UInt32, ids, (ox >> 3) + wx)
-            if cfg.mode == "tiled":
-                X, Y = sample_fixed(table, wtile, self.m_group_index, depth=depth_for(table, n), check=False,
-                                    digits=self._digits(gbits), count=n, projections=cfg.projections)
-            else:  # multiclass without window sequences: class j's point of the window tile, level 0
-                X, Y = device_fixed(dev, wtile, dr.minimum(self.m_sample_index, table.classes - 1), cfg.projections)
-            # The window's symmetry on the cell and the point within it, after the shift
-            if i == 1 << b:  # i = 2^b: the cell's digits lead the point's, all exact
-                if b > 0:
-                    X, Y = (mi.UInt32(wx) << (32 - b)) | (X >> b), (mi.UInt32(wy) << (32 - b)) | (Y >> b)
-                p = to_unit(X, Y, sym_w, kx >> b, ky >> b, self._scramble(b + gbits, b + m, g0, g1))
-                return mi.Point2f(p.x, p.y)
-            local = to_unit(X, Y, sym_w, kx, ky, self._scramble(gbits, m, g0, g1))
-            # otherwise (c + local) / i in float, clamped into the cell (rounding must not cross its edge)
-            cx, cy = apply_symmetry(mi.Float(wx), mi.Float(wy), sym_w, extent=float(i - 1))
-            return mi.Point2f(_in_cell(cx, local.x, i), _in_cell(cy, local.y, i))
-
-        def to_string(self):
-            c = self.cfg
-            return (f"ARTSampler[\n  sample_count = {c.sample_count},\n  mode = {c.mode},\n"
-                    f"  table = {c.table!r},\n  light_samples = {c.light_samples},\n"
-                    f"  light_dimension = {c.light_dimension},\n  randomize = {c.randomize},\n"
-                    f"  screen_space = {c.screen_space},\n  seed = {c.seed}\n]")
-
-    def _add_mod(a, b, i):
-        """``(a + b) mod i`` for ``a, b < i``."""
-        c = a + b
-        return dr.select(c >= i, c - i, c)
-
-    def _in_cell(c, local, i):
-        """``(c + local) / i`` for cell ``c`` of ``i``, kept below the cell's upper edge."""
-        g = (c + dr.minimum(local, float(ONE_MINUS))) / i
-        return dr.minimum(dr.minimum(g, below((c + 1.0) / i)), float(ONE_MINUS))
-
-    class LDGroupedSampler(GroupedSampler):
-        r"""
-        .. _sampler-ld_grouped:
-
-        Grouped low-discrepancy sampler (:monosp:`ld_grouped`)
-        -------------------------------------------------------
-
-        The low-discrepancy yardstick for *p* × *k* shadow samples (the (0,2)-sequence
-        sampler with 2D sample arrays that the ART paper's §5.1 compares against):
-        per pixel one Owen-scrambled (0,2)-sequence -- the first two Sobol
-        dimensions with hash-based nested uniform scrambling (Burley 2020) -- of
-        *p·k* points for the light group; pixel sample *j* takes points
-        *j·k* … *j·k+k−1* in the *k* light dimensions, so each pixel sample's *k*
-        points and the pixel's whole set are (0, m, 2)-nets for power-of-two
-        counts.  Every other dimension is its own scrambled (0,2)-sequence with
-        the pixel samples permuted (as ``ldsampler``).  Every sample is uniform
-        (Owen scrambling, or a uniform digital shift with ``scramble=xor``).
-
-        .. pluginparameters::
-
-         * - sample_count
-           - |int|
-           - Pixel samples per pixel (default: 4).
-         * - seed
-           - |int|
-           - Seed offset (default: 0).
-         * - light_samples
-           - |int|
-           - *k* (default: 0 = auto, from the ``direct`` integrator by
-             ``mitsuba_art.load_file``/``check_scene``).
-         * - light_dimension
-           - |int|
-           - First dimension of the light group, 1..4 (default: auto as for ``art``).
-         * - scramble
-           - |string|
-           - ``owen`` (default): nested uniform scrambling; ``xor``: a random
-             digital shift per pixel (the plain grouped (0,2) sampler).
-         * - samples_per_pass
-           - |int|
-           - As for ``art``.
-        """
-
-        def __init__(self, props=None, config=None, scramble=None):
-            props = mi.Properties() if props is None else props
-            super().__init__(props, config or LDConfig.from_properties(props, mi.is_spectral, scramble))
-            self.m_group = mi.Vector2u(0)
-
-        def _state(self):
-            return super()._state() + ("m_group",)
-
-        def _seed_group(self):
-            # the scramble seeds of the pixel's light-group sequence
-            self.m_group, = self._per_pixel(lambda seed: (mi.Vector2u(*_hash4(seed, mi.UInt32(_GROUP_KEY))[:2]),))
-
-        def _point(self, n, seed_x, seed_y, nbits):
-            if self.cfg.scramble == "owen":
-                bx, by = ld.owen(ld.sobol_bits(n, 0), seed_x), ld.owen(ld.sobol_bits(n, 1, nbits), seed_y)
-            else:
-                bx, by = ld.sobol_bits(n, 0) ^ seed_x, ld.sobol_bits(n, 1, nbits) ^ seed_y
-            return ld.to_unit(bx, mi.Float), ld.to_unit(by, mi.Float)
-
-        def next_1d(self, active=True):
-            dim = self._next_dimension("1d")
-            h0, h1, h2, _ = self._keys(dim, 0x5BD1E995)
-            b = ld.sobol_bits(self._index(h1, h2), 0)
-            return ld.to_unit(ld.owen(b, h0) if self.cfg.scramble == "owen" else b ^ h0, mi.Float)
-
-        def next_2d(self, active=True):
-            dim = self._next_dimension("2d")
-            cfg = self.cfg
-            k = max(1, cfg.light_samples)
-            nbits = max(1, (cfg.sample_count * k - 1).bit_length())
-            g0, g1 = self.m_group.x, self.m_group.y
-            q = self._group_position(dim)
-            if isinstance(q, int):  # in the group: point j*k + q of the pixel's sequence
-                x, y = self._point(self.m_sample_index * k + q, g0, g1, nbits)
-                return mi.Point2f(x, y)
-            h0, h1, h2, h3 = self._keys(dim)
-            if q is None:  # elsewhere: point pi(j) of the dimension's own sequence
-                x, y = self._point(self._index(h1, h2), h0, h3, max(1, (cfg.sample_count - 1).bit_length()))
-                return mi.Point2f(x, y)
-            in_group = q < cfg.light_samples
-            n = dr.select(in_group, self.m_sample_index * k + dr.select(in_group, q, 0), self._index(h1, h2))
-            x, y = self._point(n, dr.select(in_group, g0, h0), dr.select(in_group, g1, h3), nbits)
-            return mi.Point2f(x, y)
-
-        def to_string(self):
-            c = self.cfg
-            return (f"LDGroupedSampler[\n  sample_count = {c.sample_count},\n  scramble = {c.scramble},\n"
-                    f"  light_samples = {c.light_samples},\n  light_dimension = {c.light_dimension},\n"
-                    f"  seed = {c.seed}\n]")
-
-    class ZSobolSampler(GroupedSampler):
-        r"""
-        .. _sampler-zsobol:
-
-        Z-ordered Sobol sampler (:monosp:`zsobol`)
-        -------------------------------------------
-
-        The screen-space yardstick: Ahmed & Wonka 2020 (pbrt-v4's ``ZSobolSampler``),
-        see :mod:`mitsuba_art.zsobol`.  Sample *j* of pixel (*x*, *y*) takes the index
-        Morton(*x*, *y*) · 2^*m* + *j* (*m* = ceil(log2 ``sample_count``)), its base-4
-        digits permuted by hashed permutations nested from the top, in one
-        Owen-scrambled (0,2)-sequence per dimension for the whole image: every aligned
-        2^*k* × 2^*k* pixel block's samples of a dimension form a (0, 2*k* + *m*, 2)-net
-        (power-of-two counts), neighbouring pixels take complementary parts of it, and
-        every sample is uniform.  Lanes are numbered ``pixel * samples_per_pass + j``,
-        pixels row-major over the film (as Mitsuba's integrators do).
-
-        .. pluginparameters::
-
-         * - sample_count
-           - |int|
-           - Pixel samples per pixel (default: 4).
-         * - seed
-           - |int|
-           - Seed offset (default: 0).
-         * - film_width, film_height
-           - |int|
-           - The film's crop size (with the border when the film samples it); 0 = unset
-             (default), filled from the scene by ``mitsuba_art.load_file``/``check_scene``.
-             Rendering with it unset raises.
-         * - samples_per_pass
-           - |int|
-           - As for ``art``.
-        """
-
-        def __init__(self, props=None, config=None):
-            props = mi.Properties() if props is None else props
-            super().__init__(props, config or ZSobolConfig.from_properties(props, mi.is_spectral))
-            self.m_code = mi.UInt32(0)
-            self.m_seed_hash = mi.UInt32(0)
-
-        def _state(self):
-            return super()._state() + ("m_code", "m_seed_hash")
-
-        def _seed_group(self):
-            cfg = self.cfg
-            w, h = self._check_film("zsobol sampler"), cfg.film_height
-            self._bits = zsobol.index_bits(max(w, 1), max(h, 1), cfg.sample_count)
-            px = self._lane_pixel
-            self.m_code = zsobol.morton(px % max(w, 1), px // max(w, 1)) << self._bits[1]
-            self.m_seed_hash = mi.UInt32(self._base_hash)
-
-        def _index(self, dim):
-            """The permuted sequence index of this lane's sample in dimension ``dim``, and the
-            dimension's key."""
-            key = zsobol.dimension_key(self.m_seed_hash, dim)
-            return zsobol.index_code(self.m_code | self.m_sample_index, *self._bits, key), key
-
-        def next_1d(self, active=True):
-            n, key = self._index(self._next_dimension("1d"))
-            return zsobol.point(n, key, 0, mi.Float, dim2=False)
-
-        def next_2d(self, active=True):
-            n, key = self._index(self._next_dimension("2d"))
-            levels, m = self._bits
-            return mi.Point2f(*zsobol.point(n, key, 2 * levels + m, mi.Float))
-
-        def to_string(self):
-            c = self.cfg
-            return (f"ZSobolSampler[\n  sample_count = {c.sample_count},\n  film = {c.film_width} x "
-                    f"{c.film_height},\n  seed = {c.seed}\n]")
-
-    return {"art": ARTSampler, "ld_grouped": LDGroupedSampler, "zsobol": ZSobolSampler}
-
-
 _DEVICE_ARRAYS = {}  # (variant, what, ...) -> UInt32 array
 
 
 def _cell_after_symmetry(X, Y, sym, m):
     """The 2^m x 2^m cell ``(cx, cy)`` of 32-bit digits ``X, Y`` after the symmetry ``sym``
     (swap, then mirrors: :func:`art_core.device.to_unit`); the shift and scramble act below."""
-    import drjit as dr
     swap, full = (sym & 4) != 0, type(X)((1 << m) - 1)
     X, Y = dr.select(swap, Y, X), dr.select(swap, X, Y)
     return ((X >> (32 - m)) ^ dr.select((sym & 1) != 0, full, 0),
@@ -1114,7 +70,6 @@ def _cell_after_symmetry(X, Y, sym, m):
 
 def _gf_mul_table(m):
     """GF(2^m)'s multiplication table (:func:`art_core.samples.gf_mul_np`) as a UInt32 array."""
-    import mitsuba as mi
     key = (mi.variant(), "gf", m)
     if key not in _DEVICE_ARRAYS:
         _DEVICE_ARRAYS[key] = mi.UInt32(gf_mul_np(m).ravel())
@@ -1125,7 +80,6 @@ def _cell_prefix(table, n, digits, projections):
     """The first ``n = 4^m`` (net) samples of every tile in the order of their cells
     (:func:`art_core.samples.net_inverse_np`), packed as the sampler's prefix is
     (:func:`art_core.sequence.device_prefix`): entry ``tile * n + cy * s + cx``."""
-    import mitsuba as mi
 
     def make(t):
         pre = prefix_np(t, n, projections)
@@ -1136,7 +90,6 @@ def _cell_prefix(table, n, digits, projections):
 
 def _hash4(seed, dim, salt=0):
     """Four 32-bit hashes of (seed, dimension): one TEA (Mitsuba's) and two cheap mixes."""
-    import mitsuba as mi
     h0, h1 = mi.sample_tea_32(seed, dim ^ salt if salt else dim)
     h2 = _mix(h0 ^ (h1 * 0x9E3779B9))
     return h0, h1, h2, _mix(h2 ^ 0x85EBCA6B)
@@ -1145,7 +98,6 @@ def _hash4(seed, dim, salt=0):
 def _owen_index(i, n, seed):
     """A nested uniform scramble of the log2(n) digits of index ``i`` (n a power of two):
     Burley's hash-based Owen scrambling of ``i / n`` read back as an index."""
-    from . import ld
     m = (n - 1).bit_length()
     if m == 0:
         return i & 0
@@ -1155,3 +107,1053 @@ def _owen_index(i, n, seed):
 def _pow2(n):
     """Smallest power of two >= n."""
     return 1 << max(0, int(n) - 1).bit_length()
+
+
+class GroupedSampler:
+    """Seeding, passes, copies and the light-group bookkeeping of both samplers."""
+
+    def __init__(self, props, config):
+        mi.Sampler.__init__(self, props)
+        self.cfg = config
+        mi.Sampler.set_sample_count(self, self.cfg.sample_count)
+        self._pass = 0
+        self._seeded = self._drew = False
+        self._ended = None  # (trace, dimension) of the last pass before advance()
+        self._known, self._film_cell = None, None  # the dimension drawn, if known while tracing
+        self._trace = [0, None]  # trace-time dimension counter, kind of the last draw
+        self._dim = 0  # the dimension while it is known at trace time, else None
+        self.m_pixel_seed = mi.UInt32(0)
+        self.m_lane_sample = mi.UInt32(0)
+        self.m_sample_index = mi.UInt32(0)
+        self.m_dimension = mi.UInt32(0)
+
+    # -- sample count and seeding --------------------------------------------
+    def set_sample_count(self, spp):
+        spp = int(spp)
+        if self.cfg.samples_per_pass_auto:
+            self.cfg.samples_per_pass = max(1, spp)  # mi.render(scene, spp=N): one pass of N
+        self.cfg.check_sample_count(spp)
+        self.cfg.sample_count = spp
+        mi.Sampler.set_sample_count(self, spp)
+
+    def seed(self, seed, wavefront_size=2**32 - 1):
+        W = int(wavefront_size)
+        if W == 1:  # mi.render re-seeds to one lane once the render is done
+            self._check_trace()
+        spw = self.cfg.samples_per_pass  # lane = pixel * spw + sample within the pass
+        if W < 1:
+            raise ValueError(f"{self.cfg.plugin} sampler: seed(): 'wavefront_size' must be >= 1 (one lane per "
+                             f"pixel sample of a pass), got {W}")
+        mi.Sampler.seed(self, seed, W)
+        lane = dr.arange(mi.UInt32, W)
+        base = mi.UInt32(self.cfg.seed) + mi.UInt32(seed)  # a JIT value: re-seeding reuses kernels
+        dr.make_opaque(base)
+        # one integer hash per pixel (the per-dimension keys hash it again with TEA)
+        self._base_hash = seed_hash(base)
+        self._pixels, self._lane_pixel = (W + spw - 1) // spw, lane // spw
+        self.m_pixel_seed = self._seed_of(self._lane_pixel)
+        self.m_lane_sample = lane % spw
+        self._pass = 0
+        self.m_sample_index = mi.UInt32(self.m_lane_sample)
+        self.m_dimension = dr.opaque(mi.UInt32, 0)
+        self._trace, self._dim, self._ended = [0, None], 0, None
+        self._film_cell = None  # the film's cells, traced with its draw (see _progressive)
+        self._seeded = True
+        self._seed_group()
+
+    def _seed_group(self):
+        pass
+
+    def _check_film(self, who):
+        """The film width, after checking that the film's size numbers the lanes
+        (``pixel * samples_per_pass + j``, pixels row-major)."""
+        cfg = self.cfg
+        w, h, spw = cfg.film_width, cfg.film_height, cfg.samples_per_pass
+        W = self.wavefront_size()  # 1: mi.render's re-seed once the render is done
+        if W > 1 and w == 0:
+            raise RuntimeError(f"{who}: the film size is unknown: load the scene with "
+                               f"mitsuba_art.load_file() or call mitsuba_art.check_scene(scene), or set "
+                               f"film_width and film_height")
+        if W > 1 and W != w * h * spw:
+            raise RuntimeError(f"{who}: a wavefront of {W} lanes is not film_width x film_height x "
+                               f"samples_per_pass = {w} x {h} x {spw}: set the film's crop size "
+                               f"(mitsuba_art.check_scene does)")
+        return w
+
+    def _seed_of(self, pixel):
+        return pixel_seed(self._base_hash, pixel)
+
+    def _per_pixel(self, make, seed_of=None):
+        """Values that depend on the pixel alone: ``make(pixel seeds)`` (a tuple of
+        UInt32 vectors) evaluated once per pixel here, then read per lane with one
+        packet gather each -- not re-hashed in every kernel that draws a sample.
+        ``seed_of(pixels)``: the seeds (default: one hash per pixel)."""
+        pixels = dr.arange(mi.UInt32, self._pixels)
+        out = []
+        seeds = pixel_seed(self._base_hash, pixels) if seed_of is None else seed_of(pixels)
+        for v in make(seeds):
+            flat = dr.zeros(mi.UInt32, len(v) * self._pixels)
+            dr.scatter(flat, v, pixels)
+            dr.eval(flat)
+            out.append(dr.gather(type(v), flat, self._lane_pixel))
+        return out
+
+    # (Calling a base method through the base class re-enters the Python override once
+    # via the trampoline; seed and set_sample_count are idempotent, advance and
+    # schedule_state do not call the base, whose counters these samplers never read.)
+    def advance(self):
+        self._ended = (self._trace, self._dim)  # the pass just traced, for _check_trace
+        self._pass += 1
+        self.m_sample_index = self.m_lane_sample + dr.opaque(mi.UInt32, self._pass * self.cfg.samples_per_pass)
+        self.m_dimension = dr.opaque(mi.UInt32, 0)
+        self._trace, self._dim = [0, None], 0
+        self._film_cell = None
+
+    def _state(self):
+        return ("m_pixel_seed", "m_lane_sample", "m_sample_index", "m_dimension")
+
+    def schedule_state(self):
+        dr.schedule(*(getattr(self, a) for a in self._state()))
+
+    def _next_dimension(self, kind):
+        cfg = self.cfg
+        if not self._seeded:
+            raise RuntimeError(f"{cfg.plugin} sampler: seed() must be called before drawing samples")
+        if self._pass * cfg.samples_per_pass >= cfg.sample_count:
+            raise RuntimeError(
+                f"{cfg.plugin} sampler: pass {self._pass} runs past sample_count={cfg.sample_count}; if the "
+                f"integrator renders in passes (its 'samples_per_pass', or Mitsuba's own split when "
+                f"pixels x spp exceeds 2^32), give the sampler the same 'samples_per_pass'")
+        if cfg.grouped:
+            self._check_group(kind)
+        self._drew = True
+        dim = self.m_dimension
+        if self._dim is not None and not dr.flag(dr.JitFlag.SymbolicScope):
+            # known while tracing: an opaque value, so that every dimension runs the same kernel
+            self._known = self._dim
+            self._dim += 1
+            self.m_dimension = dr.opaque(mi.UInt32, self._dim)
+        else:  # inside (or after) a recorded loop
+            self._dim = self._known = None
+            self.m_dimension = dim + 1
+        return dim
+
+    def _check_group(self, kind):
+        """What the sampler can see of its integrator, checked while the kernel is
+        traced: the light group must be k consecutive 2D draws, as the ``direct``
+        integrator's emitter samples are.  A 1D draw inside the group means fewer
+        emitter samples than ``light_samples`` (followed by a BSDF sample) or
+        another integrator (``path`` draws BSDF and Russian-roulette samples
+        between its emitter samples).  ``direct``'s BSDF samples may follow the
+        group (a 2D and a 1D draw each, in either order), but two 2D draws right
+        after it, with no 1D between, mean more emitter samples than
+        ``light_samples``; :meth:`_check_trace` catches the rest when the trace ends."""
+        cfg = self.cfg
+        d, last = self._trace
+        self._trace = [d + 1, kind]
+        k, a = cfg.light_samples, cfg.light_dimension
+        if k == 0:
+            if kind == "2d":
+                raise RuntimeError(
+                    f"{cfg.plugin} sampler: 'light_samples' is auto (0) and was never resolved: load the scene "
+                    f"with mitsuba_art.load_file() or call mitsuba_art.check_scene(scene), or set "
+                    f"light_samples to the direct integrator's emitter_samples")
+            return
+        if kind == "1d" and a <= d < a + k and k > 1:
+            raise RuntimeError(
+                f"{cfg.plugin} sampler (mode '{cfg.mode}'): dimension {d} inside the light group "
+                f"[{a}, {a + k}) was drawn as a 1D sample: either the 'direct' integrator has fewer "
+                f"emitter_samples than light_samples={k} (set light_samples to its emitter_samples), or the "
+                f"integrator is not 'direct' (e.g. 'path'), whose samples the group cannot serve: use sampler "
+                f"'art' (progressive) or light_samples=1")
+        if kind == "2d" and d == a + k + 1 and last == "2d":
+            raise RuntimeError(self._too_many())
+
+    def _too_many(self):
+        cfg = self.cfg
+        return (f"{cfg.plugin} sampler (mode '{cfg.mode}'): the integrator draws more consecutive 2D samples "
+                f"than light_samples={cfg.light_samples} from dimension {cfg.light_dimension}: set "
+                f"light_samples to the 'direct' integrator's emitter_samples, and light_dimension to the "
+                f"sensor's dimension count (mitsuba_art.load_file does both)")
+
+    def _check_trace(self):
+        """After a render (``mi.render`` re-seeds the sampler to one lane when it is
+        done): a sampler ``samples_per_pass`` the integrator followed (``advance``
+        between passes); the light
+        group was drawn whole, and not followed by one lone 2D draw (an emitter
+        sample more than ``light_samples``; ``direct``'s BSDF samples add a 1D)."""
+        cfg = self.cfg
+        drew, self._drew = self._drew, False
+        if not (self._seeded and drew):
+            return
+        if not cfg.samples_per_pass_auto and self._pass == 0 and cfg.samples_per_pass < cfg.sample_count:
+            raise RuntimeError(
+                f"{cfg.plugin} sampler: 'samples_per_pass' is {cfg.samples_per_pass}, but the integrator "
+                f"rendered all sample_count={cfg.sample_count} samples in one pass: remove samples_per_pass "
+                f"from the sampler, or give the integrator the same samples_per_pass")
+        (d, last), dim = (self._trace, self._dim) if self._trace[0] or not self._ended else self._ended
+        if not (cfg.grouped and cfg.light_samples and dim is not None):
+            return
+        k, a = cfg.light_samples, cfg.light_dimension
+        if a < d < a + k:
+            raise RuntimeError(
+                f"{cfg.plugin} sampler (mode '{cfg.mode}'): the integrator drew {d - a} of the light group's "
+                f"light_samples={k} emitter samples (dimensions {a}..{a + k - 1}): set light_samples to the "
+                f"'direct' integrator's emitter_samples (mitsuba_art.load_file does it)")
+        if d == a + k + 1 and last == "2d":
+            raise RuntimeError(self._too_many())
+
+    def _group_position(self, dim):
+        """Where dimension ``dim`` stands in the light group: ``q`` (a Python int) inside
+        it, None outside -- both known while tracing outside recorded loops, from the
+        trace-time counter -- or, inside a recorded loop (``path``), ``dim -
+        light_dimension`` as a UInt32 (wrapping to a huge value below the group)."""
+        cfg = self.cfg
+        if dr.flag(dr.JitFlag.SymbolicScope):
+            return dim - cfg.light_dimension
+        q = self._trace[0] - 1 - cfg.light_dimension
+        return q if 0 <= q < cfg.light_samples else None
+
+    # -- copies ----------------------------------------------------------------
+    def _copy(self, with_state):
+        other = type(self)(config=self.cfg.copy())
+        if with_state and self._seeded:
+            mi.Sampler.seed(other, 0, self.wavefront_size())
+            for a in self._state():
+                v = getattr(self, a)
+                setattr(other, a, type(v)(v))
+            other._pass, other._seeded, other._trace, other._dim = self._pass, True, list(self._trace), self._dim
+            other._known, other._film_cell = self._known, self._film_cell
+        return other
+
+    def clone(self):
+        return self._copy(True)
+
+    def fork(self):
+        return self._copy(False)
+
+    def __repr__(self):
+        return self.to_string()
+
+    #: The permutation of 0..N-1 for power-of-two N: Kensler's hash without cycle
+    #: walking (``ld_grouped``: its dimensions are digital sequences, which a nested
+    #: scramble of the index would pair digitally).
+    _pow2_permutation = staticmethod(_permute_pow2)
+
+    def _index(self, key, rot, j=None):
+        """Pixel sample j as a uniformly random permutation index of 0..N-1 per
+        ``key``: a hashed permutation (Kensler's; :attr:`_pow2_permutation` for
+        power-of-two N), then a rotation by ``rot`` (an independent hash), which
+        makes every j land on every index with probability 1/N."""
+        N = self.cfg.sample_count
+        j = self.m_sample_index if j is None else j
+        if N & (N - 1) == 0:
+            return (self._pow2_permutation(j, N, key) + rot) & (N - 1)
+        perm = mi.permute_kensler(j, N, key)
+        r = dr.mul_hi(rot, mi.UInt32(N))
+        return dr.select(perm + r >= N, perm + r - N, perm + r)
+
+    def _keys(self, dim, salt=0):
+        """Four 32-bit hashes of (pixel, dimension): one TEA and two cheap mixes."""
+        return _hash4(self.m_pixel_seed, dim, salt)
+
+class ARTSampler(GroupedSampler):
+    r"""
+    .. _sampler-art:
+
+    ART sampler (:monosp:`art`, :monosp:`art_tiled`, :monosp:`art_multiclass`)
+    ----------------------------------------------------------------------------
+
+    ART sequences (Ahmed et al. 2017) as a Mitsuba sampler.  The names
+    ``art_tiled`` and ``art_multiclass`` preset ``mode``, so that one scene file
+    with ``<sampler type="$sampler">`` serves Mitsuba's samplers and every ART mode.
+
+    .. pluginparameters::
+
+     * - sample_count
+       - |int|
+       - Pixel samples per pixel (default: 4).
+     * - seed
+       - |int|
+       - Seed offset (default: 0).  The same seed gives bit-identical images.
+     * - table
+       - |string|
+       - A shipped table name (``art_core.tables()``, the default first) or the
+         path of an ART table file.  Mode ``multiclass`` without one takes the
+         shipped multi-class table whose class count is ``sample_count``.
+     * - mode
+       - |string|
+       - ``progressive`` (default): every (pixel, dimension) is its own ART
+         sequence -- a random tile and symmetry from a hash of the seed.
+         ``tiled`` (paper §5.1, Fig. 5d): the ``light_samples`` = *k* = *i*²
+         emitter samples of pixel sample *j* come from an *i* × *i* window of
+         the ART lattice (random per pixel), sample *j* of each cell: each
+         pixel sample gets one point per cell and the pixel's *p·k* shadow
+         samples are one set.  With the net projections, for a power-of-two
+         window and pixel-sample prefix where at least 256 windows fit in
+         2^16 precomputed points (:func:`art_core.sequence.window_stride`; *p·k*
+         <= 256 with the shipped tables: 4 x 4 ... 16 x 16, 4 x 64, 64 x 4), every window is
+         one scrambled (0, 2)-sequence
+         (:func:`art_core.sequence.window_sequences_np`): each pixel sample's *k*
+         points a net, all *p·k* a net; else each tile's own net.  ``multiclass`` (Fig. 5e): as
+         ``tiled`` with a multi-class table (shipped: 2, 4, 8, 16 and 64 classes),
+         pixel sample *j* taking class pi(*j*) of every window tile, where the
+         window's class points are made one scrambled (0, 2)-sequence the same way
+         (one block per class; *c·k* <= 256): each pixel sample's *k* points a
+         net, all *c·k* a net, each class's blue noise kept as far as the
+         projection's flips allow.  Its other dimensions use the default
+         single-class table.
+     * - light_samples
+       - |int|
+       - *k*, the ``emitter_samples`` of the ``direct`` integrator; a square in
+         the tiled modes.  0 = auto: taken from the integrator by
+         ``mitsuba_art.load_file``/``check_scene`` (default: 1 for ``art``,
+         auto for ``art_tiled`` and ``art_multiclass``).
+     * - light_dimension
+       - |int|
+       - Index of the first dimension of the light group, 1..4 (default: 1 in
+         RGB variants, 2 in spectral ones, for a pinhole sensor; a thin-lens
+         sensor adds one).  Dimensions outside the group are progressive.
+     * - index_scramble
+       - |string|
+       - How pixel sample *j* picks its sample in a sequence: ``permute``
+         (default) a hashed random permutation of 0..``sample_count``-1 per
+         (pixel, dimension) -- a nested uniform scramble of the index digits
+         for powers of two, Kensler's otherwise --, so that dimensions pair up independently while
+         each keeps its whole ART set; ``xor`` a random digital shift of *j*;
+         ``none`` *j* itself.  The light group shares one permutation, so every
+         pixel sample takes the same sample of every window tile (of the
+         window's sequence, where one is read: the same block in every cell).
+     * - randomize
+       - |string|
+       - ``owen`` (default): a random digital shift (XOR) of the binary
+         digits below the level at which the sample is already uniform, except
+         that the digits from the third below that level down to the 1D strata
+         of the *N* samples (log2 *N* digits; none for *N* <= 64, nor in the
+         window sequences of power-of-two sample counts) take a
+         nested uniform (Owen) scramble instead, each flip keyed by the digits
+         above it (Burley's hash); key and seed shared by a whole sequence or
+         light group.  Every sample is uniformly distributed (unbiased
+         estimates; the hashes modelled as independent uniform draws, as for
+         the shift keys); every stratum at or above the
+         uniform level keeps its one point per sub-tile; nets, 1D strata and
+         the offsets within them survive; smooth functions converge at the
+         scrambled-net rate (Gaussians at 1024 samples: 1.0-1.2x Owen-Sobol's
+         MSE, against 2.2-2.8x with the shift alone).  ``digits``: the shift alone
+         (identical where no digit is scrambled; at 1024 the spacing is wider, normalized
+         min distance 0.35 instead of 0.32).  ``none``: the table's points as they are
+         (a finite set: biased; for point-set studies).
+     * - projections
+       - |string|
+       - ``nets``: the *N* = 2^m first samples of every tile (*N* the power
+         of two >= ``sample_count``) are made a (0, m, 2)-net -- y's leading *m*
+         digits from its rank, x's those of a net with that y (bit-reversed y,
+         Owen-scrambled with every flip chosen to keep most of the points' own x
+         digits), then the next *m* digits of each axis from the rank of the
+         rest (:func:`art_core.sequence.stratify_projections`); for N = 4, 16,
+         64, 256, 1024 and a table shipped with spaced flips (the default) the flips
+         of the digits the randomization keeps are chosen for spacing instead
+         (:mod:`art_core.nets`: still a net, the same 1D strata and offsets).
+         ``rooks``: only the per-axis ranks (N-rooks).  ``table``: the table's
+         points.  Every sub-tile keeps its share of points.  In mode ``tiled`` ``nets`` reads the
+         window sequences where they fit (see ``mode``), in mode
+         ``multiclass`` the class sequences; where they do not, each tile's class
+         points are projected like a prefix (*N* the class count).  A ``sample_count`` that is not a power of two
+         (with ``permute``) gives the progressive dimensions correlated
+         multi-jittered sets whose sub-strata permutations come from an ART
+         window instead (see ``_multijittered``).  ``auto`` (default):
+         ``nets`` while the precomputed sets fit (``sample_count`` <= 1024 for
+         the shipped tables when randomized), ``table`` beyond.
+     * - screen_space
+       - |string|
+       - ``none`` (default): every pixel its own randomization.  ``morton``
+         (plugins ``art_screen``, ``art_tiled_screen``, ``art_multiclass_screen``):
+         the pixels of a 2^K x 2^K block take consecutive chunks of one
+         randomized ART sequence per dimension, the first ``sample_count`` 4^K
+         <= 4096 samples of a tile made a scrambled (0, 2)-sequence in chunks
+         (:mod:`art_core.screen`), in a Morton order whose base-4 digits are
+         permuted by hashes of the digits above (Ahmed & Wonka 2020): every pixel's
+         set and every aligned sub-block's is a net, the error image blue noise.
+         Each sample stays uniform: the pixel's chunk is uniform over the block's
+         (and its index within the chunk over the chunk), so the argument below
+         holds for the block's sequence.  Mode ``tiled``: the pixels of a block of
+         ``4^K_g p k <= 256`` samples share one window's sequence; ``multiclass``:
+         the light group stays per pixel.  Power-of-two ``sample_count`` up to 1024.
+     * - film_width, film_height
+       - |int|
+       - The film's crop size (with the border when the film samples it), which
+         ``screen_space`` needs to number the lanes' pixels; 0 = unset (default),
+         filled by ``mitsuba_art.load_file``/``check_scene``.
+     * - samples_per_pass
+       - |int|
+       - Must equal the integrator's ``samples_per_pass`` when that (deprecated)
+         option splits the render into passes (default: ``sample_count``).
+         Mitsuba does not tell Python samplers its pass size.
+
+    **Why every sample is uniform.**  With ``permute``, pixel sample *j* reads
+    index π(*j*), uniform over 0..*N*-1; with a uniform tile and symmetry, the
+    draws (tile, symmetry, index) put the same number of samples into every
+    cell of a ``2^-b x 2^-b`` grid -- counted exactly on the table's digits
+    when the sampler is made (:func:`art_core.sequence.uniform_bits`; at least
+    the level-*L* sub-tiles of Algorithm 2, which hold ``N / r^(2L)`` points
+    each; with the net projections ``b = floor(log4 N)``, as fine as *N*
+    points can fill, which past 256 samples is the net's guarantee rather
+    than a count) -- so
+    the cell of a sample is uniform; the digital shift of the digits below
+    *b* with a uniform key is a uniform bijection of each cell onto itself, so
+    the position within it is uniform too (with ``owen`` the scrambled digits
+    come from a hash of the digits above them plus a uniform 32-bit seed:
+    uniform whatever the point).  In the light group the window
+    cell is uniform (a random cyclic shift per pixel of which dimension takes
+    which cell) and the same argument holds within the cell, its tile drawn
+    as the periodic environment holds them (window sequences: the level
+    counted over the windows, :func:`art_core.sequence.window_uniform_bits`).  1D
+    requests (``next_1d``) get a base-2 radical inverse of π(*j*) with a
+    uniform 32-bit digital shift: uniform, and stratified for every
+    power-of-two block (*N* not a power of two: stratum π(*j*) of *N*,
+    jittered).  Multi-jittered sets (*N* not a power of two): the cell π(*j*)
+    is uniform, uniform rotations of the sub-strata and a jitter make the
+    position within it uniform.
+
+    .. tabs::
+        .. code-tab:: xml
+
+            <sampler type="art">
+                <integer name="sample_count" value="4"/>
+                <string name="mode" value="tiled"/>
+                <integer name="light_samples" value="16"/>
+            </sampler>
+    """
+
+    #: Power-of-two sample counts: a nested uniform scramble of the index digits
+    #: (half the cost of Kensler's hash, the same MSE in the study).
+    _pow2_permutation = staticmethod(_owen_index)
+
+    def __init__(self, props=None, config=None, mode=None, screen_space=None):
+        props = mi.Properties() if props is None else props
+        GroupedSampler.__init__(self, props, config or SamplerConfig.from_properties(props, mi.is_spectral, mode,
+                                                                        screen_space))
+        self.m_window = mi.Vector4u(0)
+        self.m_group = mi.Vector4u(0)
+        self.m_group_index = mi.UInt32(0)
+        self.m_block_code = mi.UInt32(0)
+        self.m_group_code = mi.UInt32(0)
+
+    def _state(self):
+        return GroupedSampler._state(self) + ("m_window", "m_group", "m_group_index", "m_block_code", "m_group_code")
+
+    def _seed_of(self, pixel):
+        """The hash behind every dimension's keys: the pixel's, or with ``screen_space``
+        its block's (one sequence per block and dimension)."""
+        cfg = self.cfg
+        if cfg.screen_space == "none":
+            return GroupedSampler._seed_of(self, pixel)
+        return self._block_seed(pixel, cfg.screen_levels)
+
+    def _block_seed(self, pixel, K, salt=0):
+        """The hash of the 2^K x 2^K block of pixels that holds ``pixel``."""
+        w = max(self.cfg.film_width, 1)
+        x, y = pixel % w, pixel // w
+        return pixel_seed(self._base_hash ^ salt, (y >> K) * ((w + (1 << K) - 1) >> K) + (x >> K))
+
+    def _seed_screen(self):
+        """``screen_space``: the film must number the lanes; each lane's Morton code in
+        its block of 2^K x 2^K pixels."""
+        cfg = self.cfg
+        w = self._check_film("art sampler: screen_space")
+        px = self._lane_pixel
+        x, y = px % max(w, 1), px // max(w, 1)
+        mask, gmask = (1 << cfg.screen_levels) - 1, (1 << self._group_levels()) - 1
+        self.m_block_code = zsobol.morton(x & mask, y & mask)
+        self.m_group_code = zsobol.morton(x & gmask, y & gmask)
+
+    def _group_levels(self):
+        """``screen_space`` in mode ``tiled``: the Morton levels ``K_g`` of the blocks
+        whose pixels share one window and take consecutive parts of its (0, 2)-sequence
+        of ``4^K_g p k`` points, the most that :func:`~art_core.sequence.window_stride`
+        precomputes; in mode ``multiclass`` 1 where the table has 4 p classes (2 x 2
+        pixels share a window, each pixel p classes of it); else 0 (each pixel its own
+        window)."""
+        c = self.cfg
+        if c.screen_space == "none" or c.mode == "progressive" or c.projections != "nets":
+            return 0
+        if c.mode == "multiclass":  # a table of 4 p classes: each pixel of 2 x 2 takes p of them
+            K = int(c.table.classes == 4 * c.sample_count)
+            return K if K and window_stride(c.table, c.table.classes, c.window) else 0
+        n, K = _pow2(c.sample_count), 0
+        while window_stride(c.table, n << 2 * (K + 1), c.window):
+            K += 1
+        return K if window_stride(c.table, n << 2 * K, c.window) else 0
+
+    def _chunk(self, key):
+        """``screen_space``: this lane's pixel's chunk in its block's sequence for the
+        dimension keyed by ``key`` -- its Morton code, every base-4 digit permuted by a
+        hash of the digits above it (Ahmed & Wonka 2020), except that the lowest
+        :data:`SHARED_LEVELS` digits take one permutation per block and dimension, so
+        that every 2 x 2 and 4 x 4 window of pixels, aligned or not, holds every chunk
+        residue mod 4 and 16: uniform over the block's 4^K chunks.  None without
+        ``screen_space``."""
+        if self.cfg.screen_space == "none":
+            return None
+        return zsobol.index_code(self.m_block_code, self.cfg.screen_levels, 0, _mix(key ^ _SCREEN_KEY),
+                                 SHARED_LEVELS)
+
+    def _seed_group(self):
+        if self.cfg.screen_space != "none":
+            self._seed_screen()
+        if not self.cfg.grouped:
+            return
+        # Tiled modes, once per pixel: window origin, cell shift and symmetry (m_window);
+        # the group's index key, rotation and digital-shift keys (m_group).
+        gbits, stride = self._shift_bits(), self._windowed()
+        i = self.cfg.window
+        P = -(-self.cfg.table.period // stride) if stride else self.cfg.table.period  # window origins
+
+        def make(seed):
+            w0, w1, g0, g1 = _hash4(seed, mi.UInt32(_WINDOW_KEY))
+            gx, gy = self._shift_keys(_mix(g0 ^ _GROUP_KEY), _mix(g1 ^ _GROUP_KEY), gbits)
+            # window origin in the periodic environment, or which precomputed window (x with
+            # the symmetry in its low bits), and the cyclic shift of the cells
+            return (mi.Vector4u((w0 >> 8) % P * 8 + (w0 & 7), (w1 >> 8) % P, (w0 >> 3) % i, (w1 >> 3) % i),
+                    mi.Vector4u(g0, g1, gx, gy))
+        Kg = self._group_levels()
+        seed_of = (lambda px: self._block_seed(px, Kg, _GROUP_KEY)) if Kg else None
+        self.m_window, self.m_group = self._per_pixel(make, seed_of)
+        self._group_index()
+
+    def _group_index(self):
+        """The sequence index every window tile gives pixel sample j (one map per group)."""
+        self.m_group_index = self._scrambled_index(self.m_group.x, self.m_group.y, self.m_group_code)
+        Kg = self._group_levels()
+        if Kg:  # the pixel's chunk of its block's window sequence
+            chunk = zsobol.index_code(self.m_group_code, Kg, 0, _mix(self.m_group.x ^ _SCREEN_KEY),
+                                      SHARED_LEVELS)
+            self.m_group_index = chunk * _pow2(self.cfg.sample_count) + self.m_group_index
+
+    def advance(self):
+        GroupedSampler.advance(self)
+        if self.cfg.grouped:
+            self._group_index()
+
+    def _windowed(self):
+        """The stride of the window origins when the group reads its window as one
+        scrambled (0, 2)-sequence (:func:`art_core.sequence.window_sequences_np`; in mode
+        ``multiclass`` of the tiles' classes) with the net projections, where
+        :func:`~art_core.sequence.window_stride` finds one; else None."""
+        c = self.cfg
+        if c.mode == "progressive" or c.projections != "nets":
+            return None
+        if c.mode == "multiclass" and self._group_count() != c.table.classes:
+            return None  # a 4 p-class table whose windows do not fit: each pixel's first p classes
+        return window_stride(c.table, self._group_count(), c.window)
+
+    def _group_count(self):
+        """Samples per window cell of the sequence the group reads: the pixel's
+        ``sample_count`` rounded up to a power of two, times its block's 4^K_g pixels."""
+        return _pow2(self.cfg.sample_count) << 2 * self._group_levels()
+
+    def _shift_bits(self):
+        """Digits a window tile's sample keeps below its cell's: uniform over the
+        periodic environment (multiclass: over it and the symmetries, for every
+        class; window sequences: over the windows)."""
+        stride = self._windowed()
+        if stride:
+            b, r, n = self.cfg.window.bit_length() - 1, self._index_range(), self._group_count()
+            if r and self._group_levels():  # the pixel's chunk is uniform too: every entry
+                r = n
+            classes = self.cfg.mode == "multiclass"
+            return window_uniform_bits(self.cfg.table, n, self.cfg.window, r, stride, classes) - b if r else 0
+        return uniform_bits(self.cfg.table, self._index_range(), environment=True,
+                            per_class=self.cfg.mode == "multiclass", projections=self.cfg.projections,
+                            count=_pow2(self.cfg.sample_count))
+
+    def _index_range(self):
+        c = self.cfg
+        return {"permute": c.sample_count, "xor": _pow2(c.sample_count), "none": 0}[c.index_scramble]
+
+    def _scrambled_index(self, key, rot, code=None):
+        """Pixel sample j's index in its sequence (with ``screen_space`` in its pixel's chunk,
+        the keys mixed with the pixel's Morton ``code``, default its block's: every pixel
+        of a block orders its chunk its own way)."""
+        mode = self.cfg.index_scramble
+        if self.cfg.screen_space != "none":
+            code = self.m_block_code if code is None else code
+            key, rot = _mix(key ^ (code * 0x9E3779B9)), _mix(rot ^ (code * 0x85EBCA6B))
+        if mode == "permute":
+            return self._index(key, rot)
+        if mode == "xor":
+            return self.m_sample_index ^ (key & (_pow2(self.cfg.sample_count) - 1))
+        return self.m_sample_index
+
+    def _shift_keys(self, kx, ky, bits):
+        """The digital-shift keys of one sequence (both axes), masked to the digits
+        below ``bits``; zero when randomization is off."""
+        if self.cfg.randomize == "none":
+            return mi.UInt32(0), mi.UInt32(0)
+        mask = (0xFFFFFFFF >> bits) if bits < 32 else 0
+        return kx & mask, ky & mask
+
+    def next_1d(self, active=True):
+        dim = self._next_dimension("1d")
+        h0, h1, h2, _ = self._keys(dim, 0x5BD1E995)
+        if self.cfg.strata:  # N not a power of two: stratum pi(j) of N, jittered
+            N, c = self.cfg.sample_count, self._index(h1, h2)
+            if self.cfg.orthogonal:  # the cell of an array column pair, read as the N strata
+                s = self.cfg.strata[0]
+                oc = self._orthogonal_cell(dim, h2, s)
+                c = dr.select(dim == 0, c, (oc % s) * s + oc // s)
+            return _in_cell(mi.Float(c), self._jitter(h0, c), N)
+        j = self._scrambled_index(h1, h2)
+        if self.cfg.screen_space != "none":  # the pixel's chunk of one van der Corput sequence per block
+            j = self._chunk(h0) * self.cfg.sample_count + j
+        return mi.radical_inverse_2(j, h0)
+
+    def next_2d(self, active=True):
+        dim = self._next_dimension("2d")
+        cfg = self.cfg
+        # a group of one light sample is one cell: at counts that are not powers of two it
+        # takes the progressive dimension's multi-jittered (and orthogonal-array) set
+        # (with screen_space, the progressive dimension's block sequence)
+        one_cell = cfg.light_samples == 1 and cfg.mode == "tiled" and (cfg.strata or cfg.screen_space != "none")
+        if not cfg.grouped or one_cell:
+            return self._progressive(dim)
+        q = self._group_position(dim)
+        if q is None:  # outside the light group (known while tracing)
+            return self._progressive(dim)
+        if isinstance(q, int):  # inside it, at emitter sample q
+            return self._group_point(q)
+        in_group = q < cfg.light_samples  # not known (a recorded loop): both, selected
+        p, g = self._progressive(dim), self._group_point(dr.select(in_group, q, 0))
+        return mi.Point2f(dr.select(in_group, g.x, p.x), dr.select(in_group, g.y, p.y))
+
+    def _progressive(self, dim):
+        """Dimension ``dim`` of the pixel as its own randomized ART sequence."""
+        cfg, table = self.cfg, self.cfg.progressive_table
+        if cfg.strata:
+            return self._multijittered(dim)
+        n = _pow2(cfg.sample_count)
+        depth = depth_for(table, n)  # unrolled levels: all indices used
+        h0, h1, h2, h3 = self._keys(dim)
+        chunk = self._chunk(h0)
+        if chunk is None:  # the pixel's own sequence: its n-prefix
+            bits = uniform_bits(table, self._index_range(), projections=cfg.projections, count=n)
+            strata = n.bit_length() - 1
+        else:  # the block's sequence of n 4^K samples
+            bits = screen_uniform_bits(table, n)
+            strata = n.bit_length() - 1 + 2 * cfg.screen_levels
+        known = self._known  # the dimension, where known while tracing (else None)
+        kx, ky = self._shift_keys(h2 ^ h0, h3, bits)
+        if cfg.net_orthogonal and known != 0:
+            # the tile's sample in the orthogonal-array cell, read from its cell-ordered prefix
+            X, Y = self._in_net_cell(h0, self._net_orthogonal_cell(dim, h1, h2, h3, n, depth, bits), n, bits,
+                                     chunk)
+        if not cfg.net_orthogonal or known is None or known == 0:
+            # the shift replaces every digit below `bits` <= 16: 16 stored digits suffice
+            Xj, Yj = self._fixed(h0, self._scrambled_index(h1 >> 3, h2), n, depth, bits, chunk)
+            if cfg.net_orthogonal and known is None:
+                X, Y = dr.select(dim == 0, Xj, X), dr.select(dim == 0, Yj, Y)
+            else:
+                X, Y = Xj, Yj
+        if cfg.net_orthogonal and known == 0:  # later dimensions read the film's cell from here
+            m = (n.bit_length() - 1) // 2
+            self._film_cell = (*_cell_after_symmetry(X, Y, h1 & 7, m),
+                               dr.mul_hi(_mix(h0 ^ _OA_PAIR), mi.UInt32((1 << m) - 1)))
+        p = to_unit(X, Y, h1 & 7, kx, ky, self._scramble(bits, strata, h0, h3))
+        return mi.Point2f(p.x, p.y)
+
+    def _fixed(self, h0, j, n, depth, bits, chunk=None):
+        """The 32-bit digits (before the symmetry) of sample ``j < n`` of the tile keyed
+        by ``h0``: of its n-prefix, or with ``screen_space`` sample ``chunk * n + j`` of
+        its block's sequence (:func:`art_core.screen.screen_prefix_np`)."""
+        cfg, table = self.cfg, self.cfg.progressive_table
+        if chunk is None:
+            return sample_fixed(table, h0 % table.size, j, depth=depth, check=False,
+                                digits=self._digits(bits), count=n, projections=cfg.projections)
+        return self._screen_read(h0, chunk * n + j, n, bits, cells=False)
+
+    def _screen_read(self, h0, entry, n, bits, cells):
+        """Entry ``entry`` of the block sequence (or, with ``cells``, of its cell-ordered
+        chunks) of the screen tile keyed by ``h0``."""
+        table, digits = self.cfg.progressive_table, self._digits(bits)
+        pre = device_screen(DeviceTable.get(table, mi.UInt32), n, digits, cells)
+        j = (h0 % len(screen_tiles(table))) * (n << 2 * self.cfg.screen_levels) + entry
+        if digits == 16:
+            v = dr.gather(mi.UInt32, pre, j)
+            return v << 16, v & 0xFFFF0000
+        return gather_pair(pre, j)
+
+    def _net_cell(self, h0, h1, j, n, depth, bits):
+        """The final s x s cell (after the symmetry; the shift and scramble act below
+        it) of index ``j`` of the tile and symmetry keyed by ``h0``, ``h1``: (cx, cy)."""
+        X, Y = self._fixed(h0, j, n, depth, bits, self._chunk(h0))
+        return _cell_after_symmetry(X, Y, h1 & 7, (n.bit_length() - 1) // 2)
+
+    def _in_net_cell(self, h0, cell, n, bits, chunk=None):
+        """The 32-bit digits of the sample of the tile keyed by ``h0`` in its own cell
+        ``cell = cy * s + cx`` (a net has one): one gather from the prefix in cell order
+        (with ``screen_space``, of the pixel's chunk of the block's sequence)."""
+        cfg, table = self.cfg, self.cfg.progressive_table
+        if chunk is not None:
+            return self._screen_read(h0, chunk * n + cell, n, bits, cells=True)
+        digits = self._digits(bits)
+        pre = _cell_prefix(table, n, digits, cfg.projections)
+        j = (h0 % table.size) * n + cell
+        if digits == 16:
+            v = dr.gather(mi.UInt32, pre, j)
+            return v << 16, v & 0xFFFF0000
+        return gather_pair(pre, j)
+
+    def _net_orthogonal_cell(self, dim, h1, h2, h3, n, depth, bits):
+        """The tile's own cell ``cy * s + cx`` of dimension ``dim`` >= 1 for N = 4^m: the
+        one whose final cell is (a + l1 b + u, a + l2 b + v) over GF(2^m), (a, b) the
+        film's cell -- two columns of the orthogonal array OA(s^2, s + 1, s, 2) (Bose),
+        l1 != l2 nonzero, cycled over the dimensions from a random start per pixel.
+        Uniform: the XOR shifts u, v make the cell uniform and independent of the tile
+        and symmetry, and a net's cells are a bijection of its indices."""
+        m = (n.bit_length() - 1) // 2
+        s = 1 << m
+        if self._film_cell is not None:  # the film's cell and start, from its draw in this trace
+            a, b, start = self._film_cell
+        else:  # drawn again
+            f0, f1, f2, _ = self._keys(mi.UInt32(0))
+            a, b = self._net_cell(f0, f1, self._scrambled_index(f1 >> 3, f2), n, depth, bits)
+            start = dr.mul_hi(_mix(f0 ^ _OA_PAIR), mi.UInt32(s - 1))
+        t = (dim - 1 + start) % (s - 1)
+        l1, l2 = 1 + (2 * t) % (s - 1), 1 + (2 * t + 1) % (s - 1)
+        mul = _gf_mul_table(m)
+        if self.cfg.screen_space != "none":  # each pixel of the block pairs its dimensions its own way
+            h2, h3 = _mix(h2 ^ (self.m_block_code * 0x9E3779B9)), _mix(h3 ^ (self.m_block_code * 0x85EBCA6B))
+        u, v = _mix(h2 ^ _OA_X) >> (32 - m), _mix(h3 ^ _OA_Y) >> (32 - m)
+        fx = a ^ dr.gather(mi.UInt32, mul, l1 * s + b) ^ u
+        fy = a ^ dr.gather(mi.UInt32, mul, l2 * s + b) ^ v
+        # undo this dimension's symmetry (mirror, then swap) to the tile's own cell
+        sym = h1 & 7
+        gx = fx ^ dr.select((sym & 1) != 0, mi.UInt32(s - 1), mi.UInt32(0))
+        gy = fy ^ dr.select((sym & 2) != 0, mi.UInt32(s - 1), mi.UInt32(0))
+        swap = (sym & 4) != 0
+        cx, cy = dr.select(swap, gy, gx), dr.select(swap, gx, gy)
+        return cy * s + cx
+
+    def _multijittered(self, dim):
+        """Dimension ``dim`` for N = s t samples, N not a power of two: a correlated
+        multi-jittered set (Kensler 2013, "Correlated Multi-Jittered Sampling") whose
+        sub-strata permutations come from a random window of the ART lattice
+        (:func:`art_core.sequence.window_strata_np`).  Pixel sample j takes cell
+        pi(j) = (cx, cy) of the s x t cells, x-sub-stratum rho_x[cy] + tau_x (mod t) of its
+        column and y-sub-stratum rho_y[cx] + tau_y (mod s) of its row, jittered within the
+        1/N x 1/N sub-cell, then a symmetry of the square.  Uniform: the cell is uniform
+        (pi(j) is), the rotations tau make the sub-strata uniform and independent of it,
+        the jitter the position within them; every symmetry maps strata onto strata."""
+        cfg = self.cfg
+        (s, t, stride), N = cfg.strata, cfg.sample_count
+        h0, h1, h2, h3 = self._keys(dim)
+        c = self._index(h1 >> 3, h2)
+        if cfg.orthogonal:
+            c = dr.select(dim == 0, c, self._orthogonal_cell(dim, h2, s))
+        cy = c // s
+        cx = c - cy * s
+        W = (-(-cfg.progressive_table.period // stride)) ** 2
+        F = device_strata(DeviceTable.get(cfg.progressive_table, mi.UInt32), s, t, stride)
+        w = (h0 % W) * (s + t)
+        a, b = dr.gather(mi.UInt32, F, w + cy), dr.gather(mi.UInt32, F, w + t + cx)
+        tx, ty, dx, dy = self._strata_randomization(h0, h3, c, s, t)
+        a, b = _add_mod(a, tx, t), _add_mod(b, ty, s)
+        gx, gy = cx * t + a, cy * s + b  # the 1D strata of N, one sample each
+        sym = h1 & 7
+        if s == t:
+            swap = (sym & 4) != 0
+            gx, gy, dx, dy = (dr.select(swap, gy, gx), dr.select(swap, gx, gy),
+                              dr.select(swap, dy, dx), dr.select(swap, dx, dy))
+        gx = dr.select((sym & 1) != 0, N - 1 - gx, gx)
+        gy = dr.select((sym & 2) != 0, N - 1 - gy, gy)
+        return mi.Point2f(_in_cell(mi.Float(gx), dx, N), _in_cell(mi.Float(gy), dy, N))
+
+    def _orthogonal_cell(self, dim, key, s):
+        """The cell ``cy * s + cx`` of pixel sample j in dimension ``dim`` >= 1 when N = s^2,
+        s an odd prime: two columns of the Bose orthogonal array OA(s^2, s + 1, s, 2) over
+        the film's cell (a, b) (Jarosz et al. 2019, "Orthogonal Array Sampling for Monte
+        Carlo Rendering"): cx = a + l b + u, cy = a + (l + 1) b + v (mod s), l = 2k + 1 for
+        the k-th of the (s - 1) / 2 disjoint column pairs, cycled over the dimensions from a
+        random start per pixel.  So film x and y are stratified jointly (s x s) with each
+        coordinate of every later dimension, and consecutive dimensions with each other
+        (for s >= 5).  Uniform: the film's cell is, and the shifts u, v (uniform per pixel
+        and dimension) make (cx, cy) uniform and independent of it."""
+        f0, f1, f2, _ = self._keys(mi.UInt32(0))
+        c0 = self._index(f1 >> 3, f2)  # the film's cell, as _multijittered gives it
+        b = c0 // s
+        a = c0 - b * s
+        q = (s - 1) // 2
+        k = (dim - 1 + dr.mul_hi(_mix(f0 ^ _OA_PAIR), mi.UInt32(q))) % q
+        lam = 2 * k + 1
+        u, v = dr.mul_hi(_mix(key ^ _OA_X), mi.UInt32(s)), dr.mul_hi(_mix(key ^ _OA_Y), mi.UInt32(s))
+        cx = (a + lam * b + u) % s
+        cy = (a + (lam + 1) * b + v) % s
+        return cy * s + cx
+
+    def _strata_randomization(self, h0, h3, c, s, t):
+        """The rotations (tau_x mod t, tau_y mod s) of the sub-strata and the jitter of
+        one multi-jittered sample; none with ``randomize='none'`` (the set as it is,
+        offsets centred: finite, biased)."""
+        if self.cfg.randomize == "none":
+            return mi.UInt32(0), mi.UInt32(0), mi.Float(0.5), mi.Float(0.5)
+        return (dr.mul_hi(h3, mi.UInt32(t)), dr.mul_hi(_mix(h3 ^ _STRATA_Y), mi.UInt32(s)),
+                self._jitter(h0, c), self._jitter(h0 ^ _STRATA_Y, c))
+
+    @staticmethod
+    def _jitter(key, c):
+        """A uniform offset in [0, 1) per sample: a hash of the sequence's key and cell."""
+        return mi.Float(_mix(_mix(key ^ _JITTER) + c) >> 8) * (2.0**-24)
+
+    def _digits(self, bits):
+        """Table digits the retrieval must deliver: 16 when the digital shift
+        randomizes everything below ``bits <= 16`` (half the memory traffic)."""
+        return 16 if self.cfg.randomize != "none" and bits <= 16 else 32
+
+    def _scramble(self, uniform, strata, kx, ky):
+        """With ``randomize='owen'``: the nested scramble of digits ``uniform + 3 ..
+        strata - 1`` of both axes, seeded from the sequence's keys (else None)."""
+        first = uniform + SHARED_SHIFT_DIGITS
+        if self.cfg.randomize != "owen" or first >= strata:
+            return None
+        sx, sy = _mix(kx ^ _OWEN_X), _mix(ky ^ _OWEN_Y)
+        return lambda X, Y: (ld.owen_digits(X, first, strata, sx), ld.owen_digits(Y, first, strata, sy))
+
+    def _group_point(self, q):
+        """Emitter sample ``q`` (a Python int or a UInt32) of the pixel's light group:
+        cell (q mod i, q div i) of its i x i window, cyclically shifted per pixel."""
+        cfg, table = self.cfg, self.cfg.table
+        i = cfg.window
+        ox, oy, sx, sy = self.m_window
+        # The random cyclic shift per pixel of which dimension takes which window cell
+        # keeps every dimension uniform on its own.
+        wx, wy = _add_mod(q % i, sx, i), _add_mod(q // i, sy, i)
+        dev = DeviceTable.get(table, mi.UInt32)
+        n = _pow2(cfg.sample_count)
+        m, b = n.bit_length() - 1, i.bit_length() - 1    # a tile's 1D strata: 2^m; cells: 2^b
+        sym_w, kx, ky = ox & 7, self.m_group.z, self.m_group.w
+        gbits, g0, g1 = self._shift_bits(), self.m_group.x, self.m_group.y
+        # One index map and one digital shift for the whole group: pixel sample j
+        # takes the same sample of every cell, and the group moves as one set.
+        stride = self._windowed()
+        if stride:
+            # sample j of cell (wx, wy) of window (ox, oy) of the precomputed ones, the window's
+            # digits (its 1D strata: 2^(m + 2b)), then the symmetry and the shift; with
+            # screen_space the window's sequence serves the block's pixels, one chunk each
+            n = self._group_count()
+            m = n.bit_length() - 1
+            Q = -(-table.period // stride)
+            j = (((oy * Q + (ox >> 3)) * n + self.m_group_index) * i + wy) * i + wx
+            X, Y = gather_pair(device_windows(dev, n, i, stride, cfg.mode == "multiclass"), j)
+            p = to_unit(X, Y, sym_w, kx >> b, ky >> b, self._scramble(b + gbits, m + 2 * b, g0, g1))
+            return mi.Point2f(p.x, p.y)
+        # The window is cut from the periodic environment: for i <= 2*rho+1 its
+        # columns and rows are factors of T, i.e. a window of the aperiodic lattice.
+        ids = dev.periodic(table.period + i)
+        wtile = dr.gather(mi.UInt32, ids, oy + wy) * table.m + dr.gather(mi.UInt32, ids, (ox >> 3) + wx)
+        if cfg.mode == "tiled":
+            X, Y = sample_fixed(table, wtile, self.m_group_index, depth=depth_for(table, n), check=False,
+                                digits=self._digits(gbits), count=n, projections=cfg.projections)
+        else:  # multiclass without window sequences: class j's point of the window tile, level 0
+            X, Y = device_fixed(dev, wtile, dr.minimum(self.m_sample_index, table.classes - 1), cfg.projections)
+        # The window's symmetry on the cell and the point within it, after the shift
+        if i == 1 << b:  # i = 2^b: the cell's digits lead the point's, all exact
+            if b > 0:
+                X, Y = (mi.UInt32(wx) << (32 - b)) | (X >> b), (mi.UInt32(wy) << (32 - b)) | (Y >> b)
+            p = to_unit(X, Y, sym_w, kx >> b, ky >> b, self._scramble(b + gbits, b + m, g0, g1))
+            return mi.Point2f(p.x, p.y)
+        local = to_unit(X, Y, sym_w, kx, ky, self._scramble(gbits, m, g0, g1))
+        # otherwise (c + local) / i in float, clamped into the cell (rounding must not cross its edge)
+        cx, cy = apply_symmetry(mi.Float(wx), mi.Float(wy), sym_w, extent=float(i - 1))
+        return mi.Point2f(_in_cell(cx, local.x, i), _in_cell(cy, local.y, i))
+
+    def to_string(self):
+        c = self.cfg
+        return (f"ARTSampler[\n  sample_count = {c.sample_count},\n  mode = {c.mode},\n"
+                f"  table = {c.table!r},\n  light_samples = {c.light_samples},\n"
+                f"  light_dimension = {c.light_dimension},\n  randomize = {c.randomize},\n"
+                f"  screen_space = {c.screen_space},\n  seed = {c.seed}\n]")
+
+def _add_mod(a, b, i):
+    """``(a + b) mod i`` for ``a, b < i``."""
+    c = a + b
+    return dr.select(c >= i, c - i, c)
+
+def _in_cell(c, local, i):
+    """``(c + local) / i`` for cell ``c`` of ``i``, kept below the cell's upper edge."""
+    g = (c + dr.minimum(local, float(ONE_MINUS))) / i
+    return dr.minimum(dr.minimum(g, below((c + 1.0) / i)), float(ONE_MINUS))
+
+class LDGroupedSampler(GroupedSampler):
+    r"""
+    .. _sampler-ld_grouped:
+
+    Grouped low-discrepancy sampler (:monosp:`ld_grouped`)
+    -------------------------------------------------------
+
+    The low-discrepancy yardstick for *p* × *k* shadow samples (the (0,2)-sequence
+    sampler with 2D sample arrays that the ART paper's §5.1 compares against):
+    per pixel one Owen-scrambled (0,2)-sequence -- the first two Sobol
+    dimensions with hash-based nested uniform scrambling (Burley 2020) -- of
+    *p·k* points for the light group; pixel sample *j* takes points
+    *j·k* … *j·k+k−1* in the *k* light dimensions, so each pixel sample's *k*
+    points and the pixel's whole set are (0, m, 2)-nets for power-of-two
+    counts.  Every other dimension is its own scrambled (0,2)-sequence with
+    the pixel samples permuted (as ``ldsampler``).  Every sample is uniform
+    (Owen scrambling, or a uniform digital shift with ``scramble=xor``).
+
+    .. pluginparameters::
+
+     * - sample_count
+       - |int|
+       - Pixel samples per pixel (default: 4).
+     * - seed
+       - |int|
+       - Seed offset (default: 0).
+     * - light_samples
+       - |int|
+       - *k* (default: 0 = auto, from the ``direct`` integrator by
+         ``mitsuba_art.load_file``/``check_scene``).
+     * - light_dimension
+       - |int|
+       - First dimension of the light group, 1..4 (default: auto as for ``art``).
+     * - scramble
+       - |string|
+       - ``owen`` (default): nested uniform scrambling; ``xor``: a random
+         digital shift per pixel (the plain grouped (0,2) sampler).
+     * - samples_per_pass
+       - |int|
+       - As for ``art``.
+    """
+
+    def __init__(self, props=None, config=None, scramble=None):
+        props = mi.Properties() if props is None else props
+        GroupedSampler.__init__(self, props, config or LDConfig.from_properties(props, mi.is_spectral, scramble))
+        self.m_group = mi.Vector2u(0)
+
+    def _state(self):
+        return GroupedSampler._state(self) + ("m_group",)
+
+    def _seed_group(self):
+        # the scramble seeds of the pixel's light-group sequence
+        self.m_group, = self._per_pixel(lambda seed: (mi.Vector2u(*_hash4(seed, mi.UInt32(_GROUP_KEY))[:2]),))
+
+    def _point(self, n, seed_x, seed_y, nbits):
+        if self.cfg.scramble == "owen":
+            bx, by = ld.owen(ld.sobol_bits(n, 0), seed_x), ld.owen(ld.sobol_bits(n, 1, nbits), seed_y)
+        else:
+            bx, by = ld.sobol_bits(n, 0) ^ seed_x, ld.sobol_bits(n, 1, nbits) ^ seed_y
+        return ld.to_unit(bx, mi.Float), ld.to_unit(by, mi.Float)
+
+    def next_1d(self, active=True):
+        dim = self._next_dimension("1d")
+        h0, h1, h2, _ = self._keys(dim, 0x5BD1E995)
+        b = ld.sobol_bits(self._index(h1, h2), 0)
+        return ld.to_unit(ld.owen(b, h0) if self.cfg.scramble == "owen" else b ^ h0, mi.Float)
+
+    def next_2d(self, active=True):
+        dim = self._next_dimension("2d")
+        cfg = self.cfg
+        k = max(1, cfg.light_samples)
+        nbits = max(1, (cfg.sample_count * k - 1).bit_length())
+        g0, g1 = self.m_group.x, self.m_group.y
+        q = self._group_position(dim)
+        if isinstance(q, int):  # in the group: point j*k + q of the pixel's sequence
+            x, y = self._point(self.m_sample_index * k + q, g0, g1, nbits)
+            return mi.Point2f(x, y)
+        h0, h1, h2, h3 = self._keys(dim)
+        if q is None:  # elsewhere: point pi(j) of the dimension's own sequence
+            x, y = self._point(self._index(h1, h2), h0, h3, max(1, (cfg.sample_count - 1).bit_length()))
+            return mi.Point2f(x, y)
+        in_group = q < cfg.light_samples
+        n = dr.select(in_group, self.m_sample_index * k + dr.select(in_group, q, 0), self._index(h1, h2))
+        x, y = self._point(n, dr.select(in_group, g0, h0), dr.select(in_group, g1, h3), nbits)
+        return mi.Point2f(x, y)
+
+    def to_string(self):
+        c = self.cfg
+        return (f"LDGroupedSampler[\n  sample_count = {c.sample_count},\n  scramble = {c.scramble},\n"
+                f"  light_samples = {c.light_samples},\n  light_dimension = {c.light_dimension},\n"
+                f"  seed = {c.seed}\n]")
+
+class ZSobolSampler(GroupedSampler):
+    r"""
+    .. _sampler-zsobol:
+
+    Z-ordered Sobol sampler (:monosp:`zsobol`)
+    -------------------------------------------
+
+    The screen-space yardstick: Ahmed & Wonka 2020 (pbrt-v4's ``ZSobolSampler``),
+    see :mod:`mitsuba_art.zsobol`.  Sample *j* of pixel (*x*, *y*) takes the index
+    Morton(*x*, *y*) · 2^*m* + *j* (*m* = ceil(log2 ``sample_count``)), its base-4
+    digits permuted by hashed permutations nested from the top, in one
+    Owen-scrambled (0,2)-sequence per dimension for the whole image: every aligned
+    2^*k* × 2^*k* pixel block's samples of a dimension form a (0, 2*k* + *m*, 2)-net
+    (power-of-two counts), neighbouring pixels take complementary parts of it, and
+    every sample is uniform.  Lanes are numbered ``pixel * samples_per_pass + j``,
+    pixels row-major over the film (as Mitsuba's integrators do).
+
+    .. pluginparameters::
+
+     * - sample_count
+       - |int|
+       - Pixel samples per pixel (default: 4).
+     * - seed
+       - |int|
+       - Seed offset (default: 0).
+     * - film_width, film_height
+       - |int|
+       - The film's crop size (with the border when the film samples it); 0 = unset
+         (default), filled from the scene by ``mitsuba_art.load_file``/``check_scene``.
+         Rendering with it unset raises.
+     * - samples_per_pass
+       - |int|
+       - As for ``art``.
+    """
+
+    def __init__(self, props=None, config=None):
+        props = mi.Properties() if props is None else props
+        GroupedSampler.__init__(self, props, config or ZSobolConfig.from_properties(props, mi.is_spectral))
+        self.m_code = mi.UInt32(0)
+        self.m_seed_hash = mi.UInt32(0)
+
+    def _state(self):
+        return GroupedSampler._state(self) + ("m_code", "m_seed_hash")
+
+    def _seed_group(self):
+        cfg = self.cfg
+        w, h = self._check_film("zsobol sampler"), cfg.film_height
+        self._bits = zsobol.index_bits(max(w, 1), max(h, 1), cfg.sample_count)
+        px = self._lane_pixel
+        self.m_code = zsobol.morton(px % max(w, 1), px // max(w, 1)) << self._bits[1]
+        self.m_seed_hash = mi.UInt32(self._base_hash)
+
+    def _index(self, dim):
+        """The permuted sequence index of this lane's sample in dimension ``dim``, and the
+        dimension's key."""
+        key = zsobol.dimension_key(self.m_seed_hash, dim)
+        return zsobol.index_code(self.m_code | self.m_sample_index, *self._bits, key), key
+
+    def next_1d(self, active=True):
+        n, key = self._index(self._next_dimension("1d"))
+        return zsobol.point(n, key, 0, mi.Float, dim2=False)
+
+    def next_2d(self, active=True):
+        n, key = self._index(self._next_dimension("2d"))
+        levels, m = self._bits
+        return mi.Point2f(*zsobol.point(n, key, 2 * levels + m, mi.Float))
+
+    def to_string(self):
+        c = self.cfg
+        return (f"ZSobolSampler[\n  sample_count = {c.sample_count},\n  film = {c.film_width} x "
+                f"{c.film_height},\n  seed = {c.seed}\n]")
+
+
+
+def make_classes(mi, dr):
+    """``{'art': ARTSampler, 'ld_grouped': LDGroupedSampler, 'zsobol': ZSobolSampler}`` for the
+    current variant: each class above with this variant's ``mi.Sampler`` as its base."""
+    def bind(cls, base):  # the class's own namespace on this variant's base (nanobind takes one base)
+        return type(cls.__name__, (base,), {k: v for k, v in vars(cls).items() if k not in ("__dict__", "__weakref__")})
+    grouped = bind(GroupedSampler, mi.Sampler)
+    return {"art": bind(ARTSampler, grouped), "ld_grouped": bind(LDGroupedSampler, grouped),
+            "zsobol": bind(ZSobolSampler, grouped)}
