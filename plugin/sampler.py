@@ -920,48 +920,58 @@ class ARTSampler(GroupedSampler):
 
     def _group_point(self, q):
         """Emitter sample ``q`` (a Python int or a UInt32) of the pixel's light group:
-        cell (q mod i, q div i) of its i x i window, cyclically shifted per pixel."""
-        cfg, table = self.cfg, self.cfg.table
-        i = cfg.window
-        ox, oy, sx, sy = self.m_window
-        # The random cyclic shift per pixel of which dimension takes which window cell
-        # keeps every dimension uniform on its own.
+        cell (q mod i, q div i) of its i x i window, cyclically shifted per pixel (the
+        random shift of which dimension takes which cell keeps every dimension uniform on
+        its own).  One index map and one digital shift for the whole group: pixel sample
+        j takes the same sample of every cell, and the group moves as one set."""
+        i = self.cfg.window
+        _, _, sx, sy = self.m_window
         wx, wy = _add_mod(q % i, sx, i), _add_mod(q // i, sy, i)
+        stride = self._windowed()
+        if stride:
+            return self._window_sequence_point(wx, wy, stride)
+        return self._window_tile_point(wx, wy)
+
+    def _window_sequence_point(self, wx, wy, stride):
+        """Cell ``(wx, wy)``'s sample of the pixel's precomputed window sequence (the
+        window's digits lead: its 1D strata are 2^(m + 2b)), then the symmetry and the
+        shift; with ``screen_space`` the sequence serves the block's pixels, one chunk each."""
+        cfg, table, i = self.cfg, self.cfg.table, self.cfg.window
+        ox, oy, _, _ = self.m_window
+        n = self._group_count()
+        m, b = n.bit_length() - 1, i.bit_length() - 1
+        Q = -(-table.period // stride)
+        j = (((oy * Q + (ox >> 3)) * n + self.m_group_index) * i + wy) * i + wx
+        windows = device_windows(DeviceTable.get(table, mi.UInt32), n, i, stride, cfg.mode == "multiclass")
+        X, Y = gather_pair(windows, j)
+        g = self.m_group
+        p = to_unit(X, Y, ox & 7, g.z >> b, g.w >> b, self._scramble(b + self._shift_bits(), m + 2 * b, g.x, g.y))
+        return mi.Point2f(p.x, p.y)
+
+    def _window_tile_point(self, wx, wy):
+        """Cell ``(wx, wy)``'s tile of the window cut from the periodic environment (for
+        i <= 2 rho + 1 its columns and rows are factors of T: a window of the aperiodic
+        lattice): the tile's sample j (tiled) or class j's point (multi-class), then the
+        window's symmetry on the cell and the point within it, after the shift."""
+        cfg, table, i = self.cfg, self.cfg.table, self.cfg.window
+        ox, oy, _, _ = self.m_window
         dev = DeviceTable.get(table, mi.UInt32)
         n = _pow2(cfg.sample_count)
         m, b = n.bit_length() - 1, i.bit_length() - 1    # a tile's 1D strata: 2^m; cells: 2^b
-        sym_w, kx, ky = ox & 7, self.m_group.z, self.m_group.w
-        gbits, g0, g1 = self._shift_bits(), self.m_group.x, self.m_group.y
-        # One index map and one digital shift for the whole group: pixel sample j
-        # takes the same sample of every cell, and the group moves as one set.
-        stride = self._windowed()
-        if stride:
-            # sample j of cell (wx, wy) of window (ox, oy) of the precomputed ones, the window's
-            # digits (its 1D strata: 2^(m + 2b)), then the symmetry and the shift; with
-            # screen_space the window's sequence serves the block's pixels, one chunk each
-            n = self._group_count()
-            m = n.bit_length() - 1
-            Q = -(-table.period // stride)
-            j = (((oy * Q + (ox >> 3)) * n + self.m_group_index) * i + wy) * i + wx
-            X, Y = gather_pair(device_windows(dev, n, i, stride, cfg.mode == "multiclass"), j)
-            p = to_unit(X, Y, sym_w, kx >> b, ky >> b, self._scramble(b + gbits, m + 2 * b, g0, g1))
-            return mi.Point2f(p.x, p.y)
-        # The window is cut from the periodic environment: for i <= 2*rho+1 its
-        # columns and rows are factors of T, i.e. a window of the aperiodic lattice.
+        sym_w, g, gbits = ox & 7, self.m_group, self._shift_bits()
         ids = dev.periodic(table.period + i)
         wtile = dr.gather(mi.UInt32, ids, oy + wy) * table.m + dr.gather(mi.UInt32, ids, (ox >> 3) + wx)
         if cfg.mode == "tiled":
             X, Y = sample_fixed(table, wtile, self.m_group_index, depth=depth_for(table, n), check=False,
                                 digits=self._digits(gbits), count=n, projections=cfg.projections)
-        else:  # multiclass without window sequences: class j's point of the window tile, level 0
+        else:
             X, Y = device_fixed(dev, wtile, dr.minimum(self.m_sample_index, table.classes - 1), cfg.projections)
-        # The window's symmetry on the cell and the point within it, after the shift
         if i == 1 << b:  # i = 2^b: the cell's digits lead the point's, all exact
             if b > 0:
                 X, Y = (mi.UInt32(wx) << (32 - b)) | (X >> b), (mi.UInt32(wy) << (32 - b)) | (Y >> b)
-            p = to_unit(X, Y, sym_w, kx >> b, ky >> b, self._scramble(b + gbits, b + m, g0, g1))
+            p = to_unit(X, Y, sym_w, g.z >> b, g.w >> b, self._scramble(b + gbits, b + m, g.x, g.y))
             return mi.Point2f(p.x, p.y)
-        local = to_unit(X, Y, sym_w, kx, ky, self._scramble(gbits, m, g0, g1))
+        local = to_unit(X, Y, sym_w, g.z, g.w, self._scramble(gbits, m, g.x, g.y))
         # otherwise (c + local) / i in float, clamped into the cell (rounding must not cross its edge)
         cx, cy = apply_symmetry(mi.Float(wx), mi.Float(wy), sym_w, extent=float(i - 1))
         return mi.Point2f(_in_cell(cx, local.x, i), _in_cell(cy, local.y, i))
