@@ -728,19 +728,14 @@ class ARTSampler(GroupedSampler):
 
     def _progressive(self, dim):
         """Dimension ``dim`` of the pixel as its own randomized ART sequence."""
-        cfg, table = self.cfg, self.cfg.progressive_table
+        cfg = self.cfg
         if cfg.strata:
             return self._multijittered(dim)
-        n = _pow2(cfg.sample_count)
-        depth = depth_for(table, n)  # unrolled levels: all indices used
+        n, depth, bits, strata = self._plan()
+        # h0: tile, shift and scramble; h1: symmetry (3 bits) and index key; h2: index
+        # rotation and x shift; h3: y shift and scramble (Burley's hash mixes each again)
         h0, h1, h2, h3 = self._keys(dim)
         chunk = self._chunk(h0)
-        if chunk is None:  # the pixel's own sequence: its n-prefix
-            bits = uniform_bits(table, self._index_range(), projections=cfg.projections, count=n)
-            strata = n.bit_length() - 1
-        else:  # the block's sequence of n 4^K samples
-            bits = screen_uniform_bits(table, n)
-            strata = n.bit_length() - 1 + 2 * cfg.screen_levels
         known = self._known  # the dimension, where known while tracing (else None)
         kx, ky = self._shift_keys(h2 ^ h0, h3, bits)
         if cfg.net_orthogonal and known != 0:
@@ -760,6 +755,25 @@ class ARTSampler(GroupedSampler):
                                dr.mul_hi(_mix(h0 ^ _OA_PAIR), mi.UInt32((1 << m) - 1)))
         p = to_unit(X, Y, h1 & 7, kx, ky, self._scramble(bits, strata, h0, h3))
         return mi.Point2f(p.x, p.y)
+
+    def _plan(self):
+        """The constants of a progressive dimension for this sample count, computed once per
+        (table, count, options) and cached: ``(n, depth, bits, strata)`` -- the prefix (the
+        power of two >= ``sample_count``), the unrolled levels of Algorithm 2, the digits
+        already uniform (below them the shift and scramble act) and the log2 of the set's
+        1D strata (with ``screen_space``: of the block's sequence of n 4^K samples)."""
+        cfg, table = self.cfg, self.cfg.progressive_table
+        key = (table, cfg.sample_count, cfg.index_scramble, cfg.projections, cfg.screen_space)
+        if getattr(self, "_plan_key", None) != key:
+            n = _pow2(cfg.sample_count)
+            if cfg.screen_space == "none":
+                bits = uniform_bits(table, self._index_range(), projections=cfg.projections, count=n)
+                strata = n.bit_length() - 1
+            else:
+                bits = screen_uniform_bits(table, n)
+                strata = n.bit_length() - 1 + 2 * cfg.screen_levels
+            self._plan_key, self._plan_value = key, (n, depth_for(table, n), bits, strata)
+        return self._plan_value
 
     def _fixed(self, h0, j, n, depth, bits, chunk=None):
         """The 32-bit digits (before the symmetry) of sample ``j < n`` of the tile keyed
