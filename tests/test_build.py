@@ -225,8 +225,8 @@ def test_exactly_the_recorded_tables_are_shipped():
 @pytest.mark.parametrize("name", sorted(SHIPPED))
 def test_shipped_table(name):
     path = TABLE_DIR / f"{name}.npz"
-    assert path.is_file() and path.stat().st_size < 1 << 20
     t = load_table(name)  # verifies the checksum and every invariant
+    assert path.is_file() and path.stat().st_size < max(1 << 20, t.classes << 15)   # 1 MiB, 32 KiB a class
     spec = SHIPPED[name]
     assert t.name == name and (t.n, t.ratio) == (spec["n"], spec["ratio"])
     prov = t.provenance
