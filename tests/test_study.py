@@ -78,7 +78,8 @@ def test_study_numbers_recomputed_from_the_written_files(tmp_path, tpath):
         assert r["penumbra_fraction"] == pytest.approx(mask.mean())
         d = ((M - ref) ** 2 - V / R).mean(-1)                                  # bias² per pixel
         tiles = d.reshape(d.shape[0] // 8, 8, d.shape[1] // 8, 8).mean((1, 3))  # over 8 x 8 pixel tiles
-        np.testing.assert_allclose(r["bias2_stderr"], tiles.std(ddof=1) / np.sqrt(tiles.size), rtol=1e-3)
+        # at least the tiles' spread (the jackknife over the seeds needs every render)
+        assert r["bias2_stderr"] >= tiles.std(ddof=1) / np.sqrt(tiles.size) * (1 - 1e-3)
     base = {r["budget"]: r["mse"] for r in rows if r["sampler"] == "ld_grouped"}
     for r in rows:
         assert r["mse_vs_ld_grouped"] == pytest.approx(r["mse"] / base[r["budget"]])
@@ -279,3 +280,21 @@ def test_pmse_orders_white_and_blue_noise():
     low = fw < 0.1
     assert Pb[low].mean() < 0.2 * Pw[low].mean()
     assert np.mean(Pw) == pytest.approx(np.mean(white.mean(-1) ** 2), rel=0.2)   # white: flat at its variance
+
+
+def test_bias2_stderr_holds_when_every_pixel_shares_the_randomization():
+    """Renders whose error is one random offset for the whole image (as a sampler that
+    shares its randomization across the image): the tiles' spread of the per-pixel bias²
+    is zero, the jackknife over the renders is not, and it matches the spread of the
+    estimate over repeated experiments (within a factor of 2)."""
+    rng = np.random.default_rng(5)
+    ref = rng.random((16, 16, 3))
+    est, se = [], []
+    for _ in range(300):
+        imgs = ref + rng.normal(0, 0.1, (8, 1, 1, 1))                  # one offset per render
+        st = study.error_stats(imgs, ref, 0.0)
+        est.append(st["bias2"])
+        se.append(st["bias2_stderr"])
+        assert study._block_stderr(((imgs.mean(0) - ref) ** 2 - imgs.var(0, ddof=1) / 8)) < 1e-12
+    assert 0.5 < np.mean(se) / np.std(est) < 2.0
+    assert abs(np.mean(est)) < 3 * np.std(est) / np.sqrt(len(est))      # unbiased: no bias, none seen

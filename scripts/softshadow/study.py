@@ -14,8 +14,9 @@ halves) is reported and subtracted from every MSE (``mse_corrected``).
 Bias and variance apart: over ``R`` seeds with mean image ``M``,
 ``variance`` is the per-pixel sample variance of one render (averaged over
 pixels and channels) and ``bias2 = mean((M - ref)^2) - variance / R - noise``,
-an unbiased estimate of the squared bias, with its standard error over 8 x 8
-pixel tiles (``bias2_stderr``).  ``mse_penumbra`` is the MSE over the pixels where the
+an unbiased estimate of the squared bias, with its standard error
+(``bias2_stderr``: the larger of the spread over 8 x 8 pixel tiles and a jackknife over
+the seeds, which screen-space samplers need).  ``mse_penumbra`` is the MSE over the pixels where the
 light is partly visible (from a visibility render: the fraction of shadow rays
 that reach the light, between 2 % and 98 %).  ``pmse1``/``pmse2`` are the
 perceptual error: the mean square of the error image after a normalized Gaussian
@@ -462,7 +463,10 @@ def error_stats(images, ref, ref_noise, mask=None):
     its standard error over the renders; ``variance`` (per-pixel sample variance of
     one render, mean over pixels); ``bias2 = mean((M - ref)^2) - variance/R - noise``
     (M: the mean image), an unbiased estimate of the squared bias, with its standard
-    error over 8 x 8-pixel tiles (neighbouring pixels' errors are correlated);
+    error: the larger of the spread over 8 x 8-pixel tiles (neighbouring pixels' errors
+    are correlated) and the jackknife over the renders, which holds however far the
+    correlation reaches (screen-space samplers share their randomization across blocks
+    of up to 64 x 64 pixels, ``zsobol`` across the image);
     ``mse_penumbra`` over ``mask`` (NaN without one).
     """
     imgs = np.asarray(images, dtype=np.float64)
@@ -476,13 +480,26 @@ def error_stats(images, ref, ref_noise, mask=None):
     d = (imgs.mean(axis=0) - ref) ** 2 - var_pix / R
     out = {"mse": float(per_render.mean()), "mse_stderr": float(per_render.std(ddof=1) / math.sqrt(R)),
            "variance": float(var_pix.mean()), "bias2": float(d.mean() - ref_noise),
-           "bias2_stderr": _block_stderr(d),
+           "bias2_stderr": max(_block_stderr(d), _jackknife_bias2_stderr(imgs, ref)),
            "mse_corrected": float(per_render.mean() - ref_noise)}
     if mask is not None and mask.any():
         out["mse_penumbra"] = float(sq[:, mask].mean())
     else:
         out["mse_penumbra"] = float("nan")
     return out
+
+
+def _jackknife_bias2_stderr(imgs, ref):
+    """Jackknife standard error over the renders of ``mean((M - ref)^2 - var / R)``."""
+    R = imgs.shape[0]
+    total, total_sq = imgs.sum(axis=0), (imgs ** 2).sum(axis=0)
+    b = np.empty(R)
+    for r in range(R):
+        n = R - 1
+        m = (total - imgs[r]) / n
+        var = ((total_sq - imgs[r] ** 2) - n * m ** 2) / (n - 1) if n > 1 else np.zeros_like(m)
+        b[r] = ((m - ref) ** 2 - var / n).mean()
+    return float(math.sqrt((R - 1) / R * ((b - b.mean()) ** 2).sum())) if R > 2 else float("nan")
 
 
 def _block_stderr(d, block=8):
