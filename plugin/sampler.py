@@ -48,8 +48,7 @@ from . import ld, zsobol
 from .config import LDConfig, SamplerConfig, ZSobolConfig
 
 #: ``screen_space``: the lowest Morton levels whose digit permutation is shared by the
-#: whole block (measured on the shipped scenes: pmse1 at 1 spp 0.80-0.96x zsobol's, against
-#: 1.01-1.12x with every level hashed by the digits above; no effect beyond two levels).
+#: whole block, chosen by measurement (docs/sampler.md, "Screen space").
 SHARED_LEVELS = 2
 
 #: Hash inputs that separate the per-pixel group keys from the per-dimension ones.
@@ -438,10 +437,9 @@ class ARTSampler(GroupedSampler):
          the shift keys); every stratum at or above the
          uniform level keeps its one point per sub-tile; nets, 1D strata and
          the offsets within them survive; smooth functions converge at the
-         scrambled-net rate (Gaussians at 1024 samples: 1.0-1.2x Owen-Sobol's
-         MSE, against 2.2-2.8x with the shift alone).  ``digits``: the shift alone
-         (identical where no digit is scrambled; at 1024 the spacing is wider, normalized
-         min distance 0.35 instead of 0.32).  ``none``: the table's points as they are
+         scrambled-net rate (measured in ``docs/tables.md``).  ``digits``: the shift
+         alone (identical where no digit is scrambled; wider spacing, slower
+         convergence on smooth functions).  ``none``: the table's points as they are
          (a finite set: biased; for point-set studies).
      * - projections
        - |string|
