@@ -16,6 +16,7 @@ from art_core.samples import (
 from art_core.samples import INDEX_SCRAMBLES as SCRAMBLES
 from art_core.screen import SCREEN_POINTS, screen_levels
 from art_core.sequence import PROJECTIONS as CORE_PROJECTIONS
+from art_core.sequence import window_stride
 from art_core.table import TableError, load_table, tables
 from art_core.validate import integer
 
@@ -160,15 +161,20 @@ class SamplerConfig(GroupConfig):
         if self.mode != "progressive" and self.window ** 2 != k:
             raise ValueError(f"art sampler: mode '{self.mode}' needs a square 'light_samples' "
                              f"(1, 4, 9, 16, 25, ...: an i x i window of tiles; 0 = auto), got {k}")
+        if getattr(self, "table_auto", False) and self.screen_space != "none":
+            self.table = load_table(self._multiclass_for(self.sample_count))  # the windows now known
 
     def _multiclass_for(self, spp):
         """The shipped multi-class table for ``spp`` pixel samples: with ``screen_space`` the
-        one of 4 ``spp`` classes where shipped (2 x 2 pixels share a window's classes)."""
-        if self.screen_space != "none":
+        one of 4 ``spp`` classes where shipped and its windows of 4 ``spp`` k points are
+        precomputed (2 x 2 pixels share a window's classes), else that of ``spp``."""
+        if self.screen_space != "none" and self.window >= 2:
             try:
-                return multiclass_table(4 * spp)
+                name = multiclass_table(4 * spp)
             except ValueError:
-                pass
+                name = None
+            if name and window_stride(load_table(name), 4 * spp, self.window):
+                return name
         return multiclass_table(spp)
 
     def check_sample_count(self, spp):
