@@ -92,124 +92,11 @@ def adaptive_sample(density, n, *, table=None, rect=None, tile_size=None, origin
         raise ValueError(f"expansion must be 'auto', 'full' or 'compact', got {expansion!r}")
     compact = expansion == "compact" or (expansion == "auto" and S.r2 > 4)
     dr, m = _backend(backend)
-    from .device import DeviceTable, _array2f
-    Float, F32, UInt, Bool = m.Float64, m.Float32, m.UInt32, m.Bool
-    t, g, dens = S.table, S.grid, S.density
-    r, r2, k = S.r, S.r2, S.k
-    H, W = dens.grid_shape
-    step = DeviceTable.get(t, UInt).step
-    px64, py64 = _device_points(t, m)
-    image = _device_density(dens, m, 0).get("image")
-
+    from .device import _array2f
+    F32, UInt, Bool = m.Float32, m.UInt32, m.Bool
+    g, dens = S.grid, S.density
     with dr.scoped_set_flag(dr.JitFlag.FastMath, False):  # the NumPy reference's float64 arithmetic
-        def F(v):
-            return dr.opaque(Float, v)
-
-        def U(v):
-            return dr.opaque(UInt, v)
-
-        K, KBs, delta, ox, oy, ts = F(S.K), F(S.KB), F(S.dither), F(g.ox), F(g.oy), F(g.tile_size)
-        qx0, qy0, qx1, qy1 = (F(v) for v in S.query)
-        rx0, ry1, cu, cv = F(dens.rect[0]), F(dens.rect[3]), F(dens._cu), F(dens._cv)
-        Wm1, Hm1, Wu, tx = F(W - 1), F(H - 1), U(W), U(g.tx)
-        eps = F(_EPS_PX)
-
-        class Level:  # the opaque constants of one level
-            def __init__(self, L):
-                scale, side, q = S.level_constants(L)
-                self.L, self.scale, self.inv = L, F(scale), F(2.0 ** -q)
-                self.Rd = F(float(r2) ** L + S.dither)  # new descendants have j >= j + r^(2L)
-                self.deep = F(float(r2) ** (L + 1) + S.dither)  # rank 0's first undecided index
-                self.R = U(r2 ** L) if L < S.D else None
-                Hd, Wd = dens.levels[q].shape
-                self.bound = _device_density(dens, m, q)[("level", q)]
-                self.bW, self.bWm2, self.bHm2 = U(Wd), F(Wd - 2), F(Hd - 2)
-
-        def density_at(x, y, active):
-            if image is not None:
-                col = UInt(dr.clip(dr.floor((x - rx0) * cu), 0, Wm1))
-                row = UInt(dr.clip(dr.floor((ry1 - y) * cv), 0, Hm1))
-                return Float(dr.gather(F32, image, row * Wu + col, active)), None
-            v = Float(dens.drjit_fn(x, y))
-            return dr.select(active, v, 0.0), active & ~(v >= 0)
-
-        def point(lv, tid, XY, ab):
-            a, b = Float(ab & 0xFFFF), Float(ab >> 16)
-            x = ox + (a + (Float(XY & 0xFFFF) + dr.gather(Float, px64, tid)) * lv.scale) * ts
-            y = oy + (b + (Float(XY >> 16) + dr.gather(Float, py64, tid)) * lv.scale) * ts
-            return x, y
-
-        def decide(lv, tid, XY, j, ab, new, via=None):
-            """Masks (emit, descend, bad) of the sub-tiles of level ``lv`` (symbolic)."""
-            x, y = point(lv, tid, XY, ab)
-            test = new & (x >= qx0) & (x < qx1) & (y >= qy0) & (y < qy1)
-            if via is not None:
-                test &= via
-            f, bad = density_at(x, y, test)
-            jf = Float(j)
-            emit = test & (jf + delta < K * f)
-            if lv.R is None:  # deepest level: nothing below
-                return emit, dr.zeros(Bool, dr.width(emit)), bad
-            descend = jf + lv.Rd < kbound(lv, XY, ab)
-            return emit, descend if via is None else descend & via, bad
-
-        def kbound(lv, XY, ab):
-            """``K`` times the density bound over each sub-tile (0 outside the query box)."""
-            a, b = Float(ab & 0xFFFF), Float(ab >> 16)
-            Xf, Yf = Float(XY & 0xFFFF), Float(XY >> 16)
-            xs = ox + (a + Xf * lv.scale) * ts
-            xe = ox + (a + (Xf + 1) * lv.scale) * ts
-            ys = oy + (b + Yf * lv.scale) * ts
-            ye = oy + (b + (Yf + 1) * lv.scale) * ts
-            hit = (xs < qx1) & (xe >= qx0) & (ys < qy1) & (ye >= qy0)
-            bi = dr.clip(dr.floor(((xs - rx0) * cu - eps) * lv.inv), -1, lv.bWm2) + 1
-            bj = dr.clip(dr.floor(((ry1 - ye) * cv - eps) * lv.inv), -1, lv.bHm2) + 1
-            bnd = Float(dr.gather(F32, lv.bound, UInt(bj) * lv.bW + UInt(bi), hit))
-            return dr.select(hit, KBs * bnd, 0.0)
-
-        def viable_count(lv, j, KB):
-            """Viable children of each active sub-tile (the reference's ``expand``): all ``r^2``
-            when rank 0 is viable, else ranks ``1 .. count`` (their first indices increase)."""
-            n1 = dr.zeros(UInt, dr.width(j))
-            for d in range(1, r2):
-                n1 += dr.select(Float(j + lv.R * d) + delta < KB, UInt(1), UInt(0))
-            return dr.select(Float(j) + lv.deep < KB, UInt(r2), n1)
-
-        def children(lv, parent, ex, idx):
-            """Child ``idx`` of the active sub-tiles ``parent`` (at level lv.L + 1).
-
-            ``ex = (None, None, count)``: all ``r^2`` children in turn (rank ``idx % r^2``),
-            flagged viable from the parent's count; else ``(P, offset, count)`` lists only the
-            viable ones: the parent of every slot, each parent's first slot and count."""
-            tid, XY, j, ab = parent
-            P, off, cnt = ex
-            if P is None:
-                p, d = idx >> (2 * k), idx & (r2 - 1)
-                cp = dr.gather(UInt, cnt, p)
-                via = (cp == r2) | ((d != 0) & (d <= cp))
-            else:
-                p = dr.gather(UInt, P, idx)
-                slot = idx - dr.gather(UInt, off, p)
-                d = dr.select(dr.gather(UInt, cnt, p) == r2, slot, slot + 1)
-                via = None
-            s = dr.gather(UInt, step, dr.gather(UInt, tid, p) * r2 + d)
-            c = s & 0xFF
-            xy = dr.gather(UInt, XY, p)
-            X = (xy & 0xFFFF) * r + (c & (r - 1))
-            Y = (xy >> 16) * r + (c >> k)
-            jc = dr.gather(UInt, j, p) + lv.R * d
-            return (s >> 8, X | (Y << 16), jc, dr.gather(UInt, ab, p)), d != 0, via
-
-        def expansion(lv, cnt):
-            """Slots of the viable children: the parent of every slot, offsets, counts."""
-            off = dr.prefix_sum(cnt)  # exclusive
-            C = int(dr.sum(cnt)[0])
-            marks = dr.zeros(UInt, C)
-            dr.scatter(marks, UInt(1), off, dr.arange(UInt, dr.width(cnt)) > 0)  # counts are >= 1
-            P = dr.cumsum(marks)  # inclusive: the parent of each slot
-            dr.eval(off, P)
-            return (P, off, cnt), C
-
+        kern = _LevelKernels(S, dr, m)
         # outputs, preallocated (grown if ever needed) and shrunk at the end
         expect = S.n * min(1.0, dens.mass_upper(S.query) / dens.integral)
         cap = min(S.hard_cap, int(expect * 1.02) + 4096)
@@ -223,10 +110,10 @@ def adaptive_sample(density, n, *, table=None, rect=None, tile_size=None, origin
         parent = plv = ex = None
         L = 0
         while True:
-            lv = Level(L)
+            lv = kern.level(L)
             Wc = dr.width(state[0])
             visited += Wc
-            emit, descend, bad = decide(lv, *state, new, via)
+            emit, descend, bad = kern.decide(lv, *state, new, via)
             dr.eval(emit, descend) if bad is None else dr.eval(emit, descend, bad)
             if bad is not None and dr.any(bad)[0]:
                 raise ValueError(f"density function returned negative or NaN values at sample points (level {L})")
@@ -236,29 +123,24 @@ def adaptive_sample(density, n, *, table=None, rect=None, tile_size=None, origin
                 raise ValueError(f"the adaptive set exceeds {S.hard_cap} samples (max_points = {S.max_points}); "
                                  f"raise max_points")
             if total + E > cap:  # grow the outputs (rare: the count is close to n)
-                new_cap = min(S.hard_cap, max(2 * cap, total + E))
-                keep = dr.arange(UInt, total)
-                grown = [dr.empty(T, new_cap) for T in kinds]
-                for o, gr, T in zip(outs, grown, kinds):
-                    dr.scatter(gr, dr.gather(T, o, keep), keep)
-                dr.eval(*grown)
-                outs, cap = grown, new_cap
+                outs, cap = _grow(dr, UInt, outs, kinds, total, min(S.hard_cap, max(2 * cap, total + E)))
 
             def pick(idx):
-                return tuple(dr.gather(UInt, a, idx) for a in state) if L == 0 else children(plv, parent, ex, idx)[0]
+                return tuple(dr.gather(UInt, a, idx) for a in state) if L == 0 else kern.children(plv, parent, ex,
+                                                                                                    idx)[0]
 
             if E:
                 tid, XY, j, ab = pick(ie)
-                x, y = point(lv, tid, XY, ab)
-                f, _ = density_at(x, y, dr.full(Bool, True, E))
-                slot = U(total) + dr.arange(UInt, E)
-                for o, v in zip(outs, (F32(x), F32(y), j, (ab >> 16) * tx + (ab & 0xFFFF), F32(f))):
+                x, y = kern.point(lv, tid, XY, ab)
+                f, _ = kern.density_at(x, y, dr.full(Bool, True, E))
+                slot = kern.U(total) + dr.arange(UInt, E)
+                for o, v in zip(outs, (F32(x), F32(y), j, (ab >> 16) * kern.tx + (ab & 0xFFFF), F32(f))):
                     dr.scatter(o, v, slot)
             total += E
             _check_active(S, Wn, L)
             if Wn:
                 tid, XY, j, ab = pick(idd)
-                cnt = viable_count(lv, j, kbound(lv, XY, ab))
+                cnt = kern.viable_count(lv, j, kern.kbound(lv, XY, ab))
                 active = (tid, XY, j, ab)
                 dr.eval(*active, cnt)  # also runs the output scatters
             else:
@@ -271,8 +153,8 @@ def adaptive_sample(density, n, *, table=None, rect=None, tile_size=None, origin
             if not Wn:
                 break
             parent, plv = active, lv
-            ex, C = expansion(lv, cnt) if compact else ((None, None, cnt), Wn * r2)
-            state, new, via = children(lv, parent, ex, dr.arange(UInt, C))
+            ex, C = kern.expansion(cnt) if compact else ((None, None, cnt), Wn * S.r2)
+            state, new, via = kern.children(lv, parent, ex, dr.arange(UInt, C))
             L += 1
         res = [dr.reshape(T, o, total, shrink=True) for o, T in zip(outs, kinds)]
     peak += 4 * dens.image.size if dens.image is not None else 0
@@ -282,6 +164,157 @@ def adaptive_sample(density, n, *, table=None, rect=None, tile_size=None, origin
                           stats={"levels": L + 1, "visited": visited, "max_active": max_active,
                                  "count": total, "peak_bytes_estimate": peak})
     return out.numpy() if numpy else out
+
+
+def _grow(dr, UInt, outs, kinds, total, new_cap):
+    """The output arrays enlarged to ``new_cap`` entries, their first ``total`` kept."""
+    keep = dr.arange(UInt, total)
+    grown = [dr.empty(T, new_cap) for T in kinds]
+    for o, gr, T in zip(outs, grown, kinds):
+        dr.scatter(gr, dr.gather(T, o, keep), keep)
+    dr.eval(*grown)
+    return grown, new_cap
+
+
+class _Level:
+    """The opaque constants of one level ``L`` of :func:`adaptive_sample`."""
+
+    def __init__(self, kern, L):
+        S, F, U = kern.S, kern.F, kern.U
+        scale, side, q = S.level_constants(L)
+        self.L, self.scale, self.inv = L, F(scale), F(2.0 ** -q)
+        self.Rd = F(float(S.r2) ** L + S.dither)  # new descendants have j >= j + r^(2L)
+        self.deep = F(float(S.r2) ** (L + 1) + S.dither)  # rank 0's first undecided index
+        self.R = U(S.r2 ** L) if L < S.D else None
+        Hd, Wd = S.density.levels[q].shape
+        self.bound = _device_density(S.density, kern.m, q)[("level", q)]
+        self.bW, self.bWm2, self.bHm2 = U(Wd), F(Wd - 2), F(Hd - 2)
+
+
+class _LevelKernels:
+    """What :func:`adaptive_sample` evaluates per level, symbolic over the active sub-tiles:
+    the per-call constants (opaque, so that the kernels compile once) and the steps of
+    Algorithm 3 -- the sub-tiles' points, their keep/descend decisions, the density
+    bound, the viable children and their expansion."""
+
+    def __init__(self, S, dr, m):
+        from .device import DeviceTable
+        self.S, self.dr, self.m = S, dr, m
+        t, g, dens = S.table, S.grid, S.density
+        self.r, self.r2, self.k = S.r, S.r2, S.k
+        H, W = dens.grid_shape
+        self.step = DeviceTable.get(t, m.UInt32).step
+        self.px64, self.py64 = _device_points(t, m)
+        self.image = _device_density(dens, m, 0).get("image")
+        F, U = self.F, self.U
+        self.K, self.KBs, self.delta = F(S.K), F(S.KB), F(S.dither)
+        self.ox, self.oy, self.ts = F(g.ox), F(g.oy), F(g.tile_size)
+        self.qx0, self.qy0, self.qx1, self.qy1 = (F(v) for v in S.query)
+        self.rx0, self.ry1, self.cu, self.cv = F(dens.rect[0]), F(dens.rect[3]), F(dens._cu), F(dens._cv)
+        self.Wm1, self.Hm1, self.Wu, self.tx = F(W - 1), F(H - 1), U(W), U(g.tx)
+        self.eps = F(_EPS_PX)
+
+    def F(self, v):
+        return self.dr.opaque(self.m.Float64, v)
+
+    def U(self, v):
+        return self.dr.opaque(self.m.UInt32, v)
+
+    def level(self, L):
+        return _Level(self, L)
+
+    def density_at(self, x, y, active):
+        dr, m = self.dr, self.m
+        Float = m.Float64
+        if self.image is not None:
+            col = m.UInt32(dr.clip(dr.floor((x - self.rx0) * self.cu), 0, self.Wm1))
+            row = m.UInt32(dr.clip(dr.floor((self.ry1 - y) * self.cv), 0, self.Hm1))
+            return Float(dr.gather(m.Float32, self.image, row * self.Wu + col, active)), None
+        v = Float(self.S.density.drjit_fn(x, y))
+        return dr.select(active, v, 0.0), active & ~(v >= 0)
+
+    def point(self, lv, tid, XY, ab):
+        dr, Float = self.dr, self.m.Float64
+        a, b = Float(ab & 0xFFFF), Float(ab >> 16)
+        x = self.ox + (a + (Float(XY & 0xFFFF) + dr.gather(Float, self.px64, tid)) * lv.scale) * self.ts
+        y = self.oy + (b + (Float(XY >> 16) + dr.gather(Float, self.py64, tid)) * lv.scale) * self.ts
+        return x, y
+
+    def decide(self, lv, tid, XY, j, ab, new, via=None):
+        """Masks (emit, descend, bad) of the sub-tiles of level ``lv`` (symbolic)."""
+        dr = self.dr
+        x, y = self.point(lv, tid, XY, ab)
+        test = new & (x >= self.qx0) & (x < self.qx1) & (y >= self.qy0) & (y < self.qy1)
+        if via is not None:
+            test &= via
+        f, bad = self.density_at(x, y, test)
+        jf = self.m.Float64(j)
+        emit = test & (jf + self.delta < self.K * f)
+        if lv.R is None:  # deepest level: nothing below
+            return emit, dr.zeros(self.m.Bool, dr.width(emit)), bad
+        descend = jf + lv.Rd < self.kbound(lv, XY, ab)
+        return emit, descend if via is None else descend & via, bad
+
+    def kbound(self, lv, XY, ab):
+        """``K`` times the density bound over each sub-tile (0 outside the query box)."""
+        dr, m, Float = self.dr, self.m, self.m.Float64
+        a, b = Float(ab & 0xFFFF), Float(ab >> 16)
+        Xf, Yf = Float(XY & 0xFFFF), Float(XY >> 16)
+        xs = self.ox + (a + Xf * lv.scale) * self.ts
+        xe = self.ox + (a + (Xf + 1) * lv.scale) * self.ts
+        ys = self.oy + (b + Yf * lv.scale) * self.ts
+        ye = self.oy + (b + (Yf + 1) * lv.scale) * self.ts
+        hit = (xs < self.qx1) & (xe >= self.qx0) & (ys < self.qy1) & (ye >= self.qy0)
+        bi = dr.clip(dr.floor(((xs - self.rx0) * self.cu - self.eps) * lv.inv), -1, lv.bWm2) + 1
+        bj = dr.clip(dr.floor(((self.ry1 - ye) * self.cv - self.eps) * lv.inv), -1, lv.bHm2) + 1
+        bnd = Float(dr.gather(m.Float32, lv.bound, m.UInt32(bj) * lv.bW + m.UInt32(bi), hit))
+        return dr.select(hit, self.KBs * bnd, 0.0)
+
+    def viable_count(self, lv, j, KB):
+        """Viable children of each active sub-tile (the reference's ``expand``): all ``r^2``
+        when rank 0 is viable, else ranks ``1 .. count`` (their first indices increase)."""
+        dr, UInt, Float, r2 = self.dr, self.m.UInt32, self.m.Float64, self.r2
+        n1 = dr.zeros(UInt, dr.width(j))
+        for d in range(1, r2):
+            n1 += dr.select(Float(j + lv.R * d) + self.delta < KB, UInt(1), UInt(0))
+        return dr.select(Float(j) + lv.deep < KB, UInt(r2), n1)
+
+    def children(self, lv, parent, ex, idx):
+        """Child ``idx`` of the active sub-tiles ``parent`` (at level lv.L + 1).
+
+        ``ex = (None, None, count)``: all ``r^2`` children in turn (rank ``idx % r^2``),
+        flagged viable from the parent's count; else ``(P, offset, count)`` lists only the
+        viable ones: the parent of every slot, each parent's first slot and count."""
+        dr, UInt, r, r2, k = self.dr, self.m.UInt32, self.r, self.r2, self.k
+        tid, XY, j, ab = parent
+        P, off, cnt = ex
+        if P is None:
+            p, d = idx >> (2 * k), idx & (r2 - 1)
+            cp = dr.gather(UInt, cnt, p)
+            via = (cp == r2) | ((d != 0) & (d <= cp))
+        else:
+            p = dr.gather(UInt, P, idx)
+            slot = idx - dr.gather(UInt, off, p)
+            d = dr.select(dr.gather(UInt, cnt, p) == r2, slot, slot + 1)
+            via = None
+        s = dr.gather(UInt, self.step, dr.gather(UInt, tid, p) * r2 + d)
+        c = s & 0xFF
+        xy = dr.gather(UInt, XY, p)
+        X = (xy & 0xFFFF) * r + (c & (r - 1))
+        Y = (xy >> 16) * r + (c >> k)
+        jc = dr.gather(UInt, j, p) + lv.R * d
+        return (s >> 8, X | (Y << 16), jc, dr.gather(UInt, ab, p)), d != 0, via
+
+    def expansion(self, cnt):
+        """Slots of the viable children: the parent of every slot, offsets, counts."""
+        dr, UInt = self.dr, self.m.UInt32
+        off = dr.prefix_sum(cnt)  # exclusive
+        C = int(dr.sum(cnt)[0])
+        marks = dr.zeros(UInt, C)
+        dr.scatter(marks, UInt(1), off, dr.arange(UInt, dr.width(cnt)) > 0)  # counts are >= 1
+        P = dr.cumsum(marks)  # inclusive: the parent of each slot
+        dr.eval(off, P)
+        return (P, off, cnt), C
 
 
 # ---------------------------------------------------------------------------------
