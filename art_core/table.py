@@ -163,9 +163,10 @@ class Table:
                     out.append(f"self-similarity: points differ from (child offset + nominated "
                                f"child's point)/r by up to {err:.3g}")
         if self.classes > 1 and not out:
-            d = np.linalg.norm(p[:, :, None] - p[:, None, :], axis=-1)
-            d[:, np.arange(self.classes), np.arange(self.classes)] = np.inf
-            if d.min() == 0:
+            # sorted by (x, y) within each tile, a shared point sits next to its twin
+            order = np.lexsort((p[..., 1], p[..., 0]), axis=-1)
+            q = np.take_along_axis(p, order[..., None], axis=1)
+            if (q[:, 1:] == q[:, :-1]).all(-1).any():
                 out.append("classes: two classes of one tile share a point")
         if self.period < self.n or np.any(self.periodic_ids != ids.periodic_ids(max(self.period, self.n))):
             out.append(f"periodic_ids: not the cyclic Thue-Morse prefix of length {self.period}")
