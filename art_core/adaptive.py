@@ -120,6 +120,64 @@ _NP_CHUNK = 1 << 20  # children per NumPy chunk
 # NumPy reference
 # ---------------------------------------------------------------------------------
 
+class _NumPyLevels:
+    """The two steps of the NumPy descent at level L over arrays of sub-tiles
+    ``(tid, X, Y, j, tile)``: decide each (:meth:`evaluate`) and list the viable
+    children of the active ones (:meth:`expand`)."""
+
+    def __init__(self, S):
+        self.S = S
+        self.query = S.query
+
+    def evaluate(self, L, tid, X, Y, j, tile, new):
+        """Emit sample j where ``j + delta < K f(x)`` (only ``new`` points: rank 0
+        repeats its parent's); descend where ``r^(2L) + j + delta < K_B sup f`` over the
+        sub-tile.  Returns ``(emit, descend, x, y, f, K_B sup f)``."""
+        S, t, g = self.S, self.S.table, self.S.grid
+        qx0, qy0, qx1, qy1 = self.query
+        scale, side, q = S.level_constants(L)
+        a = (tile % g.tx).astype(np.float64)
+        b = (tile // g.tx).astype(np.float64)
+        p = t.points[tid, 0]
+        x = g.ox + (a + (X + p[:, 0]) * scale) * g.tile_size
+        y = g.oy + (b + (Y + p[:, 1]) * scale) * g.tile_size
+        inside = (x >= qx0) & (x < qx1) & (y >= qy0) & (y < qy1)
+        f = np.zeros(len(x))
+        test = new & inside
+        f[test] = S.density._eval_inside(x[test], y[test])
+        emit = test & (j + S.dither < S.K * f)
+        # the sub-tile itself: [xs, xe] x [ys, ye]
+        xs = g.ox + (a + X * scale) * g.tile_size
+        xe = g.ox + (a + (X + 1) * scale) * g.tile_size
+        ys = g.oy + (b + Y * scale) * g.tile_size
+        ye = g.oy + (b + (Y + 1) * scale) * g.tile_size
+        hit = (xs < qx1) & (xe >= qx0) & (ys < qy1) & (ye >= qy0)
+        KB = np.zeros(len(x))
+        if L < S.D:
+            KB[hit] = S.KB * S.density._bound_np(q, xs[hit], ye[hit])
+        descend = hit & (j + (float(S.r2) ** L + S.dither) < KB)
+        return emit, descend, x, y, f, KB
+
+    def expand(self, L, par_state, lo, hi):
+        """Viable children (level L+1, rank order §4.3) of active sub-tiles ``lo:hi``: the
+        smallest undecided index of the child's sub-tree -- ``j + r^(2L) d`` (its own point)
+        for rank ``d >= 1``, ``j + r^(2L+2)`` for rank 0 (whose point is the parent's) --
+        must pass the threshold somewhere in the parent, ``first + delta < K sup f``."""
+        S, t = self.S, self.S.table
+        r, r2 = S.r, S.r2
+        tid, X, Y, j, tile, KB = (a[lo:hi] for a in par_state)
+        W = hi - lo
+        d = np.tile(np.arange(r2), W)
+        par = np.repeat(np.arange(W), r2)
+        R = r2 ** L
+        first = np.where(d == 0, j[par] + (float(R * r2) + S.dither), (j[par] + R * d) + S.dither)
+        ok = first < KB[par]
+        d, par = d[ok], par[ok]
+        c = t.order[tid[par], d].astype(np.int64)
+        return (t.children[tid[par], c].astype(np.int64), X[par] * r + (c % r), Y[par] * r + (c // r),
+                j[par] + (r2 ** L) * d, tile[par]), d != 0
+
+
 def adaptive_sample_np(density, n, *, table=None, rect=None, tile_size=None, origin=(0, 0),
                        shift=(0.0, 0.0), dither: float = 0.5, region=None,
                        max_points: int = MAX_POINTS, periodic: bool = False) -> AdaptiveSamples:
@@ -151,52 +209,7 @@ def adaptive_sample_np(density, n, *, table=None, rect=None, tile_size=None, ori
     True
     """
     S = _Setup(density, n, table, rect, tile_size, origin, shift, dither, region, max_points, periodic)
-    t, g, dens = S.table, S.grid, S.density
-    r, r2 = S.r, S.r2
-    qx0, qy0, qx1, qy1 = S.query
-    delta, K = S.dither, S.K
-
-    def evaluate(L, tid, X, Y, j, tile, new):
-        scale, side, q = S.level_constants(L)
-        a = (tile % g.tx).astype(np.float64)
-        b = (tile // g.tx).astype(np.float64)
-        p = t.points[tid, 0]
-        x = g.ox + (a + (X + p[:, 0]) * scale) * g.tile_size
-        y = g.oy + (b + (Y + p[:, 1]) * scale) * g.tile_size
-        inside = (x >= qx0) & (x < qx1) & (y >= qy0) & (y < qy1)
-        f = np.zeros(len(x))
-        test = new & inside
-        f[test] = dens._eval_inside(x[test], y[test])
-        emit = test & (j + delta < K * f)
-        # the sub-tile itself: [xs, xe] x [ys, ye]
-        xs = g.ox + (a + X * scale) * g.tile_size
-        xe = g.ox + (a + (X + 1) * scale) * g.tile_size
-        ys = g.oy + (b + Y * scale) * g.tile_size
-        ye = g.oy + (b + (Y + 1) * scale) * g.tile_size
-        hit = (xs < qx1) & (xe >= qx0) & (ys < qy1) & (ye >= qy0)
-        KB = np.zeros(len(x))
-        if L < S.D:
-            KB[hit] = S.KB * dens._bound_np(q, xs[hit], ye[hit])
-        descend = hit & (j + (float(r2) ** L + delta) < KB)
-        return emit, descend, x, y, f, KB
-
-    def expand(L, par_state, lo, hi):
-        """Viable children (level L+1, rank order §4.3) of active sub-tiles ``lo:hi``: the
-        smallest undecided index of the child's sub-tree -- ``j + r^(2L) d`` (its own point)
-        for rank ``d >= 1``, ``j + r^(2L+2)`` for rank 0 (whose point is the parent's) --
-        must pass the threshold somewhere in the parent, ``first + delta < K sup f``."""
-        tid, X, Y, j, tile, KB = (a[lo:hi] for a in par_state)
-        W = hi - lo
-        d = np.tile(np.arange(r2), W)
-        par = np.repeat(np.arange(W), r2)
-        R = r2 ** L
-        first = np.where(d == 0, j[par] + (float(R * r2) + delta), (j[par] + R * d) + delta)
-        ok = first < KB[par]
-        d, par = d[ok], par[ok]
-        c = t.order[tid[par], d].astype(np.int64)
-        return (t.children[tid[par], c].astype(np.int64), X[par] * r + (c % r), Y[par] * r + (c // r),
-                j[par] + (r2 ** L) * d, tile[par]), d != 0
-
+    g, levels = S.grid, _NumPyLevels(S)
     state = (g.ids.copy(), np.zeros(g.count, np.int64), np.zeros(g.count, np.int64),
              np.zeros(g.count, np.int64), np.arange(g.count, dtype=np.int64))
     out: dict[str, list] = {"x": [], "y": [], "index": [], "tile": [], "value": []}
@@ -208,16 +221,16 @@ def adaptive_sample_np(density, n, *, table=None, rect=None, tile_size=None, ori
         # children of the active level-(L-1) sub-tiles), in chunks of parents to bound memory
         nxt = []
         W = len(parent[0]) if L else g.count
-        chunk = max(1, _NP_CHUNK // (r2 if L else 1))
+        chunk = max(1, _NP_CHUNK // (S.r2 if L else 1))
         for lo in range(0, W, chunk):
             hi = min(W, lo + chunk)
             if L:
-                sub, new = expand(L - 1, parent, lo, hi)
+                sub, new = levels.expand(L - 1, parent, lo, hi)
             else:
                 sub, new = tuple(a[lo:hi] for a in state), np.ones(hi - lo, bool)
             visited += len(sub[0])
             tid, X, Y, j, tile = sub
-            emit, descend, x, y, f, KB = evaluate(L, tid, X, Y, j, tile, new)
+            emit, descend, x, y, f, KB = levels.evaluate(L, tid, X, Y, j, tile, new)
             for key, v in (("x", x), ("y", y), ("index", sub[3]), ("tile", sub[4]), ("value", f)):
                 out[key].append(v[emit])
             total += int(emit.sum())
@@ -235,8 +248,8 @@ def adaptive_sample_np(density, n, *, table=None, rect=None, tile_size=None, ori
     pts = np.stack([np.concatenate(out["x"]), np.concatenate(out["y"])], -1)
     return AdaptiveSamples(points=pts, index=np.concatenate(out["index"]).astype(np.uint32),
                            tile=np.concatenate(out["tile"]).astype(np.uint32),
-                           value=np.concatenate(out["value"]), grid=g, n=S.n, K=K, dither=delta,
-                           integral=dens.integral,
+                           value=np.concatenate(out["value"]), grid=g, n=S.n, K=S.K, dither=S.dither,
+                           integral=S.density.integral,
                            stats={"levels": L + 1, "visited": visited, "max_active": max_active, "count": total})
 
 

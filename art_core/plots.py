@@ -83,6 +83,77 @@ def plot_pointset_analysis(points, path, title: str | None = None, fmax: int | N
                                     title=title)
 
 
+def _parse_rows(rows):
+    """``[(shown, sets, label)]`` of validated ``(points, label)`` rows."""
+    rows = list(rows)
+    if not rows:
+        raise ValueError("rows must contain at least one (points, label) pair")
+    parsed = []
+    for i, row in enumerate(rows):
+        if not (isinstance(row, (tuple, list)) and len(row) == 2):
+            raise ValueError(f"rows[{i}] must be a (points, label) pair")
+        pts, label = row
+        if label is not None and not isinstance(label, str):
+            raise ValueError(f"rows[{i}] label must be a str or None, got {label!r}")
+        shown, sets = _split(pts)
+        parsed.append((shown, sets, label))
+    return parsed
+
+
+def _plot_row(fig, axes, shown, sets, label, fmax, tile_grid):
+    """One row of :func:`plot_pointset_comparison`: the points, the periodogram, the
+    radial power and the anisotropy."""
+    f = analysis.frequencies(fmax)
+    ax_pts, ax_spec, ax_rad, ax_ani = axes
+    n = len(shown)
+    k = len(sets)
+    P = analysis.mean_periodogram(sets, fmax)
+    radius, power = analysis.radial_average(P, fmax)
+    _, aniso = analysis.anisotropy(P, fmax)
+
+    # Point set
+    if tile_grid is not None and tile_grid > 1:
+        ticks = np.arange(1, tile_grid) / tile_grid
+        lw = 0.6 if tile_grid <= 32 else 0.3
+        for t in ticks:
+            ax_pts.axvline(t, color="0.85", lw=lw, zorder=0)
+            ax_pts.axhline(t, color="0.85", lw=lw, zorder=0)
+    ax_pts.scatter(shown[:, 0], shown[:, 1], s=float(np.clip(3000.0 / n, 0.15, 6.0)),
+                   c="k", linewidths=0, rasterized=True)
+    ax_pts.set(xlim=(0, 1), ylim=(0, 1), aspect="equal", xticks=[], yticks=[])
+    head = f"{label}\n" if label else ""
+    ax_pts.set_title(f"{head}N = {n}" + (f", {k} sets" if k > 1 else ""), fontsize=9)
+
+    # Spectrum (DC removed, linear, clipped)
+    img = P.copy()
+    img[fmax, fmax] = np.nan
+    ext = (f[0] - 0.5, f[-1] + 0.5, f[0] - 0.5, f[-1] + 0.5)
+    im = ax_spec.imshow(img, origin="lower", extent=ext, cmap="gray", vmin=0.0,
+                        vmax=SPECTRUM_VMAX, interpolation="nearest")
+    ax_spec.set(xlabel="$f_x$", ylabel="$f_y$", aspect="equal")
+    ax_spec.set_title("periodogram (clipped at 3)", fontsize=9)
+    fig.colorbar(im, ax=ax_spec, shrink=0.8)
+
+    # Radial power
+    ref_f = math.sqrt(n)
+    ax_rad.plot(radius, power, color="C0", lw=1.0)
+    ax_rad.axhline(1.0, color="0.4", ls="--", lw=0.8, label="white noise")
+    ax_rad.axvline(ref_f, color="0.6", ls=":", lw=0.8, label=r"$\sqrt{N}$")
+    ax_rad.set(xlim=(0, fmax), ylim=(0, None), xlabel="|f|", ylabel="power")
+    ax_rad.set_title("radial power", fontsize=9)
+    ax_rad.legend(fontsize=7, loc="lower right")
+
+    # Anisotropy
+    ref_db = analysis.white_noise_anisotropy_db(k)
+    ax_ani.plot(radius, aniso, color="C3", lw=1.0)
+    ax_ani.axhline(ref_db, color="0.4", ls="--", lw=0.8,
+                   label=f"white noise ({ref_db:.0f} dB, K={k})")
+    ax_ani.axvline(ref_f, color="0.6", ls=":", lw=0.8)
+    ax_ani.set(xlim=(0, fmax), xlabel="|f|", ylabel="anisotropy [dB]")
+    ax_ani.set_title("anisotropy", fontsize=9)
+    ax_ani.legend(fontsize=7, loc="upper right")
+
+
 def plot_pointset_comparison(rows, path, fmax: int | None = None,
                              tile_grid: int | None = None, title: str | None = None) -> Path:
     """Write a multi-row Fig. 10-style figure, one row per ``(points, label)`` pair.
@@ -114,18 +185,7 @@ def plot_pointset_comparison(rows, path, fmax: int | None = None,
     >>> plot_pointset_comparison(rows, "/tmp/cmp.png").name
     'cmp.png'
     """
-    rows = list(rows)
-    if not rows:
-        raise ValueError("rows must contain at least one (points, label) pair")
-    parsed = []
-    for i, row in enumerate(rows):
-        if not (isinstance(row, (tuple, list)) and len(row) == 2):
-            raise ValueError(f"rows[{i}] must be a (points, label) pair")
-        pts, label = row
-        if label is not None and not isinstance(label, str):
-            raise ValueError(f"rows[{i}] label must be a str or None, got {label!r}")
-        shown, sets = _split(pts)
-        parsed.append((shown, sets, label))
+    parsed = _parse_rows(rows)
     n_max = max(len(s) for _, sets, _ in parsed for s in sets)
     fmax = default_fmax(n_max) if fmax is None else integer("fmax", fmax, 1)
     if tile_grid is not None:
@@ -144,57 +204,8 @@ def plot_pointset_comparison(rows, path, fmax: int | None = None,
     axes = np.atleast_2d(fig.subplots(n_rows, 4, squeeze=False))
     if title:
         fig.suptitle(title)
-    f = analysis.frequencies(fmax)
-
     for r, (shown, sets, label) in enumerate(parsed):
-        ax_pts, ax_spec, ax_rad, ax_ani = axes[r]
-        n = len(shown)
-        k = len(sets)
-        P = analysis.mean_periodogram(sets, fmax)
-        radius, power = analysis.radial_average(P, fmax)
-        _, aniso = analysis.anisotropy(P, fmax)
-
-        # Point set
-        if tile_grid is not None and tile_grid > 1:
-            ticks = np.arange(1, tile_grid) / tile_grid
-            lw = 0.6 if tile_grid <= 32 else 0.3
-            for t in ticks:
-                ax_pts.axvline(t, color="0.85", lw=lw, zorder=0)
-                ax_pts.axhline(t, color="0.85", lw=lw, zorder=0)
-        ax_pts.scatter(shown[:, 0], shown[:, 1], s=float(np.clip(3000.0 / n, 0.15, 6.0)),
-                       c="k", linewidths=0, rasterized=True)
-        ax_pts.set(xlim=(0, 1), ylim=(0, 1), aspect="equal", xticks=[], yticks=[])
-        head = f"{label}\n" if label else ""
-        ax_pts.set_title(f"{head}N = {n}" + (f", {k} sets" if k > 1 else ""), fontsize=9)
-
-        # Spectrum (DC removed, linear, clipped)
-        img = P.copy()
-        img[fmax, fmax] = np.nan
-        ext = (f[0] - 0.5, f[-1] + 0.5, f[0] - 0.5, f[-1] + 0.5)
-        im = ax_spec.imshow(img, origin="lower", extent=ext, cmap="gray", vmin=0.0,
-                            vmax=SPECTRUM_VMAX, interpolation="nearest")
-        ax_spec.set(xlabel="$f_x$", ylabel="$f_y$", aspect="equal")
-        ax_spec.set_title("periodogram (clipped at 3)", fontsize=9)
-        fig.colorbar(im, ax=ax_spec, shrink=0.8)
-
-        # Radial power
-        ref_f = math.sqrt(n)
-        ax_rad.plot(radius, power, color="C0", lw=1.0)
-        ax_rad.axhline(1.0, color="0.4", ls="--", lw=0.8, label="white noise")
-        ax_rad.axvline(ref_f, color="0.6", ls=":", lw=0.8, label=r"$\sqrt{N}$")
-        ax_rad.set(xlim=(0, fmax), ylim=(0, None), xlabel="|f|", ylabel="power")
-        ax_rad.set_title("radial power", fontsize=9)
-        ax_rad.legend(fontsize=7, loc="lower right")
-
-        # Anisotropy
-        ref_db = analysis.white_noise_anisotropy_db(k)
-        ax_ani.plot(radius, aniso, color="C3", lw=1.0)
-        ax_ani.axhline(ref_db, color="0.4", ls="--", lw=0.8,
-                       label=f"white noise ({ref_db:.0f} dB, K={k})")
-        ax_ani.axvline(ref_f, color="0.6", ls=":", lw=0.8)
-        ax_ani.set(xlim=(0, fmax), xlabel="|f|", ylabel="anisotropy [dB]")
-        ax_ani.set_title("anisotropy", fontsize=9)
-        ax_ani.legend(fontsize=7, loc="upper right")
+        _plot_row(fig, axes[r], shown, sets, label, fmax, tile_grid)
 
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, format="png")

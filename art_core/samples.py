@@ -151,6 +151,14 @@ def net_orthogonal(count: int, projections: str, index_scramble: str) -> bool:
             and index_scramble == "permute")
 
 
+def paired_dimensions(count: int, orthogonal: bool, net_orthogonal: bool) -> int:
+    """How many dimensions after the film's take a column pair of the orthogonal array
+    over its cells, one disjoint pair each: ``(s - 1) / 2`` for ``count = s^2`` (0
+    without an array).  The dimensions after them pair at random: a repeated pair would
+    copy an earlier dimension's cells up to a shift."""
+    return (math.isqrt(count) - 1) // 2 if orthogonal or net_orthogonal else 0
+
+
 #: primitive polynomials of GF(2^m), m = 1..5
 GF_POLY = {1: 0b11, 2: 0b111, 3: 0b1011, 4: 0b10011, 5: 0b100101}
 
@@ -249,6 +257,11 @@ class Plan:
     digits: int = 32
     net_orthogonal: bool = False
 
+    @property
+    def paired_dimensions(self) -> int:
+        """Dimensions 1 .. this take orthogonal-array cells (:func:`paired_dimensions`)."""
+        return paired_dimensions(self.count, self.orthogonal, self.net_orthogonal)
+
     @classmethod
     def make(cls, table: Table, count: int, projections: str = "auto", randomize: str = "owen",
              index_scramble: str = "permute", who: str = "ART") -> "Plan":
@@ -336,7 +349,7 @@ def progressive_np(plan: Plan, keys, j, tile=None, symmetry=None, dim: int = 0, 
     table, n = plan.table, _pow2(plan.count)
     tile = int(h0) % table.size if tile is None else tile
     sym = int(h1) & 7 if symmetry is None else symmetry
-    if plan.net_orthogonal and dim >= 1:
+    if plan.net_orthogonal and 1 <= dim <= plan.paired_dimensions:
         if film_keys is None:
             raise ValueError("an orthogonal-array dimension (dim >= 1) needs film_keys (the keys of dimension 0)")
         idx = _net_orthogonal_index_np(plan, dim, keys, film_keys, j, tile, sym)
@@ -381,7 +394,8 @@ def _orthogonal_cell_np(plan: Plan, dim: int, key, film_keys) -> np.ndarray:
     """The cell of every pixel sample in dimension ``dim >= 1`` for ``N = s^2``, ``s`` an odd
     prime: columns ``a + l b + u`` and ``a + (l + 1) b + v`` (mod ``s``) of the Bose
     orthogonal array over the film's cell ``(a, b)`` (Jarosz et al. 2019), ``l = 2k + 1``
-    for the ``k``-th column pair, cycled over the dimensions from a random start."""
+    for the ``k``-th column pair, one to each of dimensions 1 .. ``plan.paired_dimensions``
+    from a random start."""
     s = _strata(plan)[0]
     f0, f1, f2, _ = (np.uint32(np.asarray(h).reshape(())) for h in film_keys)
     c0 = index_np(np.arange(plan.count), plan.count, f1 >> np.uint32(3), f2).astype(np.int64)
@@ -403,7 +417,7 @@ def multijittered_np(plan: Plan, keys, j, dim: int = 0, film_keys=None, symmetry
     h0, h1, h2, h3 = (np.uint32(np.asarray(h).reshape(())) for h in keys)
     j = np.asarray(j, dtype=np.int64)
     c = index_np(j, N, h1 >> np.uint32(3), h2).astype(np.int64)
-    if plan.orthogonal and dim != 0:
+    if plan.orthogonal and 1 <= dim <= plan.paired_dimensions:
         if film_keys is None:
             raise ValueError("multijittered_np: dimensions after the film's take cells over the film's: "
                              "give film_keys (the keys of dimension 0)")

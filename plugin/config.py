@@ -10,6 +10,7 @@ from art_core.samples import (
     STRATA_LIMIT,
     net_orthogonal,
     odd_prime,
+    paired_dimensions,
     resolve_projections,
     strata_for,
 )
@@ -203,6 +204,7 @@ class SamplerConfig(GroupConfig):
         self.orthogonal = bool(self.strata) and self.strata[0] == self.strata[1] and odd_prime(self.strata[0])
         # N = 4^m >= 16 with nets: later dimensions' cells over GF(2^m) (see the sampler)
         self.net_orthogonal = net_orthogonal(spp, self.projections, self.index_scramble)
+        self.paired_dimensions = paired_dimensions(spp, self.orthogonal, self.net_orthogonal)
         if self.screen_space != "none":
             if spp & (spp - 1) or self.projections != "nets":
                 raise ValueError(f"art sampler: screen_space={self.screen_space!r} needs a power-of-two "

@@ -699,7 +699,7 @@ class ARTSampler(GroupedSampler):
             if self.cfg.orthogonal:  # the cell of an array column pair, read as the N strata
                 s = self.cfg.strata[0]
                 oc = self._orthogonal_cell(dim, h2, s)
-                c = dr.select(dim == 0, c, (oc % s) * s + oc // s)
+                c = dr.select((dim == 0) | (dim > self.cfg.paired_dimensions), c, (oc % s) * s + oc // s)
             return _in_cell(mi.Float(c), self._jitter(h0, c), N)
         j = self._scrambled_index(h1, h2)
         if self.cfg.screen_space != "none":  # the pixel's chunk of one van der Corput sequence per block
@@ -735,16 +735,19 @@ class ARTSampler(GroupedSampler):
         h0, h1, h2, h3 = self._keys(dim)
         chunk = self._chunk(h0)
         known = self._known  # the dimension, where known while tracing (else None)
+        # dimensions 1 .. paired_dimensions take an orthogonal-array cell over the film's
+        paired = cfg.net_orthogonal and known != 0 and (known is None or known <= cfg.paired_dimensions)
         kx, ky = self._shift_keys(h2 ^ h0, h3, bits)
-        if cfg.net_orthogonal and known != 0:
+        if paired:
             # the tile's sample in the orthogonal-array cell, read from its cell-ordered prefix
             X, Y = self._in_net_cell(h0, self._net_orthogonal_cell(dim, h1, h2, h3, n, depth, bits), n, bits,
                                      chunk)
-        if not cfg.net_orthogonal or known is None or known == 0:
+        if not paired or known is None:
             # the shift replaces every digit below `bits` <= 16: 16 stored digits suffice
             Xj, Yj = self._fixed(h0, self._scrambled_index(h1 >> 3, h2), n, depth, bits, chunk)
-            if cfg.net_orthogonal and known is None:
-                X, Y = dr.select(dim == 0, Xj, X), dr.select(dim == 0, Yj, Y)
+            if paired:
+                own = (dim == 0) | (dim > cfg.paired_dimensions)
+                X, Y = dr.select(own, Xj, X), dr.select(own, Yj, Y)
             else:
                 X, Y = Xj, Yj
         if cfg.net_orthogonal and known == 0:  # later dimensions read the film's cell from here
@@ -819,7 +822,8 @@ class ARTSampler(GroupedSampler):
         """The tile's own cell ``cy * s + cx`` of dimension ``dim`` >= 1 for N = 4^m: the
         one whose final cell is (a + l1 b + u, a + l2 b + v) over GF(2^m), (a, b) the
         film's cell -- two columns of the orthogonal array OA(s^2, s + 1, s, 2) (Bose),
-        l1 != l2 nonzero, cycled over the dimensions from a random start per pixel.
+        l1 != l2 nonzero, a disjoint pair to each of dimensions 1 .. (s - 1) / 2 from a
+        random start per pixel.
         Uniform: the XOR shifts u, v make the cell uniform and independent of the tile
         and symmetry, and a net's cells are a bijection of its indices."""
         m = (n.bit_length() - 1) // 2
@@ -861,7 +865,7 @@ class ARTSampler(GroupedSampler):
         h0, h1, h2, h3 = self._keys(dim)
         c = self._index(h1 >> 3, h2)
         if cfg.orthogonal:
-            c = dr.select(dim == 0, c, self._orthogonal_cell(dim, h2, s))
+            c = dr.select((dim == 0) | (dim > cfg.paired_dimensions), c, self._orthogonal_cell(dim, h2, s))
         cy = c // s
         cx = c - cy * s
         W = (-(-cfg.progressive_table.period // stride)) ** 2
@@ -885,11 +889,12 @@ class ARTSampler(GroupedSampler):
         s an odd prime: two columns of the Bose orthogonal array OA(s^2, s + 1, s, 2) over
         the film's cell (a, b) (Jarosz et al. 2019, "Orthogonal Array Sampling for Monte
         Carlo Rendering"): cx = a + l b + u, cy = a + (l + 1) b + v (mod s), l = 2k + 1 for
-        the k-th of the (s - 1) / 2 disjoint column pairs, cycled over the dimensions from a
-        random start per pixel.  So film x and y are stratified jointly (s x s) with each
-        coordinate of every later dimension, and consecutive dimensions with each other
-        (for s >= 5).  Uniform: the film's cell is, and the shifts u, v (uniform per pixel
-        and dimension) make (cx, cy) uniform and independent of it."""
+        the k-th of the (s - 1) / 2 disjoint column pairs, one to each of dimensions
+        1 .. (s - 1) / 2 from a random start per pixel (later ones pair at random: see
+        ``paired_dimensions``).  So film x and y are stratified jointly (s x s) with each
+        coordinate of those dimensions, and those dimensions with each other (s >= 5).
+        Uniform: the film's cell is, and the shifts u, v (uniform per pixel and dimension)
+        make (cx, cy) uniform and independent of it."""
         f0, f1, f2, _ = self._keys(mi.UInt32(0))
         c0 = self._index(f1 >> 3, f2)  # the film's cell, as _multijittered gives it
         b = c0 // s

@@ -24,8 +24,7 @@ import argparse
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # this checkout's art_core
-
+import checkout  # noqa: F401  (this checkout's art_core and mitsuba_art, not an installed copy)
 import numpy as np
 
 

@@ -20,9 +20,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import checkout  # noqa: F401  (this checkout's art_core and mitsuba_art, not an installed copy)
 import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 
 def best_time(fn, repeats, warm_up=True, setup=None):
@@ -80,6 +79,92 @@ def first_render(args):
     print(time.perf_counter() - t)
 
 
+def retrieval(fig, table, args):
+    """art_core retrieval: Algorithm 2 and the level-0 lattices, in M samples/s."""
+    import mitsuba as mi
+
+    from art_core.lattice import lattice
+    from art_core.sequence import sample
+    N, U, rng = 1 << args.lanes, mi.UInt32, np.random.default_rng(0)
+    tile = U(rng.integers(0, table.size, N).astype(np.uint32))
+    sym = U(rng.integers(0, 8, N).astype(np.uint32))
+    for bound in (256, 65536):
+        idx = U(rng.integers(0, bound, N).astype(np.uint32))
+        t = best_time(lambda: sample(table, tile, idx, sym), args.repeats)
+        fig[f"art_progressive_lt{bound}_Msps"] = N / t / 1e6
+    X = U(rng.integers(0, 2**30, N).astype(np.uint32))
+    Y = U(rng.integers(0, 2**30, N).astype(np.uint32))
+    for periodic in (False, True):
+        key = "lattice_periodic_Msps" if periodic else "lattice_aperiodic_Msps"
+        fig[key] = N / best_time(lambda: lattice(table, X, Y, periodic), args.repeats) / 1e6
+
+
+def next_2d(fig, table, args):
+    """``next_2d`` of whole samplers at 16 spp, in M samples/s, and ratios to ldsampler."""
+    import mitsuba as mi
+    N, spp = 1 << args.lanes, 16
+    tname = table.name if args.table is None else args.table
+    descs = {"independent": {"type": "independent"}, "multijitter": {"type": "multijitter"},
+             "ldsampler": {"type": "ldsampler"}, "ld_grouped": {"type": "ld_grouped", "light_samples": 16},
+             "art_progressive": {"type": "art", "table": tname},
+             "art_tiled": {"type": "art", "mode": "tiled", "light_samples": 16, "table": tname}}
+    # (each timed call right after a seed: a sampler's state does not grow over the calls)
+    samplers = {name: mi.load_dict({**desc, "sample_count": spp}) for name, desc in descs.items()}
+    best = round_robin({name: (lambda s=s: s.next_2d()) for name, s in samplers.items()}, args,
+                       setups={name: (lambda s=s: s.seed(0, N)) for name, s in samplers.items()})
+    for name, t in best.items():
+        fig[f"{name}_next2d_Msps"] = N / t / 1e6
+    for name in ("art_progressive", "art_tiled", "ld_grouped"):
+        key = {"art_progressive": "art"}.get(name, name)
+        fig[f"{key}_vs_ldsampler_next2d"] = fig[f"{name}_next2d_Msps"] / fig["ldsampler_next2d_Msps"]
+
+
+def renders(fig, args):
+    """Whole renders of the soft-shadow scene at equal spp and light samples, in seconds,
+    and ratios to ldsampler.  ``art_multiclass`` takes one pixel sample per class (4), so
+    it is timed at 4 spp next to ldsampler at 4 spp."""
+    import mitsuba as mi
+
+    import mitsuba_art
+    configs = [(args.res, 16, 4), (args.res, 16, 16), (args.res, 4, 16)]  # (res, spp, k)
+    if not args.skip_large:
+        configs += [(1024, 64, 4), (1024, 64, 16)]
+    for res, p, k in configs:
+        names = ["ldsampler", "art_multiclass"] if p == 4 else ["ldsampler", "art", "art_tiled", "ld_grouped",
+                                                               "independent"]
+        scenes = {name: mitsuba_art.load_file(args.scene, sampler=name, spp=p, light_samples=k, res=res)
+                  for name in names}
+        seeds = iter(range(1, 10**6))
+        render = {name: (lambda sc=sc: mi.render(sc, seed=next(seeds))) for name, sc in scenes.items()}
+        best = round_robin(render, args, repeats=args.repeats if res <= 512 else 1)
+        for name in names:
+            fig[f"{name}_render_{res}_{p}x{k}_s"] = best[name]
+        for name in names[1:]:
+            fig[f"{name}_vs_ldsampler_render_{res}_{p}x{k}"] = best[name] / best["ldsampler"]
+        del scenes, render
+    r0 = f"{args.res}_16x16"
+    for name in ("art", "art_tiled", "ld_grouped"):
+        fig[f"{name}_vs_ldsampler_render"] = fig[f"{name}_vs_ldsampler_render_{r0}"]
+    fig["art_multiclass_vs_ldsampler_render"] = fig[f"art_multiclass_vs_ldsampler_render_{args.res}_4x16"]
+    if not args.skip_large:
+        for name in ("art", "art_tiled"):
+            fig[f"{name}_vs_ldsampler_render_1024"] = fig[f"{name}_vs_ldsampler_render_1024_64x16"]
+
+
+def first_renders(fig, args):
+    """First render, tracing and compilation from an empty kernel cache, one process per
+    sampler: the worst ART mode against ldsampler (best of --rounds fresh processes each)."""
+    for res, p, k in [(args.res, 16, 16), (args.res, 4, 16)]:
+        names = (["ldsampler", "art_multiclass", "art_tiled"] if p == 4
+                 else ["ldsampler", "art", "art_tiled", "ld_grouped"])
+        for name in names:
+            fig[f"{name}_render_{res}_{p}x{k}_first_s"] = min(
+                first_render_subprocess(args, name, res, p, k) for _ in range(args.rounds))
+    fig["first_render_ratio"] = max(
+        fig[f"{name}_render_{args.res}_{p}x16_first_s"] / fig[f"ldsampler_render_{args.res}_{p}x16_first_s"]
+        for name, p in (("art", 16), ("art_tiled", 16), ("art_multiclass", 4), ("art_tiled", 4)))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--variant", default="llvm_ad_rgb")
@@ -102,90 +187,17 @@ def main(argv=None):
     import mitsuba as mi
 
     import art_core
-    import mitsuba_art
-    from art_core.lattice import lattice
-    from art_core.sequence import sample
 
     mi.set_variant(args.variant)
     table = art_core.load_table(args.table)
     N = 1 << args.lanes
-    rng = np.random.default_rng(0)
-    U = mi.UInt32
     fig = {"lanes": N, "variant": args.variant, "table": table.name,
            "llvm": ".".join(map(str, dr.detail.llvm_version())), "threads": dr.thread_count()}
-    Msps = lambda t: N / t / 1e6  # noqa: E731
-
-    # -- art_core retrieval (Algorithm 2 and level-0 lattices) ----------------------
-    tile = U(rng.integers(0, table.size, N).astype(np.uint32))
-    sym = U(rng.integers(0, 8, N).astype(np.uint32))
-    for bound in (256, 65536):
-        idx = U(rng.integers(0, bound, N).astype(np.uint32))
-        fig[f"art_progressive_lt{bound}_Msps"] = Msps(best_time(lambda: sample(table, tile, idx, sym), args.repeats))
-    X = U(rng.integers(0, 2**30, N).astype(np.uint32))
-    Y = U(rng.integers(0, 2**30, N).astype(np.uint32))
-    for periodic in (False, True):
-        key = "lattice_periodic_Msps" if periodic else "lattice_aperiodic_Msps"
-        fig[key] = Msps(best_time(lambda: lattice(table, X, Y, periodic), args.repeats))
-
-    # -- next_2d of whole samplers -----------------------------------------------------
-    spp = 16
-    tname = table.name if args.table is None else args.table
-    descs = {"independent": {"type": "independent"}, "multijitter": {"type": "multijitter"},
-             "ldsampler": {"type": "ldsampler"}, "ld_grouped": {"type": "ld_grouped", "light_samples": 16},
-             "art_progressive": {"type": "art", "table": tname},
-             "art_tiled": {"type": "art", "mode": "tiled", "light_samples": 16, "table": tname}}
-    # (each timed call right after a seed: a sampler's state does not grow over the calls)
-    samplers = {name: mi.load_dict({**desc, "sample_count": spp}) for name, desc in descs.items()}
-    best = round_robin({name: (lambda s=s: s.next_2d()) for name, s in samplers.items()}, args,
-                       setups={name: (lambda s=s: s.seed(0, N)) for name, s in samplers.items()})
-    for name, t in best.items():
-        fig[f"{name}_next2d_Msps"] = Msps(t)
-    del samplers
-    fig["art_vs_ldsampler_next2d"] = fig["art_progressive_next2d_Msps"] / fig["ldsampler_next2d_Msps"]
-    fig["art_tiled_vs_ldsampler_next2d"] = fig["art_tiled_next2d_Msps"] / fig["ldsampler_next2d_Msps"]
-    fig["ld_grouped_vs_ldsampler_next2d"] = fig["ld_grouped_next2d_Msps"] / fig["ldsampler_next2d_Msps"]
-
-    # -- whole renders (soft-shadow scene, equal spp and light samples) -------------------
-    # (res, spp, k); art_multiclass takes one pixel sample per class (4), so it is timed at
-    # 4 spp next to ldsampler at 4 spp.
+    retrieval(fig, table, args)
+    next_2d(fig, table, args)
     if not args.skip_render:
-        configs = [(args.res, 16, 4), (args.res, 16, 16), (args.res, 4, 16)]
-        if not args.skip_large:
-            configs += [(1024, 64, 4), (1024, 64, 16)]
-        for res, p, k in configs:
-            names = ["ldsampler", "art_multiclass"] if p == 4 else ["ldsampler", "art", "art_tiled", "ld_grouped",
-                                                                   "independent"]
-            scenes = {name: mitsuba_art.load_file(args.scene, sampler=name, spp=p, light_samples=k, res=res)
-                      for name in names}
-            seeds = iter(range(1, 10**6))
-            render = {name: (lambda sc=sc: mi.render(sc, seed=next(seeds))) for name, sc in scenes.items()}
-            reps = args.repeats if res <= 512 else 1
-            best = round_robin(render, args, repeats=reps)
-            for name in names:
-                fig[f"{name}_render_{res}_{p}x{k}_s"] = best[name]
-            for name in names[1:]:
-                fig[f"{name}_vs_ldsampler_render_{res}_{p}x{k}"] = best[name] / best["ldsampler"]
-            del scenes, render
-        r0 = f"{args.res}_16x16"
-        fig["art_vs_ldsampler_render"] = fig[f"art_vs_ldsampler_render_{r0}"]
-        fig["art_tiled_vs_ldsampler_render"] = fig[f"art_tiled_vs_ldsampler_render_{r0}"]
-        fig["art_multiclass_vs_ldsampler_render"] = fig[f"art_multiclass_vs_ldsampler_render_{args.res}_4x16"]
-        fig["ld_grouped_vs_ldsampler_render"] = fig[f"ld_grouped_vs_ldsampler_render_{r0}"]
-        if not args.skip_large:
-            fig["art_vs_ldsampler_render_1024"] = fig["art_vs_ldsampler_render_1024_64x16"]
-            fig["art_tiled_vs_ldsampler_render_1024"] = fig["art_tiled_vs_ldsampler_render_1024_64x16"]
-        # First render, tracing and compilation from an empty kernel cache, one process per sampler:
-        # the worst ART mode against ldsampler (best of --rounds fresh processes each).
-        for res, p, k in [(args.res, 16, 16), (args.res, 4, 16)]:
-            names = (["ldsampler", "art_multiclass", "art_tiled"] if p == 4
-                     else ["ldsampler", "art", "art_tiled", "ld_grouped"])
-            for name in names:
-                fig[f"{name}_render_{res}_{p}x{k}_first_s"] = min(
-                    first_render_subprocess(args, name, res, p, k) for _ in range(args.rounds))
-        fig["first_render_ratio"] = max(
-            fig[f"{name}_render_{args.res}_{p}x16_first_s"] / fig[f"ldsampler_render_{args.res}_{p}x16_first_s"]
-            for name, p in (("art", 16), ("art_tiled", 16), ("art_multiclass", 4), ("art_tiled", 4)))
-
+        renders(fig, args)
+        first_renders(fig, args)
     # -- adaptive sampling (paper §5.2; the paper: 13 M/s on one Core i7 core) ----------
     if not args.skip_adaptive:
         from art_core.adaptive import benchmark_adaptive

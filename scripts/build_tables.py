@@ -26,13 +26,11 @@ import time
 from pathlib import Path
 
 import numpy as np
+from checkout import ROOT  # this checkout's art_core and mitsuba_art, not an installed copy
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from art_core import __version__, load_table  # noqa: E402
-from art_core.build import SHIPPED, build  # noqa: E402
-from art_core.table import TABLE_DIR, TableError  # noqa: E402
+from art_core import __version__, load_table
+from art_core.build import SHIPPED, build
+from art_core.table import TABLE_DIR, TableError
 
 
 def build_nets(names, check: bool, out: Path, report: Path, progress: bool, reuse: bool = False) -> int:

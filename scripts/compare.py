@@ -17,6 +17,8 @@ import argparse
 import sys
 from pathlib import Path
 
+import checkout  # noqa: F401  (this checkout's art_core and mitsuba_art, not an installed copy)
+
 
 def main(argv=None):
     from softshadow import study  # scripts/softshadow/, beside this script

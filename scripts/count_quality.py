@@ -39,11 +39,9 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from checkout import ROOT  # this checkout's art_core and mitsuba_art, not an installed copy
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from art_core import analysis  # noqa: E402
+from art_core import analysis
 
 NS = (3, 4, 8, 9, 16, 25, 49, 64, 100)
 SAMPLERS = ("art", "multijitter", "orthogonal", "stratified", "independent")

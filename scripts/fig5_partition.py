@@ -13,6 +13,8 @@ import argparse
 import json
 from pathlib import Path
 
+import checkout  # noqa: F401  (this checkout's art_core and mitsuba_art, not an installed copy)
+
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)

@@ -36,13 +36,11 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from checkout import ROOT  # this checkout's art_core and mitsuba_art, not an installed copy
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from art_core import analysis, load_table, tables  # noqa: E402
-from art_core.lattice import cell_ids_np  # noqa: E402
-from art_core.sequence import sample_np  # noqa: E402
+from art_core import analysis, load_table, tables
+from art_core.lattice import cell_ids_np
+from art_core.sequence import sample_np
 
 WINDOWS = (2, 4, 8)
 CLASS_MIN_DISTANCE = 0.40

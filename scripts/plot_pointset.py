@@ -11,6 +11,7 @@ import argparse
 import json
 from pathlib import Path
 
+import checkout  # noqa: F401  (this checkout's art_core and mitsuba_art, not an installed copy)
 import numpy as np
 
 

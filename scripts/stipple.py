@@ -20,11 +20,10 @@ import math
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # this checkout's art_core
-
+import checkout  # noqa: F401  (this checkout's art_core and mitsuba_art, not an installed copy)
 import numpy as np
 
-from art_core.plots import write_png  # noqa: E402
+from art_core.plots import write_png
 
 
 def dot_radii(value, n, dens, px_per_unit, args):

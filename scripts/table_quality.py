@@ -33,13 +33,11 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from checkout import ROOT  # this checkout's art_core and mitsuba_art, not an installed copy
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from art_core import analysis, load_table, tables  # noqa: E402
-from art_core.lattice import environment_points  # noqa: E402
-from art_core.sequence import sample_np  # noqa: E402
+from art_core import analysis, load_table, tables
+from art_core.lattice import environment_points
+from art_core.sequence import sample_np
 
 NS = (4, 16, 64, 256, 1024)
 DEFAULT_ROW = "ART (sampler: nets, randomize=owen)"           # what the art sampler delivers by default

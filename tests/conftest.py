@@ -1,22 +1,17 @@
-import importlib.util
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-# Test the checkout, not an installed copy: art_core from the repository root, the
-# plugin package (``plugin/``, installed as ``mitsuba_art``) from plugin/, and the
-# soft-shadow study (``softshadow``, checkout code only) from scripts/softshadow/.
+# Test the checkout, not an installed copy: art_core, the plugin package (``plugin/``,
+# installed as ``mitsuba_art``) and the soft-shadow study (``softshadow``) from this
+# repository, as the scripts run them (scripts/checkout.py).
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-for name in [m for m in sys.modules if m == "art_core" or m.startswith("art_core.")]:
-    del sys.modules[name]
-for _name, _folder in (("mitsuba_art", ROOT / "plugin"), ("softshadow", ROOT / "scripts" / "softshadow")):
-    _spec = importlib.util.spec_from_file_location(_name, _folder / "__init__.py",
-                                                   submodule_search_locations=[str(_folder)])
-    sys.modules[_name] = _module = importlib.util.module_from_spec(_spec)
-    _spec.loader.exec_module(_module)
+sys.path.insert(0, str(ROOT / "scripts"))
+import checkout  # noqa: E402
+
+checkout.use(study=True)
 
 import art_core  # noqa: E402
 

@@ -325,20 +325,24 @@ def _draws(p, kinds, pixels, seed=4):
 
 @pytest.mark.parametrize("p", [9, 25, 49, 16, 64, 256])
 def test_square_counts_stratify_the_film_jointly_with_later_dimensions(p):
-    """N = s^2 with s an odd prime, or N = 4^m >= 16: every coordinate of every later 2D
-    dimension (and, for odd primes, of 1D draws) is stratified s x s jointly with film x
-    and with film y (an orthogonal array of strength 2, over GF(s) or GF(2^m)), and so are
-    consecutive later dimensions for s >= 4.  Independent pairing (N = 36, s = 6 not
-    prime; N = 4) fills far fewer joint cells: the check sees the pairing."""
+    """N = s^2 with s an odd prime, or N = 4^m >= 16: every coordinate of each of the
+    first (s - 1) / 2 later dimensions (2D, and for odd primes 1D draws) is stratified
+    s x s jointly with film x and with film y (an orthogonal array of strength 2, over
+    GF(s) or GF(2^m)), and so are those dimensions with each other; the dimensions after
+    them, which would repeat a column pair, pair at random.  Independent pairing (N = 36,
+    s = 6 not prime; N = 4) fills far fewer joint cells: the check sees the pairing."""
     def joint_full(u, v, s):
         return np.mean([len(set(zip(np.floor(u[i] * s).astype(int), np.floor(v[i] * s).astype(int)))) == s * s
                         for i in range(len(u))])
     pixels, s = 32, math.isqrt(p)
+    paired = (s - 1) // 2
     c = _draws(p, ["2d", "2d", "2d", "1d", "2d"], pixels)   # film, then 2D, 2D, 1D, 2D dimensions
-    later = c[2:6] + c[7:] + (c[6:7] if p & (p - 1) else [])
-    for v in later:
-        assert joint_full(c[0], v, s) == 1.0 and joint_full(c[1], v, s) == 1.0
-    if s >= 4:
+    later = [c[2:4], c[4:6], c[6:7] if p & (p - 1) else [], c[7:9]]   # dimensions 1..4 (1D: odd primes)
+    for d, coords in enumerate(later, 1):
+        for v in coords:
+            full = min(joint_full(c[0], v, s), joint_full(c[1], v, s))
+            assert full == 1.0 if d <= paired else full < 0.6, (d, full)
+    if paired >= 2:
         assert joint_full(c[2], c[4], s) == 1.0 and joint_full(c[3], c[5], s) == 1.0
     for q, r in ((36, 6), (4, 2)):
         free = _draws(q, ["2d", "2d"], pixels)

@@ -1,0 +1,46 @@
+"""This checkout's code ahead of any installed copy, for the scripts and the tests.
+
+``pip install .`` copies ``art_core`` and the sampler (``plugin/``, installed as
+``mitsuba_art``) into the environment; a script run from the checkout after an edit
+would otherwise import the copy and answer for the old code.  Importing this module
+puts the repository root first on ``sys.path``, drops an ``art_core`` imported
+earlier (the interpreter's start-up hook may have), and loads ``mitsuba_art`` from
+``plugin/``; :func:`use` with ``study=True`` also loads the soft-shadow study
+(``softshadow``, checkout code only) from ``scripts/softshadow/``.
+"""
+import importlib.util
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _load(name, folder):
+    spec = importlib.util.spec_from_file_location(name, folder / "__init__.py",
+                                                  submodule_search_locations=[str(folder)])
+    sys.modules[name] = module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+
+
+def _ours(name, folder):
+    """Whether ``sys.modules[name]`` is already loaded from ``folder``."""
+    module = sys.modules.get(name)
+    return module is not None and Path(getattr(module, "__file__", "") or "").resolve().parent == folder
+
+
+def use(study=False):
+    """Make ``art_core``, ``mitsuba_art`` (and with ``study``, ``softshadow``) this checkout's."""
+    if sys.path[:1] != [str(ROOT)]:
+        sys.path.insert(0, str(ROOT))
+    if not _ours("art_core", ROOT / "art_core"):
+        for name in [m for m in sys.modules if m == "art_core" or m.startswith("art_core.")]:
+            del sys.modules[name]
+    folders = {"mitsuba_art": ROOT / "plugin"}
+    if study:
+        folders["softshadow"] = ROOT / "scripts" / "softshadow"
+    for name, folder in folders.items():
+        if not _ours(name, folder):
+            _load(name, folder)
+
+
+use()
