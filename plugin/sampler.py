@@ -603,7 +603,7 @@ class ARTSampler(GroupedSampler):
             return
         # Tiled modes, once per pixel: window origin, cell shift and symmetry (m_window);
         # the group's index key, rotation and digital-shift keys (m_group).
-        gbits, stride = self._shift_bits(), self._windowed()
+        Kg, stride, _, gbits = self._group_plan()
         i = self.cfg.window
         P = -(-self.cfg.table.period // stride) if stride else self.cfg.table.period  # window origins
 
@@ -614,7 +614,6 @@ class ARTSampler(GroupedSampler):
             # the symmetry in its low bits), and the cyclic shift of the cells
             return (mi.Vector4u((w0 >> 8) % P * 8 + (w0 & 7), (w1 >> 8) % P, (w0 >> 3) % i, (w1 >> 3) % i),
                     mi.Vector4u(g0, g1, gx, gy))
-        Kg = self._group_levels()
         seed_of = (lambda px: self._block_seed(px, Kg, _GROUP_KEY)) if Kg else None
         self.m_window, self.m_group = self._per_pixel(make, seed_of)
         self._group_index()
@@ -622,7 +621,7 @@ class ARTSampler(GroupedSampler):
     def _group_index(self):
         """The sequence index every window tile gives pixel sample j (one map per group)."""
         self.m_group_index = self._scrambled_index(self.m_group.x, self.m_group.y, self.m_group_code)
-        Kg = self._group_levels()
+        Kg = self._group_plan()[0]
         if Kg:  # the pixel's chunk of its block's window sequence
             chunk = zsobol.index_code(self.m_group_code, Kg, 0, _mix(self.m_group.x ^ _SCREEN_KEY),
                                       SHARED_LEVELS)
@@ -664,6 +663,20 @@ class ARTSampler(GroupedSampler):
         return uniform_bits(self.cfg.table, self._index_range(), environment=True,
                             per_class=self.cfg.mode == "multiclass", projections=self.cfg.projections,
                             count=_pow2(self.cfg.sample_count))
+
+    def _group_plan(self):
+        """The light group's constants for this sample count, computed once per (table,
+        count, options) and cached: ``(levels, stride, count, bits)`` -- the Morton levels
+        K_g of the pixel blocks that share a window (:meth:`_group_levels`), the stride of
+        the precomputed window sequences or None (:meth:`_windowed`), the samples per
+        window cell (:meth:`_group_count`) and the digits uniform below which the shift
+        acts (:meth:`_shift_bits`)."""
+        c = self.cfg
+        key = (c.table, c.sample_count, c.index_scramble, c.projections, c.screen_space, c.mode, c.window)
+        if getattr(self, "_group_plan_key", None) != key:
+            plan = (self._group_levels(), self._windowed(), self._group_count(), self._shift_bits())
+            self._group_plan_key, self._group_plan_value = key, plan
+        return self._group_plan_value
 
     def _index_range(self):
         c = self.cfg
@@ -944,28 +957,27 @@ class ARTSampler(GroupedSampler):
         i = self.cfg.window
         _, _, sx, sy = self.m_window
         wx, wy = _add_mod(q % i, sx, i), _add_mod(q // i, sy, i)
-        stride = self._windowed()
+        _, stride, n, bits = self._group_plan()
         if stride:
-            return self._window_sequence_point(wx, wy, stride)
-        return self._window_tile_point(wx, wy)
+            return self._window_sequence_point(wx, wy, stride, n, bits)
+        return self._window_tile_point(wx, wy, bits)
 
-    def _window_sequence_point(self, wx, wy, stride):
+    def _window_sequence_point(self, wx, wy, stride, n, gbits):
         """Cell ``(wx, wy)``'s sample of the pixel's precomputed window sequence (the
         window's digits lead: its 1D strata are 2^(m + 2b)), then the symmetry and the
         shift; with ``screen_space`` the sequence serves the block's pixels, one chunk each."""
         cfg, table, i = self.cfg, self.cfg.table, self.cfg.window
         ox, oy, _, _ = self.m_window
-        n = self._group_count()
         m, b = n.bit_length() - 1, i.bit_length() - 1
         Q = -(-table.period // stride)
         j = (((oy * Q + (ox >> 3)) * n + self.m_group_index) * i + wy) * i + wx
         windows = device_windows(DeviceTable.get(table, mi.UInt32), n, i, stride, cfg.mode == "multiclass")
         X, Y = gather_pair(windows, j)
         g = self.m_group
-        p = to_unit(X, Y, ox & 7, g.z >> b, g.w >> b, self._scramble(b + self._shift_bits(), m + 2 * b, g.x, g.y))
+        p = to_unit(X, Y, ox & 7, g.z >> b, g.w >> b, self._scramble(b + gbits, m + 2 * b, g.x, g.y))
         return mi.Point2f(p.x, p.y)
 
-    def _window_tile_point(self, wx, wy):
+    def _window_tile_point(self, wx, wy, gbits):
         """Cell ``(wx, wy)``'s tile of the window cut from the periodic environment (for
         i <= 2 rho + 1 its columns and rows are factors of T: a window of the aperiodic
         lattice): the tile's sample j (tiled) or class j's point (multi-class), then the
@@ -975,7 +987,7 @@ class ARTSampler(GroupedSampler):
         dev = DeviceTable.get(table, mi.UInt32)
         n = _pow2(cfg.sample_count)
         m, b = n.bit_length() - 1, i.bit_length() - 1    # a tile's 1D strata: 2^m; cells: 2^b
-        sym_w, g, gbits = ox & 7, self.m_group, self._shift_bits()
+        sym_w, g = ox & 7, self.m_group
         ids = dev.periodic(table.period + i)
         wtile = dr.gather(mi.UInt32, ids, oy + wy) * table.m + dr.gather(mi.UInt32, ids, (ox >> 3) + wx)
         if cfg.mode == "tiled":
