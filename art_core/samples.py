@@ -151,12 +151,15 @@ def net_orthogonal(count: int, projections: str, index_scramble: str) -> bool:
             and index_scramble == "permute")
 
 
-def paired_dimensions(count: int, orthogonal: bool, net_orthogonal: bool) -> int:
-    """How many dimensions after the film's take a column pair of the orthogonal array
-    over its cells, one disjoint pair each: ``(s - 1) / 2`` for ``count = s^2`` (0
-    without an array).  The dimensions after them pair at random: a repeated pair would
-    copy an earlier dimension's cells up to a shift."""
-    return (math.isqrt(count) - 1) // 2 if orthogonal or net_orthogonal else 0
+def paired_dimensions(count: int, orthogonal: bool, net_orthogonal: bool, light_end: int = 1) -> int:
+    """The dimensions ``1 .. P`` after the film's that take a column pair of the
+    orthogonal array over its cells (0 without an array): the ``(s - 1) / 2`` of
+    ``count = s^2`` that get a disjoint pair each, or the light group ``1 ..
+    light_end`` if it is longer, whose dimensions cycle the pairs so that each pixel
+    sample's k light samples lie in shifted cells.  The dimensions after them pair at
+    random: a repeated pair would copy an earlier dimension's cells up to a shift (a
+    BSDF sample the light sample's at one vertex, a bounce the one before)."""
+    return max((math.isqrt(count) - 1) // 2, light_end) if orthogonal or net_orthogonal else 0
 
 
 #: primitive polynomials of GF(2^m), m = 1..5
@@ -256,15 +259,16 @@ class Plan:
     bits: int = 0
     digits: int = 32
     net_orthogonal: bool = False
+    light_end: int = 1
 
     @property
     def paired_dimensions(self) -> int:
         """Dimensions 1 .. this take orthogonal-array cells (:func:`paired_dimensions`)."""
-        return paired_dimensions(self.count, self.orthogonal, self.net_orthogonal)
+        return paired_dimensions(self.count, self.orthogonal, self.net_orthogonal, self.light_end)
 
     @classmethod
     def make(cls, table: Table, count: int, projections: str = "auto", randomize: str = "owen",
-             index_scramble: str = "permute", who: str = "ART") -> "Plan":
+             index_scramble: str = "permute", who: str = "ART", light_end: int = 1) -> "Plan":
         count = integer("sample_count", count, 1, 2**31, who=who)
         for name, value, accepted in (("projections", projections, ("auto",) + PROJECTIONS),
                                       ("randomize", randomize, RANDOMIZE),
@@ -279,7 +283,7 @@ class Plan:
         bits = 0 if strata else uniform_bits(table, index_range, projections=proj, count=n)
         digits = 16 if randomize != "none" and bits <= 16 else 32
         return cls(table, count, proj, randomize, index_scramble, projections, strata, orthogonal, bits, digits,
-                   net_orthogonal(count, proj, index_scramble))
+                   net_orthogonal(count, proj, index_scramble), integer("light_end", light_end, 1, who=who))
 
 
 # ---------------------------------------------------------------------------------
@@ -478,6 +482,9 @@ class ART:
     projections, randomize, index_scramble : str
         As for the sampler (defaults equal): ``randomize='none', projections='table',
         index_scramble='none'`` gives the table's own points in sequence order.
+    light_samples : int
+        The sampler's ``light_samples`` k (default 1): dimensions 1 .. k are its light
+        group, which the orthogonal-array pairing covers (:func:`paired_dimensions`).
     tile : int, optional
         This top-level tile instead of the keyed one (power-of-two sets).
     symmetry : int in 0..7, optional
@@ -502,7 +509,8 @@ class ART:
 
     def __init__(self, table=None, seed=None, *, sample_count: int | None = None, pixel: int = 0,
                  dimension: int = 0, projections: str = "auto", randomize: str = "owen",
-                 index_scramble: str = "permute", tile: int | None = None, symmetry: int | None = None):
+                 index_scramble: str = "permute", light_samples: int = 1, tile: int | None = None,
+                 symmetry: int | None = None):
         self.table = load_table(table)
         if seed is None or isinstance(seed, np.random.Generator):
             seed = int(np.random.default_rng(seed).integers(2**32))
@@ -511,7 +519,8 @@ class ART:
         self.dimension = integer("dimension", dimension, 0, 2**32 - 1, who="ART")
         self.keys = pixel_keys(self.seed, self.pixel, self.dimension)
         self._film_keys = pixel_keys(self.seed, self.pixel, 0)
-        self._options = dict(projections=projections, randomize=randomize, index_scramble=index_scramble)
+        self._options = dict(projections=projections, randomize=randomize, index_scramble=index_scramble,
+                             light_end=integer("light_samples", light_samples, 1, who="ART"))
         Plan.make(self.table, 1, **self._options)  # the options, checked now
         self.tile = int(self.keys[0]) % self.table.size
         self.symmetry = int(self.keys[1]) & 7

@@ -154,10 +154,14 @@ def check_scene(scene, sensor: int = 0):
         return None
     if isinstance(cfg, ZSobolConfig) or (isinstance(cfg, SamplerConfig) and cfg.screen_space != "none"):
         cfg.set_film(*film_size(camera))
-    if not cfg.grouped:
-        return s
     integ = scene.integrator()
     m = re.search(r"emitter_samples = (\d+)", str(integ))
+    if not cfg.grouped:  # progressive: the light group (auto: direct's emitter samples, else 1) is paired
+        if cfg.light_samples == 0:
+            cfg.set_light_samples(int(m.group(1)) if integ.class_name() == "DirectIntegrator" and m else 1)
+        if cfg.light_dimension_auto:
+            cfg.light_dimension = light_dimension(camera)
+        return s
     if cfg.light_samples == 0:
         if integ.class_name() != "DirectIntegrator" or not m:
             raise ValueError(f"{cfg.plugin} sampler: 'light_samples' is auto, which needs a 'direct' "

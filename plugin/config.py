@@ -204,7 +204,6 @@ class SamplerConfig(GroupConfig):
         self.orthogonal = bool(self.strata) and self.strata[0] == self.strata[1] and odd_prime(self.strata[0])
         # N = 4^m >= 16 with nets: later dimensions' cells over GF(2^m) (see the sampler)
         self.net_orthogonal = net_orthogonal(spp, self.projections, self.index_scramble)
-        self.paired_dimensions = paired_dimensions(spp, self.orthogonal, self.net_orthogonal)
         if self.screen_space != "none":
             if spp & (spp - 1) or self.projections != "nets":
                 raise ValueError(f"art sampler: screen_space={self.screen_space!r} needs a power-of-two "
@@ -212,6 +211,13 @@ class SamplerConfig(GroupConfig):
                                  f"share one precomputed (0, 2)-sequence), got sample_count={spp}, "
                                  f"projections={self.projections!r}: use screen_space='none'")
             self.screen_levels = screen_levels(spp)
+
+    @property
+    def paired_dimensions(self):
+        """Dimensions 1 .. this take orthogonal-array cells over the film's: the disjoint
+        column pairs, or the light group if it is longer (:func:`~art_core.samples.paired_dimensions`)."""
+        return paired_dimensions(self.sample_count, self.orthogonal, self.net_orthogonal,
+                                 self.light_dimension + max(self.light_samples, 1) - 1)
 
     def set_film(self, width, height):
         """The film size whose pixels the lanes number row-major (0, 0: unset), which
@@ -238,7 +244,7 @@ class SamplerConfig(GroupConfig):
         ``art_multiclass`` plugin names), whose light count then defaults to auto, and
         ``screen_space`` the pixel order (the ``art_screen`` plugin name)."""
         known = {"sample_count": 4, "seed": 0, "table": _DEFAULTS["table"], "mode": mode or "progressive",
-                 "light_samples": 0 if mode else 1, "light_dimension": -1, "samples_per_pass": 0,
+                 "light_samples": 0, "light_dimension": -1, "samples_per_pass": 0,
                  "index_scramble": "permute", "randomize": "owen", "projections": "auto",
                  "screen_space": screen_space or "none", "film_width": 0, "film_height": 0}
         if mode == "multiclass" and "table" not in props:

@@ -405,9 +405,10 @@ class ARTSampler(GroupedSampler):
      * - light_samples
        - |int|
        - *k*, the ``emitter_samples`` of the ``direct`` integrator; a square in
-         the tiled modes.  0 = auto: taken from the integrator by
-         ``mitsuba_art.load_file``/``check_scene`` (default: 1 for ``art``,
-         auto for ``art_tiled`` and ``art_multiclass``).
+         the tiled modes.  0 = auto (default): taken from the integrator by
+         ``mitsuba_art.load_file``/``check_scene`` (in mode ``progressive`` 1
+         under other integrators or unresolved; there the group's dimensions
+         all take orthogonal-array cells over the film's).
      * - light_dimension
        - |int|
        - Index of the first dimension of the light group, 1..4 (default: 1 in

@@ -71,6 +71,15 @@ def test_engine_follows_every_option(N, options):
     _engine_equals_pixels(dict({"type": "art"}, **options), N, [0, 1], **options)
 
 
+@pytest.mark.parametrize("N", [9, 16, 25])
+def test_engine_pairs_the_light_group_as_the_sampler(N):
+    """The orthogonal-array pairing covers the light group (``light_samples``) and the
+    first (s - 1) / 2 dimensions, and the dimensions after them pair at random, in the
+    engine as in the sampler."""
+    for k in (1, 4):
+        _engine_equals_pixels({"type": "art", "light_samples": k}, N, [1, 2, 3, 4, 5], light_samples=k)
+
+
 def test_engine_is_a_progressive_dimension_of_the_tiled_modes():
     """Outside the light group the tiled modes' dimensions are progressive: dimension 0 (the
     film) and the one after a group of 4."""

@@ -311,9 +311,9 @@ def test_other_counts_are_multi_jittered(p):
             assert len(set(cells)) == p
 
 
-def _draws(p, kinds, pixels, seed=4):
+def _draws(p, kinds, pixels, seed=4, light_samples=0):
     """One pixel's p samples of each draw in ``kinds`` (``'1d'``/``'2d'``), per pixel."""
-    s = mi.load_dict({"type": "art", "sample_count": p})
+    s = mi.load_dict({"type": "art", "sample_count": p, "light_samples": light_samples})
     s.set_samples_per_wavefront(p)
     s.seed(seed, p * pixels)
     out = []
@@ -344,6 +344,10 @@ def test_square_counts_stratify_the_film_jointly_with_later_dimensions(p):
             assert full == 1.0 if d <= paired else full < 0.6, (d, full)
     if paired >= 2:
         assert joint_full(c[2], c[4], s) == 1.0 and joint_full(c[3], c[5], s) == 1.0
+    # a light group of 4 (direct's emitter samples) cycles the pairs: all 4 are paired
+    c = _draws(p, ["2d"] * 5, pixels, light_samples=4)
+    for v in c[2:]:
+        assert joint_full(c[0], v, s) == 1.0 and joint_full(c[1], v, s) == 1.0
     for q, r in ((36, 6), (4, 2)):
         free = _draws(q, ["2d", "2d"], pixels)
         assert joint_full(free[0], free[2], r) < 0.6
