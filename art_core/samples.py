@@ -28,6 +28,7 @@ import dataclasses
 import functools
 import math
 import weakref
+from typing import Any
 
 import numpy as np
 
@@ -519,8 +520,9 @@ class ART:
         self.dimension = integer("dimension", dimension, 0, 2**32 - 1, who="ART")
         self.keys = pixel_keys(self.seed, self.pixel, self.dimension)
         self._film_keys = pixel_keys(self.seed, self.pixel, 0)
-        self._options = dict(projections=projections, randomize=randomize, index_scramble=index_scramble,
-                             light_end=integer("light_samples", light_samples, 1, who="ART"))
+        self._options: dict[str, Any] = dict(
+            projections=projections, randomize=randomize, index_scramble=index_scramble,
+            light_end=integer("light_samples", light_samples, 1, who="ART"))
         Plan.make(self.table, 1, **self._options)  # the options, checked now
         self.tile = int(self.keys[0]) % self.table.size
         self.symmetry = int(self.keys[1]) & 7
