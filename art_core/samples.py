@@ -67,6 +67,8 @@ STRATA_LIMIT = 1 << 20
 OWEN_X, OWEN_Y = 0x3C6EF372, 0xA54FF53A
 STRATA_Y, JITTER = 0x510E527F, 0x9B05688C
 OA_X, OA_Y, OA_PAIR = 0x1F83D9AB, 0x5BE0CD19, 0x2F9C3A1D
+#: keys of the per-(pixel, dimension) permutations of the array's column values
+OA_PERM_X, OA_PERM_Y = 0x6A09E667, 0xBB67AE85
 
 
 # ---------------------------------------------------------------------------------
@@ -221,7 +223,7 @@ def _net_cell_np(plan: Plan, tile, sym: int, idx) -> tuple:
 
 def _net_orthogonal_index_np(plan: Plan, dim: int, keys, film_keys, j, tile: int, sym: int) -> np.ndarray:
     """The indices of dimension ``dim`` >= 1 at N = 4^m: the ones whose final cells are
-    (a + l1 b + u, a + l2 b + v) over GF(2^m), (a, b) the film's cells (the sampler's
+    (pi(a + l1 b) + u, pi'(a + l2 b) + v) over GF(2^m), (a, b) the film's cells (the sampler's
     ``_net_orthogonal_index``)."""
     h0, h1, h2, h3 = (np.uint32(np.asarray(h).reshape(())) for h in keys)
     f0, f1, f2, _ = (np.uint32(np.asarray(h).reshape(())) for h in film_keys)
@@ -234,7 +236,8 @@ def _net_orthogonal_index_np(plan: Plan, dim: int, keys, film_keys, j, tile: int
     l1, l2 = 1 + (2 * t) % (s - 1), 1 + (2 * t + 1) % (s - 1)
     mul = gf_mul_np(m)
     u, v = int(mix_np(h2 ^ np.uint32(OA_X))) >> (32 - m), int(mix_np(h3 ^ np.uint32(OA_Y))) >> (32 - m)
-    fx, fy = a ^ mul[l1, b] ^ np.uint32(u), a ^ mul[l2, b] ^ np.uint32(v)
+    fx = permute_kensler_np(a ^ mul[l1, b], s, mix_np(h2 ^ np.uint32(OA_PERM_X))) ^ np.uint32(u)
+    fy = permute_kensler_np(a ^ mul[l2, b], s, mix_np(h3 ^ np.uint32(OA_PERM_Y))) ^ np.uint32(v)
     gx, gy = fx ^ np.uint32(s - 1 if sym & 1 else 0), fy ^ np.uint32(s - 1 if sym & 2 else 0)
     cx, cy = (gy, gx) if sym & 4 else (gx, gy)
     return net_inverse_np(table, n, plan.projections)[tile, cy * np.uint32(s) + cx]
@@ -397,7 +400,7 @@ def _strata(plan: Plan) -> tuple:
 
 def _orthogonal_cell_np(plan: Plan, dim: int, key, film_keys) -> np.ndarray:
     """The cell of every pixel sample in dimension ``dim >= 1`` for ``N = s^2``, ``s`` an odd
-    prime: columns ``a + l b + u`` and ``a + (l + 1) b + v`` (mod ``s``) of the Bose
+    prime: columns ``pi(a + l b) + u`` and ``pi'(a + (l + 1) b) + v`` (mod ``s``) of the Bose
     orthogonal array over the film's cell ``(a, b)`` (Jarosz et al. 2019), ``l = 2k + 1``
     for the ``k``-th column pair, one to each of dimensions 1 .. ``plan.paired_dimensions``
     from a random start."""
@@ -409,7 +412,9 @@ def _orthogonal_cell_np(plan: Plan, dim: int, key, film_keys) -> np.ndarray:
     k = (dim - 1 + int(mul_hi_np(mix_np(f0 ^ np.uint32(OA_PAIR)), q))) % q
     lam = 2 * k + 1
     u, v = int(mul_hi_np(mix_np(key ^ np.uint32(OA_X)), s)), int(mul_hi_np(mix_np(key ^ np.uint32(OA_Y)), s))
-    return ((a + (lam + 1) * b + v) % s) * s + (a + lam * b + u) % s
+    px = permute_kensler_np((a + lam * b) % s, s, mix_np(key ^ np.uint32(OA_PERM_X))).astype(np.int64)
+    py = permute_kensler_np((a + (lam + 1) * b) % s, s, mix_np(key ^ np.uint32(OA_PERM_Y))).astype(np.int64)
+    return ((py + v) % s) * s + (px + u) % s
 
 
 def multijittered_np(plan: Plan, keys, j, dim: int = 0, film_keys=None, symmetry=None) -> np.ndarray:

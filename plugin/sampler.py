@@ -23,6 +23,8 @@ from art_core.device import ONE_MINUS, DeviceTable, apply_symmetry, below, gathe
 from art_core.flips import SHARED_SHIFT_DIGITS
 from art_core.samples import JITTER as _JITTER
 from art_core.samples import OA_PAIR as _OA_PAIR
+from art_core.samples import OA_PERM_X as _OA_PERM_X
+from art_core.samples import OA_PERM_Y as _OA_PERM_Y
 from art_core.samples import OA_X as _OA_X
 from art_core.samples import OA_Y as _OA_Y
 from art_core.samples import OWEN_X as _OWEN_X
@@ -834,7 +836,7 @@ class ARTSampler(GroupedSampler):
 
     def _net_orthogonal_cell(self, dim, h1, h2, h3, n, depth, bits):
         """The tile's own cell ``cy * s + cx`` of dimension ``dim`` >= 1 for N = 4^m: the
-        one whose final cell is (a + l1 b + u, a + l2 b + v) over GF(2^m), (a, b) the
+        one whose final cell is (pi(a + l1 b) + u, pi'(a + l2 b) + v) over GF(2^m), (a, b) the
         film's cell -- two columns of the orthogonal array OA(s^2, s + 1, s, 2) (Bose),
         l1 != l2 nonzero, a disjoint pair to each of dimensions 1 .. (s - 1) / 2 from a
         random start per pixel.
@@ -854,8 +856,9 @@ class ARTSampler(GroupedSampler):
         if self.cfg.screen_space != "none":  # each pixel of the block pairs its dimensions its own way
             h2, h3 = _mix(h2 ^ (self.m_block_code * 0x9E3779B9)), _mix(h3 ^ (self.m_block_code * 0x85EBCA6B))
         u, v = _mix(h2 ^ _OA_X) >> (32 - m), _mix(h3 ^ _OA_Y) >> (32 - m)
-        fx = a ^ dr.gather(mi.UInt32, mul, l1 * s + b) ^ u
-        fy = a ^ dr.gather(mi.UInt32, mul, l2 * s + b) ^ v
+        # the column values permuted per (pixel, dimension), then XOR-shifted (as above)
+        fx = mi.permute_kensler(a ^ dr.gather(mi.UInt32, mul, l1 * s + b), s, _mix(h2 ^ _OA_PERM_X)) ^ u
+        fy = mi.permute_kensler(a ^ dr.gather(mi.UInt32, mul, l2 * s + b), s, _mix(h3 ^ _OA_PERM_Y)) ^ v
         # undo this dimension's symmetry (mirror, then swap) to the tile's own cell
         sym = h1 & 7
         gx = fx ^ dr.select((sym & 1) != 0, mi.UInt32(s - 1), mi.UInt32(0))
@@ -902,7 +905,8 @@ class ARTSampler(GroupedSampler):
         """The cell ``cy * s + cx`` of pixel sample j in dimension ``dim`` >= 1 when N = s^2,
         s an odd prime: two columns of the Bose orthogonal array OA(s^2, s + 1, s, 2) over
         the film's cell (a, b) (Jarosz et al. 2019, "Orthogonal Array Sampling for Monte
-        Carlo Rendering"): cx = a + l b + u, cy = a + (l + 1) b + v (mod s), l = 2k + 1 for
+        Carlo Rendering"), their values permuted per pixel and dimension: cx = pi(a + l b) +
+        u, cy = pi'(a + (l + 1) b) + v (mod s), l = 2k + 1 for
         the k-th of the (s - 1) / 2 disjoint column pairs, one to each of dimensions
         1 .. (s - 1) / 2 from a random start per pixel (later ones pair at random: see
         ``paired_dimensions``).  So film x and y are stratified jointly (s x s) with each
@@ -917,8 +921,10 @@ class ARTSampler(GroupedSampler):
         k = (dim - 1 + dr.mul_hi(_mix(f0 ^ _OA_PAIR), mi.UInt32(q))) % q
         lam = 2 * k + 1
         u, v = dr.mul_hi(_mix(key ^ _OA_X), mi.UInt32(s)), dr.mul_hi(_mix(key ^ _OA_Y), mi.UInt32(s))
-        cx = (a + lam * b + u) % s
-        cy = (a + (lam + 1) * b + v) % s
+        # the column values permuted per (pixel, dimension), then shifted: a linear array
+        # lines film and light strata up along lines, as a penumbra's edge does
+        cx = _add_mod(mi.permute_kensler((a + lam * b) % s, s, _mix(key ^ _OA_PERM_X)), u, s)
+        cy = _add_mod(mi.permute_kensler((a + (lam + 1) * b) % s, s, _mix(key ^ _OA_PERM_Y)), v, s)
         return cy * s + cx
 
     def _strata_randomization(self, h0, h3, c, s, t):

@@ -323,6 +323,19 @@ def _draws(p, kinds, pixels, seed=4, light_samples=0):
     return out                                           # coordinates, each (pixels, p)
 
 
+def test_prime_square_array_columns_are_permuted():
+    """The array's column values are permuted per (pixel, dimension): the light's x
+    stratum is an affine function of the film's cell (a, b) -- what the linear Bose array
+    gives, which lines film and light strata up along lines -- only by chance (1 in 6
+    permutations of 5 values is affine)."""
+    p, s, pixels = 25, 5, 48
+    c = _draws(p, ["2d", "2d"], pixels)
+    a, b, cx = (np.floor(c[i] * s).astype(int) for i in (0, 1, 2))
+    affine = [any(np.array_equal(cx[i], (al * a[i] + be * b[i] + ga) % s)
+                  for al in range(s) for be in range(s) for ga in range(s)) for i in range(pixels)]
+    assert np.mean(affine) < 0.4, np.mean(affine)
+
+
 @pytest.mark.parametrize("p", [9, 25, 49, 16, 64, 256])
 def test_square_counts_stratify_the_film_jointly_with_later_dimensions(p):
     """N = s^2 with s an odd prime, or N = 4^m >= 16: every coordinate of each of the
