@@ -725,10 +725,11 @@ class ARTSampler(GroupedSampler):
     def next_2d(self, active=True):
         dim = self._next_dimension("2d")
         cfg = self.cfg
-        # a group of one light sample is one cell: at counts that are not powers of two it
-        # takes the progressive dimension's multi-jittered (and orthogonal-array) set
-        # (with screen_space, the progressive dimension's block sequence)
-        one_cell = cfg.light_samples == 1 and cfg.mode == "tiled" and (cfg.strata or cfg.screen_space != "none")
+        # a group of one light sample is one cell: where the progressive dimension pairs its
+        # cells with the film's (orthogonal arrays) or has its own set (counts that are not
+        # powers of two; screen_space: the block sequence), it takes that dimension
+        one_cell = cfg.light_samples == 1 and cfg.mode == "tiled" and (
+            cfg.strata or cfg.net_orthogonal or cfg.screen_space != "none")
         if not cfg.grouped or one_cell:
             return self._progressive(dim)
         q = self._group_position(dim)
