@@ -54,7 +54,7 @@ from .config import LDConfig, SamplerConfig, ZSobolConfig
 SHARED_LEVELS = 2
 
 #: Hash inputs that separate the per-pixel group keys from the per-dimension ones.
-_WINDOW_KEY, _GROUP_KEY, _SCREEN_KEY = 0x7A11ED5, 0x6E0C1A55, 0x5C4EE17
+_WINDOW_KEY, _GROUP_KEY, _SCREEN_KEY, _FILM_ORDER_KEY = 0x7A11ED5, 0x6E0C1A55, 0x5C4EE17, 0x3C6EF372
 
 
 _DEVICE_ARRAYS = {}  # (variant, what, ...) -> UInt32 array
@@ -978,12 +978,32 @@ class ARTSampler(GroupedSampler):
         ox, oy, _, _ = self.m_window
         m, b = n.bit_length() - 1, i.bit_length() - 1
         Q = -(-table.period // stride)
-        j = (((oy * Q + (ox >> 3)) * n + self.m_group_index) * i + wy) * i + wx
+        j = (((oy * Q + (ox >> 3)) * n + self._sequence_chunk()) * i + wy) * i + wx
         windows = device_windows(DeviceTable.get(table, mi.UInt32), n, i, stride, cfg.mode == "multiclass")
         X, Y = gather_pair(windows, j)
         g = self.m_group
         p = to_unit(X, Y, ox & 7, g.z >> b, g.w >> b, self._scramble(b + gbits, m + 2 * b, g.x, g.y))
         return mi.Point2f(p.x, p.y)
+
+    def _sequence_chunk(self):
+        """The chunk of the window sequence (k points, one per cell) that pixel sample j's
+        light group reads.  Where the film's N = 4^m samples are a net (16 ... 1024), the
+        hashed Morton code of the film's cell (a, b) (Ahmed & Wonka's order, within the
+        pixel): the samples of every aligned 2^l x 2^l block of film cells read an aligned
+        run of 4^l chunks, a net of 4^l k points, so film and light are stratified jointly.
+        Uniform: the film's cell is, and the hashed code is a bijection of the cells.
+        Elsewhere (and with ``screen_space``) the permuted index j."""
+        cfg = self.cfg
+        if not cfg.net_orthogonal or cfg.screen_space != "none":
+            return self.m_group_index
+        n, depth, bits, _ = self._plan()
+        if self._film_cell is not None:  # the film's cell, from its draw in this trace
+            a, b, _ = self._film_cell
+        else:  # drawn again
+            f0, f1, f2, _ = self._keys(mi.UInt32(0))
+            a, b = self._net_cell(f0, f1, self._scrambled_index(f1 >> 3, f2), n, depth, bits)
+        m = (n.bit_length() - 1) // 2
+        return zsobol.index_code(zsobol.morton(a, b), m, 0, _mix(self.m_group.x ^ _FILM_ORDER_KEY))
 
     def _window_tile_point(self, wx, wy, gbits):
         """Cell ``(wx, wy)``'s tile of the window cut from the periodic environment (for

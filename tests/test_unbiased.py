@@ -548,6 +548,35 @@ def test_tiled_window_is_a_02_sequence(p, k, randomize):
     assert not _nets(rooks, mk) and not _nets(rooks.reshape(48, p * k, 2), mpk)
 
 
+@pytest.mark.parametrize("plugin,p,k", [("art_tiled", 16, 4), ("art_tiled", 16, 16), ("art_multiclass", 16, 4),
+                                        ("art_tiled", 64, 4)])
+def test_grouped_modes_stratify_film_and_light_jointly(plugin, p, k):
+    """N = 4^m >= 16 pixel samples: the film's cell orders the light groups (a hashed
+    Morton code), so the p / 4 samples in each quadrant of the film read an aligned run of
+    the window sequence's chunks: their p k / 4 light samples are one (0, 2)-net.  A
+    random pairing rarely gives that."""
+    from mitsuba_art.capture import dimensions
+    pixels = 24
+    got = dimensions({"type": plugin, "light_samples": k}, p, 1 + k, pixels=pixels, seed=3)  # (px, dims, p, 2)
+    film, light = got[:, 0], got[:, 1:].transpose(0, 2, 1, 3)                                # light (px, p, k, 2)
+    quadrant = np.floor(film * 2).astype(int) @ np.array([1, 2])                              # (px, p)
+    m = (p * k // 4).bit_length() - 1
+    for px in range(pixels):
+        for q in range(4):
+            pts = light[px, quadrant[px] == q].reshape(1, -1, 2)
+            assert pts.shape[1] == p * k // 4 and nets(pts, m), (px, q)
+    # and every light sample stays uniform: pixel samples 0 and p - 1, one digit finer than
+    # the counted level of the window sequences (chi-square)
+    from art_core import sequence
+    if plugin == "art_tiled" and k == 4 and p == 16:
+        t, i = art_core.load_table(None), int(np.sqrt(k))
+        b = sequence.window_uniform_bits(t, p, i, p, sequence.window_stride(t, p, i))
+        got = light_samples({"type": plugin}, p, k, pixels=1 << 13, seed=7)
+        for j in (0, p - 1):
+            chi2v, dof = chi2_fine_cells(got[:, j, 0], b + 1)
+            assert chi2v < dof + 5 * np.sqrt(2 * dof), (j, chi2v)
+
+
 @pytest.mark.parametrize("p,k", [(2, 4), (4, 4), (4, 16), (8, 4), (8, 16)])
 def test_multiclass_window_is_a_02_sequence_of_the_classes(p, k):
     """Multi-class mode: the window's class points made one (0, 2)-sequence -- each pixel
