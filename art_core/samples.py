@@ -34,7 +34,16 @@ import numpy as np
 
 from .device import ONE_MINUS, DeviceTable, fixed_np
 from .flips import SHARED_SHIFT_DIGITS
-from .scramble import hash4_np, mix, mix_np, mul_hi_np, owen_digits_np, owen_index_np, permute_kensler_np
+from .scramble import (
+    hash4_np,
+    kensler_pow2_np,
+    mix,
+    mix_np,
+    mul_hi_np,
+    owen_digits_np,
+    owen_index_np,
+    permute_kensler_np,
+)
 from .sequence import (
     PROJECTIONS,
     apply_symmetry_digits_np,
@@ -236,8 +245,8 @@ def _net_orthogonal_index_np(plan: Plan, dim: int, keys, film_keys, j, tile: int
     l1, l2 = 1 + (2 * t) % (s - 1), 1 + (2 * t + 1) % (s - 1)
     mul = gf_mul_np(m)
     u, v = int(mix_np(h2 ^ np.uint32(OA_X))) >> (32 - m), int(mix_np(h3 ^ np.uint32(OA_Y))) >> (32 - m)
-    fx = permute_kensler_np(a ^ mul[l1, b], s, mix_np(h2 ^ np.uint32(OA_PERM_X))) ^ np.uint32(u)
-    fy = permute_kensler_np(a ^ mul[l2, b], s, mix_np(h3 ^ np.uint32(OA_PERM_Y))) ^ np.uint32(v)
+    fx = kensler_pow2_np(a ^ mul[l1, b], s, mix_np(h2 ^ np.uint32(OA_PERM_X))) ^ np.uint32(u)
+    fy = kensler_pow2_np(a ^ mul[l2, b], s, mix_np(h3 ^ np.uint32(OA_PERM_Y))) ^ np.uint32(v)
     gx, gy = fx ^ np.uint32(s - 1 if sym & 1 else 0), fy ^ np.uint32(s - 1 if sym & 2 else 0)
     cx, cy = (gy, gx) if sym & 4 else (gx, gy)
     return net_inverse_np(table, n, plan.projections)[tile, cy * np.uint32(s) + cx]

@@ -121,6 +121,7 @@ class GroupedSampler:
         self._seeded = self._drew = False
         self._ended = None  # (trace, dimension) of the last pass before advance()
         self._known, self._film_cell = None, None  # the dimension drawn, if known while tracing
+        self._film_chunk = None  # the light group's chunk, from the film's cell (see _sequence_chunk)
         self._trace = [0, None]  # trace-time dimension counter, kind of the last draw
         self._dim = 0  # the dimension while it is known at trace time, else None
         self.m_pixel_seed = mi.UInt32(0)
@@ -158,7 +159,7 @@ class GroupedSampler:
         self.m_sample_index = mi.UInt32(self.m_lane_sample)
         self.m_dimension = dr.opaque(mi.UInt32, 0)
         self._trace, self._dim, self._ended = [0, None], 0, None
-        self._film_cell = None  # the film's cells, traced with its draw (see _progressive)
+        self._film_cell = self._film_chunk = None  # the film's cells, traced with its draw (see _progressive)
         self._seeded = True
         self._seed_group()
 
@@ -208,7 +209,7 @@ class GroupedSampler:
         self.m_sample_index = self.m_lane_sample + dr.opaque(mi.UInt32, self._pass * self.cfg.samples_per_pass)
         self.m_dimension = dr.opaque(mi.UInt32, 0)
         self._trace, self._dim = [0, None], 0
-        self._film_cell = None
+        self._film_cell = self._film_chunk = None
 
     def _state(self):
         return ("m_pixel_seed", "m_lane_sample", "m_sample_index", "m_dimension")
@@ -324,7 +325,7 @@ class GroupedSampler:
                 v = getattr(self, a)
                 setattr(other, a, type(v)(v))
             other._pass, other._seeded, other._trace, other._dim = self._pass, True, list(self._trace), self._dim
-            other._known, other._film_cell = self._known, self._film_cell
+            other._known, other._film_cell, other._film_chunk = self._known, self._film_cell, self._film_chunk
         return other
 
     def clone(self):
@@ -769,6 +770,7 @@ class ARTSampler(GroupedSampler):
                 X, Y = Xj, Yj
         if cfg.net_orthogonal and known == 0:  # later dimensions read the film's cell from here
             m = (n.bit_length() - 1) // 2
+            self._film_chunk = None
             self._film_cell = (*_cell_after_symmetry(X, Y, h1 & 7, m),
                                dr.mul_hi(_mix(h0 ^ _OA_PAIR), mi.UInt32((1 << m) - 1)))
         p = to_unit(X, Y, h1 & 7, kx, ky, self._scramble(bits, strata, h0, h3))
@@ -858,8 +860,9 @@ class ARTSampler(GroupedSampler):
             h2, h3 = _mix(h2 ^ (self.m_block_code * 0x9E3779B9)), _mix(h3 ^ (self.m_block_code * 0x85EBCA6B))
         u, v = _mix(h2 ^ _OA_X) >> (32 - m), _mix(h3 ^ _OA_Y) >> (32 - m)
         # the column values permuted per (pixel, dimension), then XOR-shifted (as above)
-        fx = mi.permute_kensler(a ^ dr.gather(mi.UInt32, mul, l1 * s + b), s, _mix(h2 ^ _OA_PERM_X)) ^ u
-        fy = mi.permute_kensler(a ^ dr.gather(mi.UInt32, mul, l2 * s + b), s, _mix(h3 ^ _OA_PERM_Y)) ^ v
+        # (s a power of two: Kensler's hash is a bijection of the m bits, no cycle walking)
+        fx = _permute_pow2(a ^ dr.gather(mi.UInt32, mul, l1 * s + b), s, _mix(h2 ^ _OA_PERM_X)) ^ u
+        fy = _permute_pow2(a ^ dr.gather(mi.UInt32, mul, l2 * s + b), s, _mix(h3 ^ _OA_PERM_Y)) ^ v
         # undo this dimension's symmetry (mirror, then swap) to the tile's own cell
         sym = h1 & 7
         gx = fx ^ dr.select((sym & 1) != 0, mi.UInt32(s - 1), mi.UInt32(0))
@@ -996,6 +999,8 @@ class ARTSampler(GroupedSampler):
         cfg = self.cfg
         if not cfg.net_orthogonal or cfg.screen_space != "none":
             return self.m_group_index
+        if self._film_chunk is not None:  # computed at this trace's first light draw
+            return self._film_chunk
         n, depth, bits, _ = self._plan()
         if self._film_cell is not None:  # the film's cell, from its draw in this trace
             a, b, _ = self._film_cell
@@ -1003,7 +1008,10 @@ class ARTSampler(GroupedSampler):
             f0, f1, f2, _ = self._keys(mi.UInt32(0))
             a, b = self._net_cell(f0, f1, self._scrambled_index(f1 >> 3, f2), n, depth, bits)
         m = (n.bit_length() - 1) // 2
-        return zsobol.index_code(zsobol.morton(a, b), m, 0, _mix(self.m_group.x ^ _FILM_ORDER_KEY))
+        chunk = zsobol.index_code(zsobol.morton(a, b), m, 0, _mix(self.m_group.x ^ _FILM_ORDER_KEY))
+        if self._film_cell is not None:
+            self._film_chunk = chunk
+        return chunk
 
     def _window_tile_point(self, wx, wy, gbits):
         """Cell ``(wx, wy)``'s tile of the window cut from the periodic environment (for

@@ -323,15 +323,19 @@ def _draws(p, kinds, pixels, seed=4, light_samples=0):
     return out                                           # coordinates, each (pixels, p)
 
 
-def test_prime_square_array_columns_are_permuted():
+@pytest.mark.parametrize("p", [25, 64])
+def test_array_columns_are_permuted(p):
     """The array's column values are permuted per (pixel, dimension): the light's x
-    stratum is an affine function of the film's cell (a, b) -- what the linear Bose array
-    gives, which lines film and light strata up along lines -- only by chance (1 in 6
-    permutations of 5 values is affine)."""
-    p, s, pixels = 25, 5, 48
+    stratum is an affine function of the film's cell (a, b) -- over GF(s) at 25, GF(2^3)
+    at 64: what the linear array gives, which lines film and light strata up along
+    lines -- only by chance."""
+    from art_core.samples import gf_mul_np
+    s, pixels = math.isqrt(p), 48
+    mul = (np.arange(s)[:, None] * np.arange(s)[None, :]) % s if p == 25 else gf_mul_np(3).astype(int)
+    add = (lambda u, v: (u + v) % s) if p == 25 else np.bitwise_xor
     c = _draws(p, ["2d", "2d"], pixels)
     a, b, cx = (np.floor(c[i] * s).astype(int) for i in (0, 1, 2))
-    affine = [any(np.array_equal(cx[i], (al * a[i] + be * b[i] + ga) % s)
+    affine = [any(np.array_equal(cx[i], add(add(mul[al, a[i]], mul[be, b[i]]), ga))
                   for al in range(s) for be in range(s) for ga in range(s)) for i in range(pixels)]
     assert np.mean(affine) < 0.4, np.mean(affine)
 
