@@ -69,11 +69,16 @@ def _cell_after_symmetry(X, Y, sym, m):
             (Y >> (32 - m)) ^ dr.select((sym & 2) != 0, full, 0))
 
 
-def _gf_mul_table(m):
-    """GF(2^m)'s multiplication table (:func:`art_core.samples.gf_mul_np`) as a UInt32 array."""
-    key = (mi.variant(), "gf", m)
+def _gf_pair_table(m):
+    """The two column products of pair t over GF(2^m), one UInt32 per (t, b): ``l1 b``
+    in the low half, ``l2 b`` in the high, l1 = 1 + 2t mod (s - 1), l2 = 1 + (2t + 1) mod
+    (s - 1) -- one gather per paired draw instead of two."""
+    key = (mi.variant(), "gf pairs", m)
     if key not in _DEVICE_ARRAYS:
-        _DEVICE_ARRAYS[key] = mi.UInt32(gf_mul_np(m).ravel())
+        s, mul = 1 << m, gf_mul_np(m).astype(np.uint32)
+        t = np.arange(s - 1)
+        l1, l2 = 1 + (2 * t) % (s - 1), 1 + (2 * t + 1) % (s - 1)
+        _DEVICE_ARRAYS[key] = mi.UInt32((mul[l1] | (mul[l2] << np.uint32(16))).ravel())
     return _DEVICE_ARRAYS[key]
 
 
@@ -854,15 +859,14 @@ class ARTSampler(GroupedSampler):
             a, b = self._net_cell(f0, f1, self._scrambled_index(f1 >> 3, f2), n, depth, bits)
             start = dr.mul_hi(_mix(f0 ^ _OA_PAIR), mi.UInt32(s - 1))
         t = (dim - 1 + start) % (s - 1)
-        l1, l2 = 1 + (2 * t) % (s - 1), 1 + (2 * t + 1) % (s - 1)
-        mul = _gf_mul_table(m)
+        products = dr.gather(mi.UInt32, _gf_pair_table(m), t * s + b)  # l1 b | l2 b << 16
         if self.cfg.screen_space != "none":  # each pixel of the block pairs its dimensions its own way
             h2, h3 = _mix(h2 ^ (self.m_block_code * 0x9E3779B9)), _mix(h3 ^ (self.m_block_code * 0x85EBCA6B))
         u, v = _mix(h2 ^ _OA_X) >> (32 - m), _mix(h3 ^ _OA_Y) >> (32 - m)
         # the column values permuted per (pixel, dimension), then XOR-shifted (as above)
         # (s a power of two: Kensler's hash is a bijection of the m bits, no cycle walking)
-        fx = _permute_pow2(a ^ dr.gather(mi.UInt32, mul, l1 * s + b), s, _mix(h2 ^ _OA_PERM_X)) ^ u
-        fy = _permute_pow2(a ^ dr.gather(mi.UInt32, mul, l2 * s + b), s, _mix(h3 ^ _OA_PERM_Y)) ^ v
+        fx = _permute_pow2(a ^ (products & 0xFFFF), s, _mix(h2 ^ _OA_PERM_X)) ^ u
+        fy = _permute_pow2(a ^ (products >> 16), s, _mix(h3 ^ _OA_PERM_Y)) ^ v
         # undo this dimension's symmetry (mirror, then swap) to the tile's own cell
         sym = h1 & 7
         gx = fx ^ dr.select((sym & 1) != 0, mi.UInt32(s - 1), mi.UInt32(0))
