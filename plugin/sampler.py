@@ -913,12 +913,12 @@ class ARTSampler(GroupedSampler):
         """The cell ``cy * s + cx`` of pixel sample j in dimension ``dim`` >= 1 when N = s^2,
         s an odd prime: two columns of the Bose orthogonal array OA(s^2, s + 1, s, 2) over
         the film's cell (a, b) (Jarosz et al. 2019, "Orthogonal Array Sampling for Monte
-        Carlo Rendering"), their values permuted per pixel and dimension: cx = pi(a + l b) +
-        u, cy = pi'(a + (l + 1) b) + v (mod s), l = 2k + 1 for
-        the k-th of the (s - 1) / 2 disjoint column pairs, one to each of dimensions
-        1 .. (s - 1) / 2 from a random start per pixel (later ones pair at random: see
-        ``paired_dimensions``).  So film x and y are stratified jointly (s x s) with each
-        coordinate of those dimensions, and those dimensions with each other (s >= 5).
+        Carlo Rendering"), their values permuted per pixel and dimension:
+        cx = pi(a + l b) + u, cy = pi'(a + (l + 1) b) + v (mod s), l = 2k + 1 for the k-th
+        of the (s - 1) / 2 disjoint column pairs, one to each of dimensions 1 .. (s - 1) / 2
+        from a random start per pixel (later ones pair at random: see ``paired_dimensions``).
+        So film x and y are stratified jointly (s x s) with each coordinate of those
+        dimensions, and those dimensions with each other (s >= 5).
         Uniform: the film's cell is, and the shifts u, v (uniform per pixel and dimension)
         make (cx, cy) uniform and independent of it."""
         f0, f1, f2, _ = self._keys(mi.UInt32(0))
