@@ -29,6 +29,7 @@ sampler delivers from these sequences, and the ``scipy.stats.qmc``-style engine
 
 from __future__ import annotations
 
+import itertools
 import math
 import weakref
 
@@ -185,15 +186,33 @@ def _ranked_offsets(X, m):
     return (_rank(lo) << np.uint64(32 - 2 * m)) | (lo & np.uint64((1 << (32 - 2 * m)) - 1))
 
 
-def _closest_owen(base, want, m):
+def _closest_owen(base, want, m, latin=None):
     """An Owen scramble of the ``m``-digit values ``base`` (uint64, sets along the last
     axis) with the flip of every node chosen, top down, to agree with most of the
-    digits of ``want`` there: nested flips keep every net and stratum of ``base``."""
+    digits of ``want`` there: nested flips keep every net and stratum of ``base``.
+
+    ``latin = (h, L)``, ``L <= h``: the ``L`` digits below the leading ``h`` are flipped
+    by a map ``f`` of the ``h``-digit prefix that takes every ``L``-digit value once in
+    each run of ``2^L`` prefixes (the closest such map, :func:`_latin_flips`).  Where those digits of ``base``
+    are constant over a block whose leading ``h`` digits are a permutation (a chunk of
+    a (0, 2)-sequence), the block's offsets inside its ``2^-h`` strata become
+    stratified, as the ranked offsets of a tile's own set are."""
     shape = base.shape
     b, w = base.astype(np.int64).ravel(), want.astype(np.int64).ravel()
     node = np.repeat(np.arange(b.size // shape[-1], dtype=np.int64), shape[-1])  # the set, then the new digits
     new = np.zeros_like(b)
-    for d in range(m):
+    h, L = latin if latin else (m, 0)
+    d = 0
+    while d < m:
+        if d == h and L:
+            sh = m - h - L
+            f = _latin_flips(node, (b >> sh) & ((1 << L) - 1), (w >> sh) & ((1 << L) - 1),
+                             b.size // shape[-1], h, L)
+            bits = ((b >> sh) & ((1 << L) - 1)) ^ f
+            new |= bits << sh
+            node = (node << L) | bits
+            d += L
+            continue
         sh, nodes = m - 1 - d, (b.size // shape[-1]) << d
         cand = (b >> sh) & 1
         agree = np.bincount(node[cand == ((w >> sh) & 1)], minlength=nodes)
@@ -201,7 +220,25 @@ def _closest_owen(base, want, m):
         bit = cand ^ flip[node]
         new |= bit << sh
         node = 2 * node + bit
+        d += 1
     return new.reshape(shape).astype(np.uint64)
+
+
+def _latin_flips(node, b, w, sets, h, L):
+    """Per point, the ``L``-digit flip ``f(prefix)`` of :func:`_closest_owen`'s ``latin``:
+    in every set, each run of ``2^L`` prefixes (``node``) sharing their leading ``h - L``
+    digits takes every flip once -- the assignment that puts the points' digits ``b ^ f``
+    closest to ``w`` in total."""
+    V = 1 << L
+    cost = np.stack([np.bincount(node, weights=np.abs((b ^ v) - w), minlength=sets << h)
+                     for v in range(V)], -1).reshape(-1, V, V)                  # run, prefix, flip
+    if V <= 4:  # every permutation at once
+        perms = np.array(list(itertools.permutations(range(V))))
+        f = perms[np.argmin(cost[:, np.arange(V), perms].sum(-1), axis=1)]
+    else:
+        from scipy.optimize import linear_sum_assignment
+        f = np.stack([linear_sum_assignment(c)[1] for c in cost])
+    return f.reshape(-1)[node]
 
 
 def _sobol2_columns():
@@ -238,8 +275,12 @@ def sequence_projections(F, blocks: int) -> np.ndarray:
     of block ``j`` take the indices ``n`` of block ``j`` (so every block is a (0,
     m-c, 2)-net and all ``M`` a (0, m, 2)-net), ordered within the block by their
     x, and every flip of the two scrambles chosen, top down, to keep most of the
-    points' own digits; then the next ``m`` digits of each axis from the rank of the
-    rest, as in :func:`stratify_projections`.  A window of the light group's cells
+    points' own digits -- except the ``min(c, m - c)`` digits below a block's strata,
+    whose flips are chosen so that every block's offsets inside its strata are
+    stratified too (each run of ``2^L`` strata takes every ``L``-digit offset once, as
+    the ranked offsets of a tile's own set do; in the Sobol pair those digits are the
+    block's index alone, the same for all its points); then the next ``m`` digits of
+    each axis from the rank of the rest, as in :func:`stratify_projections`.  A window of the light group's cells
     (one block per pixel sample) becomes what a (0, 2)-sequence gives p x k
     samples, its points moved as little as these choices allow.
 
@@ -260,7 +301,8 @@ def sequence_projections(F, blocks: int) -> np.ndarray:
     q = _rank(X.reshape(X.shape[:-1] + (1 << c, S))).reshape(X.shape)  # x order within its block
     n = reverse_bits_np(q, m - c) | (j << np.uint64(m - c))           # x = reverse(n): its strata in that order
     hi = np.uint64(32 - m)
-    xt, yt = _closest_owen(sobol_np(n, 0, m), X >> hi, m), _closest_owen(sobol_np(n, 1, m), Y >> hi, m)
+    latin = (m - c, min(c, m - c))                                     # each block's offsets stratified
+    xt, yt = (_closest_owen(sobol_np(n, a, m), V >> hi, m, latin) for a, V in ((0, X), (1, Y)))
     return np.stack([(xt << hi) | _ranked_offsets(X, m), (yt << hi) | _ranked_offsets(Y, m)], -1).astype(np.uint32)
 
 

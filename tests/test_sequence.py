@@ -316,7 +316,8 @@ def _is_net(F, m):
 @pytest.mark.parametrize("M,blocks", [(16, 4), (64, 4), (64, 16), (256, 16), (32, 2)])
 def test_sequence_projections_blocks_and_union_are_nets(M, blocks, rng):
     """sequence_projections: the M points are a (0, m, 2)-net, every block of M/blocks a
-    (0, m-c, 2)-net, the offsets inside the 1D strata a permutation; the input, not."""
+    (0, m-c, 2)-net with its offsets inside the 1D strata stratified, the offsets of all M
+    a permutation; the input, not."""
     from art_core.device import fixed_np
     from art_core.sequence import sequence_projections
     m, S = M.bit_length() - 1, M // blocks
@@ -328,6 +329,13 @@ def test_sequence_projections_blocks_and_union_are_nets(M, blocks, rng):
     for axis in (0, 1):
         sub = (G[..., axis].astype(np.int64) >> (32 - 2 * m)) & (M - 1)
         assert (np.sort(sub, axis=1) == np.arange(M)).all()
+    h = S.bit_length() - 1                      # each block's offsets inside its 2^-h strata:
+    L = min(m - h, h)                           # the next L digits take every value in each
+    for axis in (0, 1):                         # run of 2^L strata, as a tile's own set's do
+        V = G[..., axis].astype(np.int64).reshape(12, blocks, S)
+        V = np.take_along_axis(V, np.argsort(V, axis=-1), -1)      # by stratum
+        off = ((V >> (32 - h - L)) & ((1 << L) - 1)).reshape(12, blocks, S >> L, 1 << L)
+        assert (np.sort(off, axis=-1) == np.arange(1 << L)).all(), (axis, M, blocks)
     with pytest.raises(ValueError, match="2\\^m <= 2\\^16 points in 2\\^c <= 2\\^m blocks"):
         sequence_projections(F[:, :12], 4)
     with pytest.raises(ValueError, match="blocks"):

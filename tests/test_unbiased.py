@@ -607,8 +607,8 @@ def test_multiclass_window_is_a_02_sequence_of_the_classes(p, k):
 def test_window_uniform_bits_are_exact_and_the_test_sees_one_too_many(p, k, monkeypatch):
     """Tiled mode reading window sequences: one light sample falls uniformly into the 2D
     cells one digit finer than the counted uniform level (chi-square); claiming that
-    digit too is caught at 4 x 4 (at 4 x 16 the 2^22 window draws miss uniformity there
-    by too little for 2^15 pixels to see)."""
+    digit too is caught at 4 x 16 with 2^19 draws (at 4 x 4 the blocks' stratified
+    offsets leave that digit too close to uniform for the test to see)."""
     from art_core import sequence
     t, i = art_core.load_table(None), int(np.sqrt(k))
     b = sequence.window_uniform_bits(t, p, i, p, sequence.window_stride(t, p, i))   # the sampler's windows
@@ -618,8 +618,8 @@ def test_window_uniform_bits_are_exact_and_the_test_sees_one_too_many(p, k, monk
     real = sequence._uniform_level
     monkeypatch.setattr(sequence, "_uniform_cache", weakref.WeakKeyDictionary())
     monkeypatch.setattr(sequence, "_uniform_level", lambda *args: real(*args) + 1)
-    if k == 4:
-        pts = light_samples({"type": "art_tiled"}, p, k, pixels=pixels, seed=7)[:, 0, 0]
+    if k == 16:
+        pts = light_samples({"type": "art_tiled"}, p, k, pixels=1 << 19, seed=7)[:, 0, 0]
         assert chi2_fine_cells(pts, b + 1)[0] > dof + 5 * np.sqrt(2 * dof)
 
 
