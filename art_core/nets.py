@@ -9,7 +9,11 @@ digits the sampler keeps -- above the uniform level ``b = m / 2`` and the
 free to serve spacing instead.  :func:`optimize` searches them locally: a move swaps the
 two halves of one dyadic interval of one axis (one node of the nested scramble) and is
 kept where it lowers the overlap energy ``sum max(0, r0 - |p_i - p_j|)^2`` of the set,
-averaged over digital shifts of the digits below ``b`` (what the sampler applies).
+averaged over digital shifts of the digits below ``b`` (what the sampler applies), plus,
+at 16 and 64 points, a penalty on the set's bilinear moment ``mean (x - 1/2)(y - 1/2)``.
+A net integrates x and y alone to within its strata, but spacing alone left its error on
+``x y`` three times that of a scrambled Sobol chunk, and a smooth integrand (the
+irradiance of a large light) sees that term (:data:`MOMENT`).
 
 Only even ``m`` (:data:`SPACED_M`): there a single net puts ``2^(m-2b)`` points in every
 ``2^-b x 2^-b`` square, so the sampler's uniform level holds whatever the flips; odd ``m``
@@ -41,7 +45,7 @@ from .flips import (  # noqa: F401  (the flips as data, also reachable from here
 from .sequence import prefix_np
 from .table import Table
 
-__all__ = ["NetFlips", "SPACED_M", "SHARED_SHIFT_DIGITS", "SHIPPED_NETS", "build_flips", "load_flips",
+__all__ = ["NetFlips", "SPACED_M", "SHARED_SHIFT_DIGITS", "SHIPPED_NETS", "build_flips", "load_flips", "reusable",
            "net_flips", "free_depth", "optimize", "apply_flips", "flips_between"]
 
 #: The shipped flips: table -> recorded build parameters.
@@ -52,6 +56,10 @@ KEYS = {2: 512, 4: 32, 6: 8, 8: 4, 10: 4}
 #: Overlap radius of the energy per ``m``, in units of the hexagonal spacing of N points
 #: (smaller at 1024, where the nested scramble's digits come closest to that spacing).
 R0 = {2: 0.9, 4: 0.9, 6: 0.9, 8: 0.9, 10: 0.7}
+#: Weight per ``m`` of the set's bilinear moment in the energy, ``MOMENT[m] N^2 sum_k c_k^2``
+#: with ``c_k = mean (x - 1/2)(y - 1/2)`` under shift key ``k``: the error of the set on
+#: ``f = x y``, which a smooth integrand's cross term sees (0: spacing alone).
+MOMENT = {2: 0.0, 4: 2.0, 6: 0.0, 8: 0.0, 10: 0.0}
 
 
 def _keys(rng, K, b):
@@ -80,6 +88,18 @@ def _layout(F, keys, b: int):
 
 def _overlap(P, Q, r0):
     return np.maximum(np.float32(0), r0 - np.sqrt(((P - Q) ** 2).sum(-1))) ** 2
+
+
+def _shifted_moment(F, keys):
+    """:func:`_moment` of the nets ``F`` (``(T, N, 2)`` 32-bit digits) under the shift ``keys``."""
+    return _moment(_positions(F[None] ^ keys[:, None, None, :]))
+
+
+def _moment(P):
+    """``(K, T)`` bilinear moment ``c = mean (x - 1/2)(y - 1/2)`` of the shifted positions ``P``
+    (``(K, T, N, 2)``), in float64: a net integrates x and y alone to within its strata, and
+    ``c`` is its error on ``x y``."""
+    return ((P[..., 0].astype(np.float64) - 0.5) * (P[..., 1] - 0.5)).mean(-1)
 
 
 def _energy(F, keys, m: int, r0) -> np.ndarray:
@@ -129,7 +149,8 @@ def _deep_delta(L, F, a: int, d: int, p: int, r0):
         Q2 = np.where(both[..., None], after(Q, Wq), Q)
         w = np.where(j < 0, np.float32(0), np.where(both, np.float32(0.5), np.float32(1)))
         delta += (w * (_overlap(Ps2, Q2, r0) - _overlap(Ps, Q, r0))).sum((0, 2))
-    return delta, S
+    dc = (_moment(Ps2) - _moment(Ps)) * (Ps.shape[2] / N)                         # (K, T)
+    return delta, S, dc
 
 
 def optimize(F, m: int, keys, sweeps: int = 2, progress: bool = False, chunk: int = 256) -> np.ndarray:
@@ -138,7 +159,8 @@ def optimize(F, m: int, keys, sweeps: int = 2, progress: bool = False, chunk: in
     Every move flips digit ``d < free_depth(m)`` of one axis for the points whose leading
     ``d`` digits of that axis are ``p`` (one node of a nested scramble: the net stays a net),
     in every tile where it lowers the overlap energy summed over the shift ``keys``
-    (``(K, 2)`` XOR masks of the digits below the uniform level).  ``sweeps`` passes over
+    (``(K, 2)`` XOR masks of the digits below the uniform level), plus the bilinear moment
+    :data:`MOMENT` ``[m] N^2 sum_k c_k^2`` (:func:`_moment`).  ``sweeps`` passes over
     all nodes, depth by depth.  A move above the uniform level is scored on the whole
     set, one below it on the pairs of the points it moves (:func:`_deep_delta`).  Each
     tile's set is searched on its own, ``chunk`` tiles at a time.  Returns the new digits
@@ -154,29 +176,33 @@ def optimize(F, m: int, keys, sweeps: int = 2, progress: bool = False, chunk: in
     if progress:
         from tqdm import tqdm
         bar = tqdm(total=len(moves) * T, desc=f"spaced nets N={N}", unit="tile-move", leave=False, unit_scale=True)
+    mu = MOMENT[m] * N * N                                            # the moment's weight
     for lo in range(0, T, chunk):
         Fc = F[lo:lo + chunk]                                         # a view: F changes in place
-        E, L = None, None                                             # the energy, the layout of Fc
+        E, L, C = None, None, None                                    # overlap energy, layout, moment of Fc
         for a, d, p in moves:  # digit d of the points whose leading d digits (axis a) are p
             bit = np.uint64(1 << (31 - d))
             if d < b:  # whole squares move: score the set
                 E = _energy(Fc, keys, m, r0) if E is None else E
+                C = _shifted_moment(Fc, keys) if C is None else C
                 top = Fc[..., a] >> np.uint64(32 - d)                     # values < 2^32: 0 at d = 0
                 G = Fc.copy()
                 G[..., a] ^= np.where(top == np.uint64(p), bit, np.uint64(0))
-                E2 = _energy(G, keys, m, r0)
-                ok = E2 < E
-                Fc[ok], E[ok], L = G[ok], E2[ok], None
+                E2, C2 = _energy(G, keys, m, r0), _shifted_moment(G, keys)
+                ok = E2 + mu * (C2 ** 2).sum(0) < E + mu * (C ** 2).sum(0)
+                Fc[ok], E[ok], C[:, ok], L = G[ok], E2[ok], C2[:, ok], None
             else:      # inside their squares: score the moved pairs
                 L = _layout(Fc, keys, b) if L is None else L
-                delta, S = _deep_delta(L, Fc, a, d, p, r0)
-                ok = np.nonzero(delta < 0)[0]
+                C = _moment(L[1]) if C is None else C
+                delta, S, dc = _deep_delta(L, Fc, a, d, p, r0)
+                ok = np.nonzero(delta + mu * ((C + dc) ** 2 - C ** 2).sum(0) < 0)[0]
                 if ok.size:
                     rows, cols = ok[:, None], S[ok]
                     Fc[rows, cols, a] ^= bit
                     W, P = L[0], L[1]
                     W[:, rows, cols, a] ^= bit
                     P[:, rows, cols, a] = _positions(W[:, rows, cols, a])
+                    C[:, ok] += dc[:, ok]
                 E = None
             if bar is not None:
                 bar.update(len(Fc))
@@ -187,12 +213,26 @@ def optimize(F, m: int, keys, sweeps: int = 2, progress: bool = False, chunk: in
 
 def _provenance(seed: int, sweeps: int, ms) -> dict:
     return {"builder": "art_core.nets.build_flips", "seed": int(seed), "sweeps": int(sweeps),
-            "R0": {str(m): R0[m] for m in ms}, "keys": {str(m): KEYS[m] for m in ms}}
+            "R0": {str(m): R0[m] for m in ms}, "keys": {str(m): KEYS[m] for m in ms},
+            "moment": {str(m): MOMENT[m] for m in ms}}
 
 
 def _built_as(prov: dict, m: int) -> tuple:
-    """What the search for ``2^m`` depends on, from a provenance: seed, sweeps, radius, keys."""
-    return (prov.get("seed"), prov.get("sweeps"), prov.get("R0", {}).get(str(m)), prov.get("keys", {}).get(str(m)))
+    """What the search for ``2^m`` depends on, from a provenance: seed, sweeps, radius, keys
+    and the moment's weight (0 where a provenance predates it)."""
+    return (prov.get("seed"), prov.get("sweeps"), prov.get("R0", {}).get(str(m)), prov.get("keys", {}).get(str(m)),
+            prov.get("moment", {}).get(str(m), 0.0))
+
+
+def reusable(flips: NetFlips, table: Table, seed: int, sweeps: int = 2):
+    """The prefixes of ``flips`` built for ``table`` with this seed, sweeps and today's
+    :data:`R0`, :data:`KEYS` and :data:`MOMENT` (None if none): what
+    ``build_flips(reuse=...)`` may take instead of searching again."""
+    if flips.table_checksum != table.checksum():
+        return None
+    keep = {m: f for m, f in flips.flips.items()
+            if m in KEYS and _built_as(flips.provenance, m) == _built_as(_provenance(seed, sweeps, (m,)), m)}
+    return NetFlips(flips.table, flips.table_checksum, keep, flips.provenance) if keep else None
 
 
 def build_flips(table: Table, seed: int, sweeps: int = 2, ms=SPACED_M, tiles=None,

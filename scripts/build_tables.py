@@ -35,7 +35,8 @@ from art_core.table import TABLE_DIR, TableError
 
 def build_nets(names, check: bool, out: Path, report: Path, progress: bool, reuse: bool = False) -> int:
     """Spaced net flips of the shipped tables ``names`` (default: all of ``SHIPPED_NETS``);
-    ``reuse``: keep the prefixes the shipped file holds with this configuration."""
+    ``reuse``: keep the prefixes the shipped file holds with this configuration (search
+    the others: those it lacks, or built with another radius, keys or moment weight)."""
     from art_core import nets
     failures = 0
     for name in names or sorted(nets.SHIPPED_NETS):
@@ -46,8 +47,10 @@ def build_nets(names, check: bool, out: Path, report: Path, progress: bool, reus
             continue
         t0 = time.perf_counter()
         shipped_file = nets.NETS_DIR / f"{name}.npz"
-        kept = nets.load_flips(shipped_file) if reuse and shipped_file.is_file() else None  # none yet: all
-        built = nets.build_flips(load_table(name), progress=progress, reuse=kept, **nets.SHIPPED_NETS[name])
+        table = load_table(name)
+        kept = (nets.reusable(nets.load_flips(shipped_file), table, **nets.SHIPPED_NETS[name])
+                if reuse and shipped_file.is_file() else None)                 # none yet: all
+        built = nets.build_flips(table, progress=progress, reuse=kept, **nets.SHIPPED_NETS[name])
         wall = time.perf_counter() - t0
         rep = {"name": name, "spec": nets.SHIPPED_NETS[name], "checksum": built.checksum(),
                "wall_seconds": round(wall, 2)}

@@ -8,9 +8,15 @@ from art_core.sequence import prefix_np, uniform_bits
 from art_core.table import TableError
 
 
-def _energy(F, m, keys):
+def _overlap_energy(F, m, keys):
     from art_core.analysis import hexagonal_spacing
     return nets._energy(np.asarray(F, np.uint64), keys, m, np.float32(nets.R0[m] * hexagonal_spacing(1 << m)))
+
+
+def _energy(F, m, keys):
+    """What the search lowers: the overlap energy plus the weighted bilinear moment."""
+    F = np.asarray(F, np.uint64)
+    return _overlap_energy(F, m, keys) + nets.MOMENT[m] * 4.0 ** m * (nets._shifted_moment(F, keys) ** 2).sum(0)
 
 
 def _brute_energy(F, m, keys, r0):
@@ -30,7 +36,7 @@ def test_energy_counts_every_overlapping_pair_once(table4, m):
     F = prefix_np(table4, 1 << m, "nets", spaced=False)[:40].astype(np.uint64)
     keys = nets._keys(np.random.default_rng(m), 3, m // 2)
     r0 = nets.R0[m] * hexagonal_spacing(1 << m)
-    np.testing.assert_allclose(_energy(F, m, keys), _brute_energy(F, m, keys, r0), rtol=2e-4, atol=1e-9)
+    np.testing.assert_allclose(_overlap_energy(F, m, keys), _brute_energy(F, m, keys, r0), rtol=2e-4, atol=1e-9)
 
 
 @pytest.mark.parametrize("m", [2, 4])
@@ -49,7 +55,8 @@ def test_optimize_keeps_nets_and_lowers_every_sets_energy(table4, m):
 @pytest.mark.parametrize("m", [4, 6])
 def test_a_move_inside_the_squares_is_scored_on_its_pairs(table4, m):
     """The search scores a flip below the uniform level on the pairs of the points it
-    moves: that change equals the change of the whole set's energy."""
+    moves, and on the change of the moment they make: those equal the changes of the whole
+    set's overlap energy and moment."""
     from art_core.analysis import hexagonal_spacing
     F = prefix_np(table4, 1 << m, "nets", spaced=False)[:48].astype(np.uint64)
     keys = nets._keys(np.random.default_rng(m), 3, m // 2)
@@ -58,11 +65,13 @@ def test_a_move_inside_the_squares_is_scored_on_its_pairs(table4, m):
     for _ in range(6):
         a, d = int(rng.integers(2)), int(rng.integers(m // 2, nets.free_depth(m)))
         p = int(rng.integers(1 << d))
-        delta, S = nets._deep_delta(nets._layout(F, keys, m // 2), F, a, d, p, r0)
+        delta, S, dc = nets._deep_delta(nets._layout(F, keys, m // 2), F, a, d, p, r0)
         G = F.copy()
         G[np.arange(len(F))[:, None], S, a] ^= np.uint64(1 << (31 - d))
         assert ((G[..., a] >> np.uint64(32 - d)) == p).sum(1).tolist() == [S.shape[1]] * len(F)
-        np.testing.assert_allclose(delta, _energy(G, m, keys) - _energy(F, m, keys), rtol=1e-3, atol=1e-7)
+        np.testing.assert_allclose(delta, _overlap_energy(G, m, keys) - _overlap_energy(F, m, keys),
+                                   rtol=1e-3, atol=1e-7)
+        np.testing.assert_allclose(dc, nets._shifted_moment(G, keys) - nets._shifted_moment(F, keys), atol=1e-9)
 
 
 def test_reused_flips_are_the_full_builds_and_other_configurations_are_refused():
@@ -216,22 +225,36 @@ def test_spaced_sets_are_the_shipped_flips_of_each_axis(name, ms):
         assert swapped, m                                           # the axes' flips differ: the test can tell
 
 
+def _brute_moment(F, keys):
+    """Sum over the shift keys of c^2, c = mean (x - 1/2)(y - 1/2): the set's error on x y."""
+    c = [((np.stack([F[..., 0] ^ kx, F[..., 1] ^ ky], -1).astype(np.float64) * 2.0**-32 - 0.5).prod(-1)).mean(1)
+         for kx, ky in keys]
+    return (np.array(c) ** 2).sum(0)
+
+
 @pytest.mark.parametrize("m", [2, 4, 6])
 def test_spaced_sets_beat_the_closest_flips_on_their_energy(m):
-    """The overlap energy (all pairs, float64) of the delivered spaced sets, under the build's
-    shift keys, is at most the closest flips' in every sampled tile and lower on the whole;
-    under fresh shift keys lower on the whole too."""
+    """The energy the search lowers -- overlap (all pairs, float64) plus the weighted bilinear
+    moment -- of the delivered spaced sets, under the build's shift keys, is at most the
+    closest flips' in every sampled tile and lower on the whole; under fresh shift keys
+    lower on the whole too.  Where the moment is weighted, its error under fresh keys is at
+    most half the closest flips'."""
     from art_core.analysis import hexagonal_spacing
     t = load_table()
     tiles = np.random.default_rng(m).choice(t.size, 32, replace=False)
     S = prefix_np(t, 1 << m, "nets")[tiles].astype(np.uint64)
     C = prefix_np(t, 1 << m, "nets", spaced=False)[tiles].astype(np.uint64)
-    r0 = nets.R0[m] * hexagonal_spacing(1 << m)
+    r0, mu = nets.R0[m] * hexagonal_spacing(1 << m), nets.MOMENT[m] * 4.0 ** m
     built = nets._keys(np.random.default_rng([nets.SHIPPED_NETS[t.name]["seed"], m]), nets.KEYS[m], m // 2)
-    eS, eC = _brute_energy(S, m, built, r0), _brute_energy(C, m, built, r0)
-    assert (eS <= eC * (1 + 1e-4) + 1e-12).all() and eS.sum() < 0.95 * eC.sum()
     fresh = nets._keys(np.random.default_rng(99), 16, m // 2)
-    assert _brute_energy(S, m, fresh, r0).sum() < 0.95 * _brute_energy(C, m, fresh, r0).sum()
+
+    def energy(F, keys):
+        return _brute_energy(F, m, keys, r0) + mu * _brute_moment(F, keys)
+    eS, eC = energy(S, built), energy(C, built)
+    assert (eS <= eC * (1 + 1e-4) + 1e-12).all() and eS.sum() < 0.95 * eC.sum()
+    assert energy(S, fresh).sum() < 0.95 * energy(C, fresh).sum()
+    if mu:
+        assert _brute_moment(S, fresh).sum() < 0.25 * _brute_moment(C, fresh).sum()
 
 
 def test_a_table_with_a_shipped_name_but_other_content_gets_no_flips():
@@ -246,7 +269,7 @@ def test_a_table_with_a_shipped_name_but_other_content_gets_no_flips():
     assert nets.net_flips(t) is not None
 
 
-@pytest.mark.parametrize("change", ["R0", "keys", "sweeps"])
+@pytest.mark.parametrize("change", ["R0", "keys", "sweeps", "moment"])
 def test_reuse_refuses_flips_built_with_another_radius_keys_or_sweeps(change):
     """build_flips(reuse=...) takes recorded flips only when the recorded provenance matches
     this build's in every input of the search; one differing value of m = 2 alone is refused."""
@@ -256,6 +279,8 @@ def test_reuse_refuses_flips_built_with_another_radius_keys_or_sweeps(change):
     prov = copy.deepcopy(nf.provenance)
     if change == "sweeps":
         prov["sweeps"] += 1
+    elif change == "moment":
+        prov["moment"]["2"] += 1.0
     else:
         prov[change]["2"] = prov[change]["2"] * 2
     kept = nets.NetFlips(nf.table, nf.table_checksum, {2: nf.flips[2]}, prov)
@@ -264,3 +289,18 @@ def test_reuse_refuses_flips_built_with_another_radius_keys_or_sweeps(change):
     same = nets.NetFlips(nf.table, nf.table_checksum, {2: nf.flips[2]}, copy.deepcopy(nf.provenance))
     assert np.array_equal(nets.build_flips(t, ms=(2,), tiles=np.arange(4), reuse=same, **spec).flips[2],
                           nf.flips[2][:4])
+
+
+def test_reusable_keeps_the_prefixes_built_as_today_and_drops_the_others():
+    """``reusable`` (what ``build_tables.py --nets --reuse`` keeps): every prefix of the
+    shipped flips, which match today's configuration; a prefix recorded with another moment
+    weight is dropped (searched again), and another table's flips give nothing."""
+    import copy
+    t = load_table()
+    nf, spec = nets.load_flips(nets.NETS_DIR / f"{t.name}.npz"), nets.SHIPPED_NETS[t.name]
+    assert sorted(nets.reusable(nf, t, **spec).flips) == list(nets.SPACED_M)
+    prov = copy.deepcopy(nf.provenance)
+    prov["moment"]["4"] += 1.0
+    other = nets.NetFlips(nf.table, nf.table_checksum, nf.flips, prov)
+    assert sorted(nets.reusable(other, t, **spec).flips) == [m for m in nets.SPACED_M if m != 4]
+    assert nets.reusable(nf, load_table("art64_2x2"), **spec) is None
