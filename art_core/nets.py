@@ -10,10 +10,11 @@ free to serve spacing instead.  :func:`optimize` searches them locally: a move s
 two halves of one dyadic interval of one axis (one node of the nested scramble) and is
 kept where it lowers the overlap energy ``sum max(0, r0 - |p_i - p_j|)^2`` of the set,
 averaged over digital shifts of the digits below ``b`` (what the sampler applies), plus,
-at 16 and 64 points, a penalty on the set's bilinear moment ``mean (x - 1/2)(y - 1/2)``.
-A net integrates x and y alone to within its strata, but spacing alone left its error on
-``x y`` three times that of a scrambled Sobol chunk, and a smooth integrand (the
-irradiance of a large light) sees that term (:data:`MOMENT`).
+where :data:`MOMENT` weighs it, a penalty on the set's bilinear moment
+``mean (x - 1/2)(y - 1/2)``: a net integrates x and y alone to within its strata, but not
+``x y``, which a smooth integrand (the irradiance of a large light) sees.  The shipped
+flips weigh it nowhere (see ``docs/tables.md``: it helps light dimensions and costs the
+film's).
 
 Only even ``m`` (:data:`SPACED_M`): there a single net puts ``2^(m-2b)`` points in every
 ``2^-b x 2^-b`` square, so the sampler's uniform level holds whatever the flips; odd ``m``
@@ -58,8 +59,9 @@ KEYS = {2: 512, 4: 32, 6: 8, 8: 4, 10: 4}
 R0 = {2: 0.9, 4: 0.9, 6: 0.9, 8: 0.9, 10: 0.7}
 #: Weight per ``m`` of the set's bilinear moment in the energy, ``MOMENT[m] N^2 sum_k c_k^2``
 #: with ``c_k = mean (x - 1/2)(y - 1/2)`` under shift key ``k``: the error of the set on
-#: ``f = x y``, which a smooth integrand's cross term sees (0: spacing alone).
-MOMENT = {2: 0.0, 4: 2.0, 6: 0.0, 8: 0.0, 10: 0.0}
+#: ``f = x y``, which a smooth integrand's cross term sees (0: spacing alone, the shipped
+#: build; 2 at m = 4 was measured, see ``docs/tables.md``).
+MOMENT = {2: 0.0, 4: 0.0, 6: 0.0, 8: 0.0, 10: 0.0}
 
 
 def _keys(rng, K, b):

@@ -459,8 +459,7 @@ class ARTSampler(GroupedSampler):
          digits), then the next *m* digits of each axis from the rank of the
          rest (:func:`art_core.sequence.stratify_projections`); for N = 4, 16,
          64, 256, 1024 and a table shipped with spaced flips (the default) the flips
-         of the digits the randomization keeps are chosen for spacing (at 16, and
-         for the set's bilinear moment) instead
+         of the digits the randomization keeps are chosen for spacing instead
          (:mod:`art_core.nets`: still a net, the same 1D strata and offsets).
          ``rooks``: only the per-axis ranks (N-rooks).  ``table``: the table's
          points.  Every sub-tile keeps its share of points.  In mode ``tiled`` ``nets`` reads the

@@ -237,8 +237,7 @@ def test_spaced_sets_beat_the_closest_flips_on_their_energy(m):
     """The energy the search lowers -- overlap (all pairs, float64) plus the weighted bilinear
     moment -- of the delivered spaced sets, under the build's shift keys, is at most the
     closest flips' in every sampled tile and lower on the whole; under fresh shift keys
-    lower on the whole too.  Where the moment is weighted, its error under fresh keys is at
-    most half the closest flips'."""
+    lower on the whole too."""
     from art_core.analysis import hexagonal_spacing
     t = load_table()
     tiles = np.random.default_rng(m).choice(t.size, 32, replace=False)
@@ -253,8 +252,20 @@ def test_spaced_sets_beat_the_closest_flips_on_their_energy(m):
     eS, eC = energy(S, built), energy(C, built)
     assert (eS <= eC * (1 + 1e-4) + 1e-12).all() and eS.sum() < 0.95 * eC.sum()
     assert energy(S, fresh).sum() < 0.95 * energy(C, fresh).sum()
-    if mu:
-        assert _brute_moment(S, fresh).sum() < 0.25 * _brute_moment(C, fresh).sum()
+
+
+def test_the_moment_weight_lowers_the_bilinear_moment(table4, monkeypatch):
+    """With ``MOMENT`` weighing it, the search still delivers nets and their bilinear
+    moment under fresh shift keys falls below a quarter (in c^2) of spacing alone's."""
+    F = prefix_np(table4, 16, "nets", spaced=False)[:64]
+    keys = nets._keys(np.random.default_rng(3), 8, 2)
+    fresh = nets._keys(np.random.default_rng(4), 16, 2)
+    monkeypatch.setitem(nets.MOMENT, 4, 0.0)
+    G0 = nets.optimize(F, 4, keys, sweeps=1)
+    monkeypatch.setitem(nets.MOMENT, 4, 2.0)
+    G2 = nets.optimize(F, 4, keys, sweeps=1)
+    assert _is_net(G2, 4) and not np.array_equal(G0, G2)
+    assert _brute_moment(G2.astype(np.uint64), fresh).sum() < 0.25 * _brute_moment(G0.astype(np.uint64), fresh).sum()
 
 
 def test_a_table_with_a_shipped_name_but_other_content_gets_no_flips():
