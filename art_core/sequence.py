@@ -193,10 +193,10 @@ def _closest_owen(base, want, m, latin=None):
 
     ``latin = (h, L)``, ``L <= h``: the ``L`` digits below the leading ``h`` are flipped
     by a map ``f`` of the ``h``-digit prefix that takes every ``L``-digit value once in
-    each run of ``2^L`` prefixes (the closest such map, :func:`_latin_flips`).  Where those digits of ``base``
-    are constant over a block whose leading ``h`` digits are a permutation (a chunk of
-    a (0, 2)-sequence), the block's offsets inside its ``2^-h`` strata become
-    stratified, as the ranked offsets of a tile's own set are."""
+    each run of ``2^L`` prefixes (the closest such map, :func:`_latin_flips`).  Where
+    those digits of ``base`` are constant over a block whose leading ``h`` digits are a
+    permutation (a chunk of a (0, 2)-sequence), the block's offsets inside its ``2^-h``
+    strata become stratified, as the ranked offsets of a tile's own set are."""
     shape = base.shape
     b, w = base.astype(np.int64).ravel(), want.astype(np.int64).ravel()
     node = np.repeat(np.arange(b.size // shape[-1], dtype=np.int64), shape[-1])  # the set, then the new digits
@@ -280,9 +280,10 @@ def sequence_projections(F, blocks: int) -> np.ndarray:
     stratified too (each run of ``2^L`` strata takes every ``L``-digit offset once, as
     the ranked offsets of a tile's own set do; in the Sobol pair those digits are the
     block's index alone, the same for all its points); then the next ``m`` digits of
-    each axis from the rank of the rest, as in :func:`stratify_projections`.  A window of the light group's cells
-    (one block per pixel sample) becomes what a (0, 2)-sequence gives p x k
-    samples, its points moved as little as these choices allow.
+    each axis from the rank of the rest, as in :func:`stratify_projections`.  A window
+    of the light group's cells (one block per pixel sample) becomes what a
+    (0, 2)-sequence gives p x k samples, its points moved as little as these choices
+    allow.
 
     >>> F = fixed_np(np.random.default_rng(0).random((16, 2)))
     >>> G = sequence_projections(F, 4) >> 30            # 4 blocks of 4: each fills the 2 x 2 cells
