@@ -186,16 +186,16 @@ def optimize(F, m: int, keys, sweeps: int = 2, progress: bool = False, chunk: in
             bit = np.uint64(1 << (31 - d))
             if d < b:  # whole squares move: score the set
                 E = _energy(Fc, keys, m, r0) if E is None else E
-                C = _shifted_moment(Fc, keys) if C is None else C
+                C = (_shifted_moment(Fc, keys) if mu else np.zeros((len(keys), len(Fc)))) if C is None else C
                 top = Fc[..., a] >> np.uint64(32 - d)                     # values < 2^32: 0 at d = 0
                 G = Fc.copy()
                 G[..., a] ^= np.where(top == np.uint64(p), bit, np.uint64(0))
-                E2, C2 = _energy(G, keys, m, r0), _shifted_moment(G, keys)
+                E2, C2 = _energy(G, keys, m, r0), (_shifted_moment(G, keys) if mu else C)  # unweighted: not scored
                 ok = E2 + mu * (C2 ** 2).sum(0) < E + mu * (C ** 2).sum(0)
                 Fc[ok], E[ok], C[:, ok], L = G[ok], E2[ok], C2[:, ok], None
             else:      # inside their squares: score the moved pairs
                 L = _layout(Fc, keys, b) if L is None else L
-                C = _moment(L[1]) if C is None else C
+                C = (_moment(L[1]) if mu else np.zeros((len(keys), len(Fc)))) if C is None else C
                 delta, S, dc = _deep_delta(L, Fc, a, d, p, r0)
                 ok = np.nonzero(delta + mu * ((C + dc) ** 2 - C ** 2).sum(0) < 0)[0]
                 if ok.size:
