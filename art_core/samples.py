@@ -59,7 +59,8 @@ from .validate import integer
 
 __all__ = ["Plan", "ART", "RANDOMIZE", "INDEX_SCRAMBLES", "AUTO_PROJECTIONS", "STRATA_LIMIT", "seed_hash",
            "pixel_seed", "pixel_seed_np", "pixel_keys", "resolve_projections", "strata_for", "odd_prime",
-           "index_np", "scrambled_index_np", "progressive_np", "multijittered_np", "delivered_np"]
+           "index_np", "scrambled_index_np", "progressive_np", "multijittered_np", "delivered_np", "split_strata",
+           "split_offset_np"]
 
 #: How an ART sample is made uniform over the sampler's randomization.
 RANDOMIZE = ("owen", "digits", "none")
@@ -78,6 +79,8 @@ STRATA_Y, JITTER = 0x510E527F, 0x9B05688C
 OA_X, OA_Y, OA_PAIR = 0x1F83D9AB, 0x5BE0CD19, 0x2F9C3A1D
 #: keys of the per-(pixel, dimension) permutations of the array's column values
 OA_PERM_X, OA_PERM_Y = 0x6A09E667, 0xBB67AE85
+#: salt of the dimension whose TEA keys the light group's lattice offset (``emitter_count``)
+SPLIT = 0x428A2F98
 
 
 # ---------------------------------------------------------------------------------
@@ -119,6 +122,32 @@ def odd_prime(s: int) -> bool:
 
 def _pow2(n: int) -> int:
     return 1 << max(0, int(n) - 1).bit_length()
+
+
+def split_strata(count: int, multijittered: bool, emitter_count: int) -> int:
+    """The 1D strata ``M`` of a light dimension whose x offsets form a lattice, or 0.
+
+    Mitsuba picks one of ``emitter_count`` emitters uniformly with the light sample's x
+    and reuses ``n x - index`` on it, so the integrand is periodic in x with period
+    ``1 / n``.  With every offset inside the ``M`` x-strata equal (``(i + u) / M``), the
+    map ``x -> n x mod 1`` takes the set to a shifted lattice of ``M`` points again when
+    ``n`` does not divide ``M``, and the emitters' counts differ by at most one; jittered
+    offsets map to an unstratified set.  Where ``n`` divides ``M`` each emitter holds
+    whole strata, and the jittered offsets are kept (``M`` the set's x strata: ``count``
+    for the multi-jittered sets, else the power of two >= ``count``).
+
+    >>> split_strata(16, False, 3), split_strata(9, True, 3), split_strata(16, False, 1)
+    (16, 0, 0)
+    """
+    M = count if multijittered else _pow2(count)
+    return M if emitter_count > 1 and M % emitter_count else 0
+
+
+def split_offset_np(seed: int, pixel, dimension: int) -> np.float32:
+    """The lattice offset ``u`` in [0, 1) of a light dimension (:func:`split_strata`): the
+    top 24 digits of a TEA of the pixel's seed and the salted dimension, independent of
+    the keys that place the samples, so that ``(i + u) / M`` stays uniform."""
+    return _to_float(hash4_np(pixel_seed_np(seed, pixel), np.uint32(dimension) ^ np.uint32(SPLIT))[0])
 
 
 def resolve_projections(option: str, count: int, randomize: str, tables, who: str = "ART") -> str:
@@ -273,15 +302,25 @@ class Plan:
     digits: int = 32
     net_orthogonal: bool = False
     light_end: int = 1
+    emitter_count: int = 1
 
     @property
     def paired_dimensions(self) -> int:
         """Dimensions 1 .. this take orthogonal-array cells (:func:`paired_dimensions`)."""
         return paired_dimensions(self.count, self.orthogonal, self.net_orthogonal, self.light_end)
 
+    @property
+    def split(self) -> int:
+        """The strata over which the light group's x offsets form a lattice, or 0
+        (:func:`split_strata`; none without randomization)."""
+        if self.randomize == "none":
+            return 0
+        return split_strata(self.count, bool(self.strata), self.emitter_count)
+
     @classmethod
     def make(cls, table: Table, count: int, projections: str = "auto", randomize: str = "owen",
-             index_scramble: str = "permute", who: str = "ART", light_end: int = 1) -> "Plan":
+             index_scramble: str = "permute", who: str = "ART", light_end: int = 1,
+             emitter_count: int = 1) -> "Plan":
         count = integer("sample_count", count, 1, 2**31, who=who)
         for name, value, accepted in (("projections", projections, ("auto",) + PROJECTIONS),
                                       ("randomize", randomize, RANDOMIZE),
@@ -296,7 +335,8 @@ class Plan:
         bits = 0 if strata else uniform_bits(table, index_range, projections=proj, count=n)
         digits = 16 if randomize != "none" and bits <= 16 else 32
         return cls(table, count, proj, randomize, index_scramble, projections, strata, orthogonal, bits, digits,
-                   net_orthogonal(count, proj, index_scramble), integer("light_end", light_end, 1, who=who))
+                   net_orthogonal(count, proj, index_scramble), integer("light_end", light_end, 1, who=who),
+                   integer("emitter_count", emitter_count, 1, 1 << 20, who=who))
 
 
 # ---------------------------------------------------------------------------------
@@ -426,7 +466,8 @@ def _orthogonal_cell_np(plan: Plan, dim: int, key, film_keys) -> np.ndarray:
     return ((py + v) % s) * s + (px + u) % s
 
 
-def multijittered_np(plan: Plan, keys, j, dim: int = 0, film_keys=None, symmetry=None) -> np.ndarray:
+def multijittered_np(plan: Plan, keys, j, dim: int = 0, film_keys=None, symmetry=None,
+                     offset=None) -> np.ndarray:
     """Pixel samples ``j`` of a multi-jittered dimension (``plan.strata``) with keys ``(h0,
     h1, h2, h3)``: ``(len(j), 2)`` float32.  Cell ``pi(j) = (cx, cy)`` of the ``s x t``
     cells (or, for ``dim >= 1`` of an orthogonal plan, the orthogonal-array cell over the
@@ -457,15 +498,27 @@ def multijittered_np(plan: Plan, keys, j, dim: int = 0, film_keys=None, symmetry
         gx, gy, dx, dy = gy, gx, dy, dx
     gx = N - 1 - gx if sym & 1 else gx
     gy = N - 1 - gy if sym & 2 else gy
+    if offset is not None:  # a light dimension's lattice offset (:func:`split_strata`)
+        dx = np.full(j.shape, offset, dtype=np.float32)
     return np.stack([_in_cell_np(gx, dx, N), _in_cell_np(gy, dy, N)], -1)
 
 
-def delivered_np(plan: Plan, keys, j, dim: int = 0, film_keys=None, tile=None, symmetry=None) -> np.ndarray:
+def delivered_np(plan: Plan, keys, j, dim: int = 0, film_keys=None, tile=None, symmetry=None,
+                 offset=None) -> np.ndarray:
     """Pixel samples ``j`` of a progressive dimension ``dim`` as the ``art`` sampler delivers
-    them: :func:`multijittered_np` where the plan has strata, else :func:`progressive_np`."""
+    them: :func:`multijittered_np` where the plan has strata, else :func:`progressive_np`.
+    In the light group (1 <= ``dim`` <= ``plan.light_end``) of a plan with ``split``, x's
+    offsets inside its strata are ``offset`` (:func:`split_offset_np`)."""
+    M = plan.split if 1 <= dim <= plan.light_end else 0
+    if M and offset is None:
+        raise ValueError(f"delivered_np: light dimension {dim} of a plan with emitter_count="
+                         f"{plan.emitter_count} needs its lattice offset (split_offset_np)")
     if plan.strata:
-        return multijittered_np(plan, keys, j, dim, film_keys, symmetry)
-    return progressive_np(plan, keys, j, tile, symmetry, dim, film_keys)
+        return multijittered_np(plan, keys, j, dim, film_keys, symmetry, offset if M else None)
+    x = progressive_np(plan, keys, j, tile, symmetry, dim, film_keys)
+    if M:  # M a power of two: the stratum floor(x M) is exact
+        x[:, 0] = _in_cell_np(np.floor(x[:, 0] * np.float32(M)), np.float32(offset), M)
+    return x
 
 
 # ---------------------------------------------------------------------------------
@@ -500,6 +553,9 @@ class ART:
     light_samples : int
         The sampler's ``light_samples`` k (default 1): dimensions 1 .. k are its light
         group, which the orthogonal-array pairing covers (:func:`paired_dimensions`).
+    emitter_count : int
+        The sampler's ``emitter_count`` (default 1): with several emitters the light
+        group's x offsets may form a lattice (:func:`split_strata`).
     tile : int, optional
         This top-level tile instead of the keyed one (power-of-two sets).
     symmetry : int in 0..7, optional
@@ -525,7 +581,7 @@ class ART:
     def __init__(self, table=None, seed=None, *, sample_count: int | None = None, pixel: int = 0,
                  dimension: int = 0, projections: str = "auto", randomize: str = "owen",
                  index_scramble: str = "permute", light_samples: int = 1, tile: int | None = None,
-                 symmetry: int | None = None):
+                 symmetry: int | None = None, emitter_count: int = 1):
         self.table = load_table(table)
         if seed is None or isinstance(seed, np.random.Generator):
             seed = int(np.random.default_rng(seed).integers(2**32))
@@ -536,7 +592,9 @@ class ART:
         self._film_keys = pixel_keys(self.seed, self.pixel, 0)
         self._options: dict[str, Any] = dict(
             projections=projections, randomize=randomize, index_scramble=index_scramble,
-            light_end=integer("light_samples", light_samples, 1, who="ART"))
+            light_end=integer("light_samples", light_samples, 1, who="ART"),
+            emitter_count=integer("emitter_count", emitter_count, 1, 1 << 20, who="ART"))
+        self._offset = split_offset_np(self.seed, self.pixel, self.dimension)
         Plan.make(self.table, 1, **self._options)  # the options, checked now
         self.tile = int(self.keys[0]) % self.table.size
         self.symmetry = int(self.keys[1]) & 7
@@ -574,7 +632,7 @@ class ART:
         for lo in range(0, n, self.CHUNK):
             j = np.arange(self.num_generated + lo, self.num_generated + min(n, lo + self.CHUNK))
             out[lo:lo + len(j)] = delivered_np(plan, self.keys, j, self.dimension, self._film_keys,
-                                               self._tile, self._symmetry)
+                                               self._tile, self._symmetry, self._offset)
         self.num_generated += n
         return out
 

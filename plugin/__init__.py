@@ -30,7 +30,7 @@ if TYPE_CHECKING:
 
 __all__ = ["set_default_table", "register", "check_variant", "check_scene", "load_file", "light_dimension",
            "llvm_status", "require_working_llvm", "MODES", "SamplerConfig", "LDConfig",
-           "ZSobolConfig", "SAMPLERS", "film_size"]
+           "ZSobolConfig", "SAMPLERS", "film_size", "emitter_count"]
 
 #: The plugin names this package registers.
 SAMPLERS = ("art", "art_tiled", "art_multiclass", "art_screen", "art_tiled_screen", "art_multiclass_screen",
@@ -133,13 +133,24 @@ def film_size(sensor) -> tuple[int, int]:
     return w, h
 
 
+def emitter_count(scene) -> int:
+    """The number of emitters Mitsuba's integrators pick from uniformly with the light
+    sample's x (``Scene::sample_emitter``): the scene's emitter count, or 1 where their
+    sampling weights differ (the pick is then not periodic in x) or there is one."""
+    n = len(scene.emitters())
+    if n < 2:
+        return 1
+    pdf = [float(scene.pdf_emitter(i)[0]) for i in range(n)]
+    return n if max(pdf) - min(pdf) <= 1e-6 * max(pdf) else 1
+
+
 def check_scene(scene, sensor: int = 0):
     """Fit a scene's ``art`` sampler to its integrator and sensor, and check it.
 
     Sets the film size of a ``zsobol`` sampler and of an ``art`` sampler with
     ``screen_space``; resolves the automatic values (``light_samples=0``: the ``direct``
     integrator's ``emitter_samples``; an unset ``light_dimension``: the
-    dimensions this sensor draws first).  In the ``tiled`` and ``multiclass``
+    dimensions this sensor draws first; ``emitter_count=0``: :func:`emitter_count`).  In the ``tiled`` and ``multiclass``
     modes the light group must be exactly the ``emitter_samples`` of a
     ``direct`` integrator: its k samples are averaged, so spreading them over
     one window is unbiased, whereas under ``path`` a group of k > 1 would
@@ -154,6 +165,8 @@ def check_scene(scene, sensor: int = 0):
         return None
     if isinstance(cfg, ZSobolConfig) or (isinstance(cfg, SamplerConfig) and cfg.screen_space != "none"):
         cfg.set_film(*film_size(camera))
+    if isinstance(cfg, SamplerConfig) and cfg.emitter_count == 0:
+        cfg.emitter_count = emitter_count(scene)
     integ = scene.integrator()
     m = re.search(r"emitter_samples = (\d+)", str(integ))
     if not cfg.grouped:  # progressive: the light group (auto: direct's emitter samples, else 1) is paired

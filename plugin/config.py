@@ -12,6 +12,7 @@ from art_core.samples import (
     odd_prime,
     paired_dimensions,
     resolve_projections,
+    split_strata,
     strata_for,
 )
 from art_core.samples import INDEX_SCRAMBLES as SCRAMBLES
@@ -113,7 +114,8 @@ class SamplerConfig(GroupConfig):
 
     def __init__(self, sample_count, seed=0, table=None, mode="progressive", light_samples=1,
                  light_dimension=-1, samples_per_pass=0, index_scramble="permute", randomize="owen",
-                 projections="auto", screen_space="none", film_width=0, film_height=0, spectral=False):
+                 projections="auto", screen_space="none", film_width=0, film_height=0, emitter_count=0,
+                 spectral=False):
         if mode not in MODES:
             raise ValueError(f"art sampler: unknown 'mode' {mode!r}; accepted values: {', '.join(MODES)}")
         self.mode = mode
@@ -130,6 +132,9 @@ class SamplerConfig(GroupConfig):
         why = "the film's (crop) size in pixels; 0 = unset, filled by mitsuba_art.load_file/check_scene"
         self.set_film(integer("film_width", film_width, 0, 1 << 16, who="art sampler", why=why),
                       integer("film_height", film_height, 0, 1 << 16, who="art sampler", why=why))
+        # 0 = auto: the scene's, set by mitsuba_art.load_file/check_scene (unset: taken as 1)
+        self.emitter_count = integer("emitter_count", emitter_count, 0, 1 << 20, who="art sampler",
+                                     why="the emitters the integrator picks from uniformly; 0 = auto")
         super().__init__(sample_count, seed, light_samples, light_dimension, samples_per_pass, spectral)
         # mode 'multiclass' without a table: the shipped one whose classes match sample_count
         self.table_auto = mode == "multiclass" and table is None
@@ -219,6 +224,23 @@ class SamplerConfig(GroupConfig):
         return paired_dimensions(self.sample_count, self.orthogonal, self.net_orthogonal,
                                  self.light_dimension + max(self.light_samples, 1) - 1)
 
+    @property
+    def split_strata(self):
+        """M > 0 where the light group's x offsets form a lattice over its M strata, the
+        same offset for the pixel's samples (:func:`art_core.samples.split_strata`): with
+        several emitters, a randomized set, per-pixel randomization, and in the grouped
+        modes with k > 1 light samples a power-of-two p k (the pixel's group is one net)."""
+        if self.emitter_count < 2 or self.randomize == "none" or self.screen_space != "none":
+            return 0
+        if self.grouped and self.light_samples > 1:
+            M = self.sample_count * self.light_samples
+            return M if M & (M - 1) == 0 and M % self.emitter_count else 0
+        if self.mode == "multiclass" or self.light_samples > 1:
+            # a multi-class tile's class points are not 1D-stratified; k > 1 progressive
+            # dimensions were measured better with their jittered offsets
+            return 0
+        return split_strata(self.sample_count, bool(self.strata), self.emitter_count)
+
     def set_film(self, width, height):
         """The film size whose pixels the lanes number row-major (0, 0: unset), which
         ``screen_space`` needs."""
@@ -246,7 +268,8 @@ class SamplerConfig(GroupConfig):
         known = {"sample_count": 4, "seed": 0, "table": _DEFAULTS["table"], "mode": mode or "progressive",
                  "light_samples": 0, "light_dimension": -1, "samples_per_pass": 0,
                  "index_scramble": "permute", "randomize": "owen", "projections": "auto",
-                 "screen_space": screen_space or "none", "film_width": 0, "film_height": 0}
+                 "screen_space": screen_space or "none", "film_width": 0, "film_height": 0,
+                 "emitter_count": 0}
         if mode == "multiclass" and "table" not in props:
             known["table"] = None  # the multi-class table matching sample_count
         values = cls.parse(props, known)

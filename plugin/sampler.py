@@ -29,6 +29,7 @@ from art_core.samples import OA_X as _OA_X
 from art_core.samples import OA_Y as _OA_Y
 from art_core.samples import OWEN_X as _OWEN_X
 from art_core.samples import OWEN_Y as _OWEN_Y
+from art_core.samples import SPLIT as _SPLIT
 from art_core.samples import STRATA_Y as _STRATA_Y
 from art_core.samples import gf_mul_np, net_inverse_np, pixel_seed, seed_hash
 from art_core.scramble import kensler_pow2 as _permute_pow2
@@ -496,6 +497,18 @@ class ARTSampler(GroupedSampler):
        - Must equal the integrator's ``samples_per_pass`` when that (deprecated)
          option splits the render into passes (default: ``sample_count``).
          Mitsuba does not tell Python samplers its pass size.
+     * - emitter_count
+       - |int|
+       - The emitters the integrator picks from uniformly with the light sample's
+         x (``Scene::sample_emitter`` reuses n x - index on the emitter); 0 = auto
+         (default): set by ``mitsuba_art.load_file``/``check_scene`` (1 with
+         unequal sampling weights), else taken as 1.  With n > 1 emitters and M
+         x-strata of the light group's set that n does not divide, x's offset in
+         every stratum is one u per pixel, (floor(M x) + u) / M: a shifted lattice,
+         which x -> n x mod 1 maps to a lattice again, and emitters' counts differ
+         by at most one (:func:`art_core.samples.split_strata`).  For ``light_samples``
+         1, and for the tiled modes' group of p k (a power of two) points; not
+         with ``screen_space``.  Uniform: the stratum is, and u is independent of it.
 
     **Why every sample is uniform.**  With ``permute``, pixel sample *j* reads
     index π(*j*), uniform over 0..*N*-1; with a uniform tile and symmetry, the
@@ -730,6 +743,12 @@ class ARTSampler(GroupedSampler):
 
     def next_2d(self, active=True):
         dim = self._next_dimension("2d")
+        p = self._next_point(dim)
+        if self.cfg.split_strata and not self.cfg.strata:  # (multi-jittered sets: in _multijittered)
+            p = self._split_lattice(p, dim)
+        return p
+
+    def _next_point(self, dim):
         cfg = self.cfg
         # a group of one light sample is one cell: where the progressive dimension pairs its
         # cells with the film's (orthogonal arrays) or has its own set (counts that are not
@@ -746,6 +765,35 @@ class ARTSampler(GroupedSampler):
         in_group = q < cfg.light_samples  # not known (a recorded loop): both, selected
         p, g = self._progressive(dim), self._group_point(dr.select(in_group, q, 0))
         return mi.Point2f(dr.select(in_group, g.x, p.x), dr.select(in_group, g.y, p.y))
+
+    def _in_light_group(self, dim):
+        """Whether ``dim`` is in the light group: a bool where the dimension is known
+        while tracing, else a mask."""
+        a, k = self.cfg.light_dimension, max(self.cfg.light_samples, 1)
+        if self._known is not None:
+            return a <= self._known < a + k
+        return (dim >= a) & (dim < a + k)
+
+    def _split_offset(self, dim):
+        """The light group's lattice offset u in [0, 1) (``emitter_count``): a TEA of the
+        pixel's seed and the salted dimension (in the grouped modes the group's first),
+        independent of the keys that place the samples."""
+        cfg = self.cfg
+        key = mi.UInt32(cfg.light_dimension) if cfg.grouped and cfg.light_samples > 1 else dim
+        return mi.Float(self._keys(key, _SPLIT)[0] >> 8) * (2.0**-24)
+
+    def _split_lattice(self, p, dim):
+        """Emitter selection (``emitter_count``): in the light group, x's offset inside
+        each of its M strata is one u per pixel, (floor(M x) + u) / M, so that Mitsuba's
+        map x -> n x mod 1 keeps the set a lattice (:func:`art_core.samples.split_strata`).
+        Uniform: the stratum is (x is), and u is uniform and independent of it.  M is a
+        power of two here: floor(M x) is exact."""
+        mask = self._in_light_group(dim)
+        if mask is False:
+            return p
+        M = self.cfg.split_strata
+        x = _in_cell(dr.floor(p.x * M), self._split_offset(dim), M)
+        return mi.Point2f(x if mask is True else dr.select(mask, x, p.x), p.y)
 
     def _progressive(self, dim):
         """Dimension ``dim`` of the pixel as its own randomized ART sequence."""
@@ -907,6 +955,9 @@ class ARTSampler(GroupedSampler):
                               dr.select(swap, dy, dx), dr.select(swap, dx, dy))
         gx = dr.select((sym & 1) != 0, N - 1 - gx, gx)
         gy = dr.select((sym & 2) != 0, N - 1 - gy, gy)
+        mask = self._in_light_group(dim) if cfg.split_strata else False
+        if mask is not False:  # a light dimension's lattice offset (see _split_lattice)
+            dx = self._split_offset(dim) if mask is True else dr.select(mask, self._split_offset(dim), dx)
         return mi.Point2f(_in_cell(mi.Float(gx), dx, N), _in_cell(mi.Float(gy), dy, N))
 
     def _orthogonal_cell(self, dim, key, s):

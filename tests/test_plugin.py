@@ -101,6 +101,7 @@ def test_load_from_xml_and_dict(tpath):
     (dict(mode="multiclass", sample_count=3), "mode 'multiclass' needs a multi-class table"),
     (dict(colour="red"), "unknown parameter(s) ['colour']"),
     (dict(index_scramble="owen"), "unknown 'index_scramble' 'owen'; accepted values: permute, xor, none"),
+    (dict(emitter_count=-2), "'emitter_count' must be in [0, 1048576]"),
 ])
 def test_bad_values_raise_at_load_time(tpath, params, message):
     params = {"table": tpath, **params}
@@ -421,6 +422,51 @@ def test_check_scene(tpath):
     assert mitsuba_art.check_scene(scene(direct, sensor="thinlens")).cfg.light_dimension == 2
     with pytest.raises(ValueError, match="use mode 'progressive'"):
         mitsuba_art.check_scene(scene({"type": "path"}))
+
+
+def _three_lights(sampler, weights=(1, 1, 1)):
+    """A floor under a slab lit by three small area lights (``sampling_weight``s given)."""
+    d = {"type": "scene", "integrator": {"type": "direct", "emitter_samples": 1, "bsdf_samples": 0},
+         "sensor": {"type": "perspective", "fov": 50,
+                    "to_world": mi.ScalarTransform4f().look_at([0, 3, 3], [0, 0, 0], [0, 1, 0]),
+                    "film": {"type": "hdrfilm", "width": 24, "height": 24, "rfilter": {"type": "box"}},
+                    "sampler": sampler},
+         "floor": {"type": "rectangle", "to_world": mi.ScalarTransform4f().rotate([1, 0, 0], -90).scale(3)},
+         "slab": {"type": "cube", "to_world": mi.ScalarTransform4f().translate([0, 0.6, 0]).scale([0.4, 0.03, 0.4])}}
+    for i, (x, w) in enumerate(zip((-1.0, 0.3, 1.2), weights)):
+        d[f"light{i}"] = {"type": "rectangle", "to_world": mi.ScalarTransform4f().translate([x, 2, 0])
+                          .rotate([1, 0, 0], 90).scale(0.3 + 0.2 * i),
+                          "emitter": {"type": "area", "radiance": {"type": "rgb", "value": 4.0},
+                                      "sampling_weight": float(w)}}
+    return mi.load_dict(d)
+
+
+def test_check_scene_counts_the_emitters_picked_uniformly():
+    """``emitter_count`` auto: the scene's emitters when Mitsuba picks them uniformly, 1
+    with unequal sampling weights (the pick is then not periodic in x); a value given stays."""
+    art = {"type": "art", "sample_count": 16}
+    assert mitsuba_art.check_scene(_three_lights(art)).cfg.emitter_count == 3
+    assert mitsuba_art.check_scene(_three_lights(art)).cfg.split_strata == 16
+    assert mitsuba_art.check_scene(_three_lights(art, (1, 2, 1))).cfg.emitter_count == 1
+    assert mitsuba_art.check_scene(_three_lights(dict(art, emitter_count=1))).cfg.emitter_count == 1
+    assert mitsuba_art.check_scene(_three_lights(dict(art, sample_count=9))).cfg.split_strata == 0   # 3 | 9
+
+
+def test_three_lights_render_unbiased_and_better_than_independent():
+    ref = np.mean([mi.render(_three_lights({"type": "independent", "sample_count": 512}), seed=50 + i).numpy()
+                   for i in range(4)], 0)
+    sc = _three_lights({"type": "art", "sample_count": 16})
+    assert mitsuba_art.check_scene(sc).cfg.split_strata == 16
+    ind = _three_lights({"type": "independent", "sample_count": 16})
+    means, err, err_ind = [], [], []
+    for seed in range(8):
+        img = mi.render(sc, seed=seed).numpy()
+        means.append(img.mean())
+        err.append(np.mean((img - ref) ** 2))
+        err_ind.append(np.mean((mi.render(ind, seed=seed).numpy() - ref) ** 2))
+    se = np.std(means, ddof=1) / np.sqrt(len(means))
+    assert abs(np.mean(means) - ref.mean()) < 4 * se + 2e-3 * ref.mean(), (np.mean(means), ref.mean(), se)
+    assert np.mean(err) < np.mean(err_ind)
 
 
 def test_mode_aliases_and_auto_light_samples(tpath):

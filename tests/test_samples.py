@@ -66,7 +66,8 @@ def test_engine_is_one_pixel_of_art(N, randomize):
     (16, {"projections": "rooks"}), (16, {"projections": "table"}), (9, {"projections": "table"}),
     (16, {"index_scramble": "xor"}), (12, {"index_scramble": "none"}), (8, {"index_scramble": "none"}),
     (1024, {"randomize": "none"}),           # past the precomputed prefixes: the descent of Algorithm 2
-    (2048, {"randomize": "owen"})])
+    (2048, {"randomize": "owen"}),
+    (16, {"emitter_count": 3}), (25, {"emitter_count": 3}), (9, {"emitter_count": 3})])  # lattice offsets
 def test_engine_follows_every_option(N, options):
     _engine_equals_pixels(dict({"type": "art"}, **options), N, [0, 1], **options)
 

@@ -50,7 +50,11 @@ FILM = {"film_width": 128, "film_height": 64}
     ({"type": "art"}, 100, 1), ({"type": "art", "randomize": "digits"}, 12, 1), ({"type": "art_tiled"}, 9, 4),
     # screen-space order: the 2^13 pixels a 128 x 64 film (blocks of pixels share one sequence)
     ({"type": "art_screen", **FILM}, 4, 1), ({"type": "art_screen", **FILM}, 64, 1),
-    ({"type": "art_tiled_screen", **FILM}, 4, 16), ({"type": "art_multiclass_screen", **FILM}, 4, 4)])
+    ({"type": "art_tiled_screen", **FILM}, 4, 16), ({"type": "art_multiclass_screen", **FILM}, 4, 4),
+    # several emitters: the light group's x offsets a lattice (one offset per pixel)
+    ({"type": "art", "emitter_count": 3}, 4, 1), ({"type": "art", "emitter_count": 3}, 64, 1),
+    ({"type": "art", "emitter_count": 3}, 25, 1), ({"type": "art", "emitter_count": 5}, 49, 1),
+    ({"type": "art_tiled", "emitter_count": 3}, 4, 16), ({"type": "art_tiled", "emitter_count": 3}, 16, 4)])
 def test_one_sample_is_uniform_including_the_edge_bands(desc, p, k):
     """Each light dimension and pixel sample on its own: uniform over pixels and seeds
     (in the tiled modes one dimension is stratified within a pixel, so uniformity is a
@@ -723,3 +727,30 @@ def test_zsobol_loads_and_validates():
     with pytest.raises(RuntimeError, match="more than 32"):
         mi.load_dict({"type": "zsobol", "film_width": 65536, "film_height": 4, "sample_count": 4})
     check_film_errors(mi, "zsobol")
+
+
+@pytest.mark.parametrize("desc,p,k,split", [
+    ({"type": "art"}, 16, 1, 16), ({"type": "art"}, 25, 1, 25), ({"type": "art"}, 9, 1, 0),
+    ({"type": "art_tiled"}, 4, 16, 64), ({"type": "art_tiled"}, 16, 4, 64), ({"type": "art"}, 4, 4, 0),
+    ({"type": "art_multiclass"}, 4, 1, 0)])
+def test_several_emitters_take_a_lattice_of_offsets(desc, p, k, split):
+    """With ``emitter_count`` n = 3 the pixel's light-group x values are a shifted lattice
+    over its M strata where n does not divide M: one per 1/M strip, all at one offset, so
+    the map x -> n x mod 1 of Mitsuba's emitter pick keeps them a lattice and the
+    emitters' counts differ by at most one.  Elsewhere (n | M, k > 1 progressive
+    dimensions, multi-class points) the offsets stay the set's own."""
+    pixels = 512
+    pts = light_samples(dict(desc, emitter_count=3), p, k, pixels=pixels, seed=9)[..., 0].reshape(pixels, -1)
+    own = light_samples(dict(desc, emitter_count=1), p, k, pixels=pixels, seed=9)[..., 0].reshape(pixels, -1)
+    M = p * k
+    np.testing.assert_array_equal(np.floor(pts * M), np.floor(own * M))     # the strata are kept
+    offsets = pts * M - np.floor(pts * M)
+    lattice = np.ptp(offsets, axis=1) < 1e-3
+    if split:
+        assert lattice.all()
+        counts = np.stack([(np.floor(3 * pts) == e).sum(1) for e in range(3)], 1)
+        assert counts.max(1).max() - counts.min(1).min() <= 1
+        np.testing.assert_array_equal(np.sort(np.floor(pts * M), 1), np.broadcast_to(np.arange(M), pts.shape))
+    else:
+        np.testing.assert_array_equal(pts, own)
+    assert not (np.ptp(own * M - np.floor(own * M), axis=1) < 1e-3).any()   # the test sees jittered offsets
