@@ -150,8 +150,8 @@ def check_scene(scene, sensor: int = 0):
     Sets the film size of a ``zsobol`` sampler and of an ``art`` sampler with
     ``screen_space``; resolves the automatic values (``light_samples=0``: the ``direct``
     integrator's ``emitter_samples``; an unset ``light_dimension``: the
-    dimensions this sensor draws first; ``emitter_count=0``: :func:`emitter_count`).  In the ``tiled`` and ``multiclass``
-    modes the light group must be exactly the ``emitter_samples`` of a
+    dimensions this sensor draws first; ``emitter_count=0``: :func:`emitter_count`).
+    In the ``tiled`` and ``multiclass`` modes the light group must be exactly the ``emitter_samples`` of a
     ``direct`` integrator: its k samples are averaged, so spreading them over
     one window is unbiased, whereas under ``path`` a group of k > 1 would
     correlate dimensions of one path.  Raises ``ValueError`` naming the
