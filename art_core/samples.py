@@ -147,7 +147,7 @@ def split_offset_np(seed: int, pixel, dimension: int) -> np.float32:
     """The lattice offset ``u`` in [0, 1) of a light dimension (:func:`split_strata`): the
     top 24 digits of a TEA of the pixel's seed and the salted dimension, independent of
     the keys that place the samples, so that ``(i + u) / M`` stays uniform."""
-    return _to_float(hash4_np(pixel_seed_np(seed, pixel), np.uint32(dimension) ^ np.uint32(SPLIT))[0])
+    return np.float32(_to_float(hash4_np(pixel_seed_np(seed, pixel), np.uint32(dimension) ^ np.uint32(SPLIT))[0]))
 
 
 def resolve_projections(option: str, count: int, randomize: str, tables, who: str = "ART") -> str:
