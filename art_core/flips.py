@@ -6,7 +6,9 @@ flips of the leading digits.  The spaced ones (:mod:`art_core.nets` searches the
 stored as the nested scramble that maps the closest-flip projection to the spaced one
 (:class:`NetFlips`, ``art_core/tables/nets/<table>.npz``), with a checksum of their own
 and their table's, both verified on load.  :func:`~art_core.sequence.prefix_np` applies
-them (:func:`net_flips`).
+them (:func:`net_flips`).  A table's ``light`` variant (:func:`light_table`) reads the
+flips searched for the dimensions after the film's, ``nets/<table>.light.npz``, where
+those differ from its own.
 """
 
 from __future__ import annotations
@@ -21,11 +23,14 @@ import numpy as np
 
 from .table import TABLE_DIR, Table, TableError, read_npz, write_npz
 
-__all__ = ["NetFlips", "SPACED_M", "SHARED_SHIFT_DIGITS", "NETS_DIR", "load_flips", "net_flips", "free_depth",
-           "apply_flips", "flips_between"]
+__all__ = ["NetFlips", "SPACED_M", "SHARED_SHIFT_DIGITS", "NETS_DIR", "VARIANTS", "load_flips", "net_flips",
+           "free_depth", "apply_flips", "flips_between", "flips_variant", "light_table", "flips_path"]
 
 NETS_DIR = TABLE_DIR / "nets"
 NETS_FORMAT = 1
+#: Flip variants beside a table's own: ``light``, searched for the dimensions after the
+#: film's (the light and BSDF samples), which weighs the bilinear moment (``art_core.nets``).
+VARIANTS = ("light",)
 #: Digits below the uniform level that the sampler randomizes by one shared digital
 #: shift alone (``randomize='owen'`` scrambles the digits below these).
 SHARED_SHIFT_DIGITS = 3
@@ -142,12 +147,50 @@ def load_flips(path) -> NetFlips:
 
 
 _flips_cache = weakref.WeakKeyDictionary()  # Table -> NetFlips or None
+_variant_cache = weakref.WeakKeyDictionary()  # Table -> {variant: Table}
+
+
+def flips_path(table: Table) -> Path:
+    """The shipped file of ``table``'s flips: ``nets/<name>.npz``, or for a variant
+    ``nets/<name>.<variant>.npz``."""
+    return NETS_DIR / (f"{table.name}.{table.flips}.npz" if table.flips else f"{table.name}.npz")
+
+
+def flips_variant(table: Table, variant: str) -> Table:
+    """``table`` whose net projections take the ``variant`` flips (``""``: its own; one of
+    :data:`VARIANTS`): the same arrays and checksum, a Table of its own (so that every
+    per-table cache holds its projected sets apart), one per table and variant."""
+    if variant not in ("",) + VARIANTS:
+        raise ValueError(f"flips variant must be one of {('',) + VARIANTS}, got {variant!r}")
+    if table.flips:
+        raise ValueError(f"flips_variant takes a table with its own flips, got the {table.flips!r} variant")
+    if not variant:
+        return table
+    cache = _variant_cache.setdefault(table, {})
+    if variant not in cache:
+        cache[variant] = dataclasses.replace(table, flips=variant)
+    return cache[variant]
+
+
+def light_table(table: Table) -> Table:
+    """The table the dimensions after the film's read: ``table``'s ``light`` variant where
+    flips are shipped for it (:func:`flips_variant`), else ``table`` itself.
+
+    >>> from art_core import load_table, random_table
+    >>> light_table(load_table()).flips, light_table(random_table()).flips
+    ('light', '')
+    """
+    if table.flips:
+        return table
+    v = flips_variant(table, "light")
+    return v if flips_path(v).is_file() and net_flips(v) is not None else table
 
 
 def net_flips(table: Table):
     """The :class:`NetFlips` shipped for ``table`` -- ``tables/nets/<name>.npz`` when that
     file was built for a table with this one's checksum --, else None (the projection
-    keeps its closest flips).
+    keeps its closest flips).  A variant's are its file's, and its table's own for the
+    prefix sizes that file does not hold.
 
     >>> from art_core import load_table, random_table
     >>> sorted(net_flips(load_table()).flips)          # N = 4, 16, 64, 256, 1024
@@ -156,7 +199,7 @@ def net_flips(table: Table):
     True
     """
     if table not in _flips_cache:
-        path, nf = NETS_DIR / f"{table.name}.npz", None
+        path, nf = flips_path(table), None
         if path.is_file():
             nf = load_flips(path)
             if nf.table_checksum != table.checksum():
@@ -168,5 +211,10 @@ def net_flips(table: Table):
                         raise TableError(f"spaced nets file {path}: flips of m={m} have shape {f.shape}, table "
                                          f"{table.name!r} needs {want}")
                     f.setflags(write=False)
+        if nf is not None and table.flips:  # the table's own flips where the variant has none
+            own = net_flips(dataclasses.replace(table, flips="")) if (NETS_DIR / f"{table.name}.npz").is_file() \
+                else None
+            merged = {**(own.flips if own is not None else {}), **nf.flips}
+            nf = NetFlips(nf.table, nf.table_checksum, merged, nf.provenance)
         _flips_cache[table] = nf
     return _flips_cache[table]

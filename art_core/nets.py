@@ -46,12 +46,19 @@ from .flips import (  # noqa: F401  (the flips as data, also reachable from here
 from .sequence import prefix_np
 from .table import Table
 
-__all__ = ["NetFlips", "SPACED_M", "SHARED_SHIFT_DIGITS", "SHIPPED_NETS", "build_flips", "load_flips", "reusable",
-           "net_flips", "free_depth", "optimize", "apply_flips", "flips_between"]
+__all__ = ["NetFlips", "SPACED_M", "SHARED_SHIFT_DIGITS", "SHIPPED_NETS", "LIGHT_MOMENT", "build_flips", "load_flips",
+           "reusable", "net_flips", "free_depth", "optimize", "apply_flips", "flips_between", "shipped_table"]
 
-#: The shipped flips: table -> recorded build parameters.
+#: The shipped flips: ``table`` (its own) or ``table.variant`` (:data:`~art_core.flips.VARIANTS`)
+#: -> recorded build parameters.  The ``light`` variants, for the dimensions after the
+#: film's, weigh the bilinear moment at N = 4 and 16 (the other sizes keep the table's
+#: own flips: at 64 the weight helped one scene and cost two; see ``docs/tables.md``).
+LIGHT_MOMENT = {2: 2.0, 4: 2.0}
 SHIPPED_NETS = {"art64_4x4_rooks": {"seed": 20261215, "sweeps": 2}, "art64_4x4": {"seed": 20261216, "sweeps": 2},
-                "art64_2x2": {"seed": 20261217, "sweeps": 2}, "art64_2x2_rooks": {"seed": 20261218, "sweeps": 2}}
+                "art64_2x2": {"seed": 20261217, "sweeps": 2}, "art64_2x2_rooks": {"seed": 20261218, "sweeps": 2},
+                **{f"{name}.light": {"seed": seed, "sweeps": 2, "ms": tuple(LIGHT_MOMENT), "moment": LIGHT_MOMENT}
+                   for name, seed in (("art64_4x4", 20261219), ("art64_4x4_rooks", 20261220),
+                                      ("art64_2x2", 20261221), ("art64_2x2_rooks", 20261222))}}
 #: Shift keys the energy averages over, per ``m`` (fewer where the sets are larger).
 KEYS = {2: 512, 4: 32, 6: 8, 8: 4, 10: 4}
 #: Overlap radius of the energy per ``m``, in units of the hexagonal spacing of N points
@@ -155,14 +162,15 @@ def _deep_delta(L, F, a: int, d: int, p: int, r0):
     return delta, S, dc
 
 
-def optimize(F, m: int, keys, sweeps: int = 2, progress: bool = False, chunk: int = 256) -> np.ndarray:
+def optimize(F, m: int, keys, sweeps: int = 2, progress: bool = False, chunk: int = 256,
+             moment: float | None = None) -> np.ndarray:
     """Local search over the free flips of the nets ``F`` (``(T, 2^m, 2)`` 32-bit digits, ``m`` even).
 
     Every move flips digit ``d < free_depth(m)`` of one axis for the points whose leading
     ``d`` digits of that axis are ``p`` (one node of a nested scramble: the net stays a net),
     in every tile where it lowers the overlap energy summed over the shift ``keys``
     (``(K, 2)`` XOR masks of the digits below the uniform level), plus the bilinear moment
-    :data:`MOMENT` ``[m] N^2 sum_k c_k^2`` (:func:`_moment`).  ``sweeps`` passes over
+    ``w N^2 sum_k c_k^2`` (:func:`_moment`; ``w = moment``, by default :data:`MOMENT` ``[m]``).  ``sweeps`` passes over
     all nodes, depth by depth.  A move above the uniform level is scored on the whole
     set, one below it on the pairs of the points it moves (:func:`_deep_delta`).  Each
     tile's set is searched on its own, ``chunk`` tiles at a time.  Returns the new digits
@@ -178,7 +186,7 @@ def optimize(F, m: int, keys, sweeps: int = 2, progress: bool = False, chunk: in
     if progress:
         from tqdm import tqdm
         bar = tqdm(total=len(moves) * T, desc=f"spaced nets N={N}", unit="tile-move", leave=False, unit_scale=True)
-    mu = MOMENT[m] * N * N                                            # the moment's weight
+    mu = (MOMENT[m] if moment is None else float(moment)) * N * N   # the moment's weight
     for lo in range(0, T, chunk):
         Fc = F[lo:lo + chunk]                                         # a view: F changes in place
         E, L, C = None, None, None                                    # overlap energy, layout, moment of Fc
@@ -213,10 +221,25 @@ def optimize(F, m: int, keys, sweeps: int = 2, progress: bool = False, chunk: in
     return F
 
 
-def _provenance(seed: int, sweeps: int, ms) -> dict:
+def shipped_table(name: str) -> Table:
+    """The table an entry of :data:`SHIPPED_NETS` builds for: ``table`` or ``table.variant``
+    (:func:`~art_core.flips.flips_variant` of the shipped table)."""
+    from .flips import flips_variant
+    from .table import load_table
+    base, _, variant = name.partition(".")
+    return flips_variant(load_table(base), variant)
+
+
+def _weights(moment, ms) -> dict:
+    """The moment's weight per ``m``: ``moment[m]`` where given, else :data:`MOMENT`."""
+    return {m: float((moment or {}).get(m, MOMENT[m])) for m in ms}
+
+
+def _provenance(seed: int, sweeps: int, ms, moment=None) -> dict:
+    w = _weights(moment, ms)
     return {"builder": "art_core.nets.build_flips", "seed": int(seed), "sweeps": int(sweeps),
             "R0": {str(m): R0[m] for m in ms}, "keys": {str(m): KEYS[m] for m in ms},
-            "moment": {str(m): MOMENT[m] for m in ms}}
+            "moment": {str(m): w[m] for m in ms}}
 
 
 def _built_as(prov: dict, m: int) -> tuple:
@@ -226,33 +249,34 @@ def _built_as(prov: dict, m: int) -> tuple:
             prov.get("moment", {}).get(str(m), 0.0))
 
 
-def reusable(flips: NetFlips, table: Table, seed: int, sweeps: int = 2):
-    """The prefixes of ``flips`` built for ``table`` with this seed, sweeps and today's
-    :data:`R0`, :data:`KEYS` and :data:`MOMENT` (None if none): what
-    ``build_flips(reuse=...)`` may take instead of searching again."""
+def reusable(flips: NetFlips, table: Table, seed: int, sweeps: int = 2, ms=SPACED_M, moment=None):
+    """The prefixes of ``flips`` built for ``table`` with this seed, sweeps, today's
+    :data:`R0` and :data:`KEYS` and the moment's weights (``moment``, else :data:`MOMENT`)
+    (None if none): what ``build_flips(reuse=...)`` may take instead of searching again."""
     if flips.table_checksum != table.checksum():
         return None
-    keep = {m: f for m, f in flips.flips.items()
-            if m in KEYS and _built_as(flips.provenance, m) == _built_as(_provenance(seed, sweeps, (m,)), m)}
+    keep = {m: f for m, f in flips.flips.items() if m in KEYS and m in ms and
+            _built_as(flips.provenance, m) == _built_as(_provenance(seed, sweeps, (m,), moment), m)}
     return NetFlips(flips.table, flips.table_checksum, keep, flips.provenance) if keep else None
 
 
 def build_flips(table: Table, seed: int, sweeps: int = 2, ms=SPACED_M, tiles=None,
-                progress: bool = False, reuse=None) -> NetFlips:
+                progress: bool = False, reuse=None, moment=None) -> NetFlips:
     """Spaced nets of ``table`` for the prefixes ``2^m``, ``m`` in ``ms`` (even):
     :func:`optimize` from the closest-flip projection, :data:`KEYS` shift keys drawn
-    from ``(seed, m)``.  Every tile's set is optimized on its own: ``tiles`` (indices)
-    builds those rows alone, as the whole build would.  ``reuse`` (a :class:`NetFlips`
-    of this table): its flips for the ``m`` it holds with this seed, sweeps, radius and
-    keys are taken instead of searched again -- each ``m`` is its own search, so the
-    result is the full build's."""
+    from ``(seed, m)``, the moment weighed by ``moment[m]`` (default :data:`MOMENT`).
+    Every tile's set is optimized on its own: ``tiles`` (indices) builds those rows
+    alone, as the whole build would.  ``reuse`` (a :class:`NetFlips` of this table): its
+    flips for the ``m`` it holds with this seed, sweeps, radius, keys and weight are taken
+    instead of searched again -- each ``m`` is its own search, so the result is the full
+    build's."""
     flips = {}
     rows = slice(None) if tiles is None else np.asarray(tiles)
     for m in ms:
         if m not in KEYS:
             raise ValueError(f"spaced nets exist for m in {sorted(KEYS)} (N = 4 ... 1024), got m={m}")
         if reuse is not None and m in reuse.flips:
-            want = _provenance(seed, sweeps, (m,))
+            want = _provenance(seed, sweeps, (m,), moment)
             if reuse.table_checksum != table.checksum() or _built_as(reuse.provenance, m) != _built_as(want, m):
                 raise ValueError(f"reuse: the flips of m={m} were built for another table or configuration "
                                  f"({reuse.provenance}), this build is {want}")
@@ -260,8 +284,8 @@ def build_flips(table: Table, seed: int, sweeps: int = 2, ms=SPACED_M, tiles=Non
             continue
         start = prefix_np(table, 1 << m, "nets", spaced=False)[rows]
         keys = _keys(np.random.default_rng([seed, m]), KEYS[m], m // 2)
-        final = optimize(start, m, keys, sweeps=sweeps, progress=progress)
+        final = optimize(start, m, keys, sweeps=sweeps, progress=progress, moment=_weights(moment, (m,))[m])
         flips[m] = np.stack([flips_between(start[..., a], final[..., a], m, free_depth(m)) for a in (0, 1)], 1)
-    return NetFlips(table.name, table.checksum(), flips, _provenance(seed, sweeps, ms))
+    return NetFlips(table.name, table.checksum(), flips, _provenance(seed, sweeps, ms, moment))
 
 

@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from .device import ONE_MINUS, DeviceTable, fixed_np
-from .flips import SHARED_SHIFT_DIGITS
+from .flips import SHARED_SHIFT_DIGITS, light_table
 from .scramble import (
     hash4_np,
     kensler_pow2_np,
@@ -269,7 +269,8 @@ def _net_orthogonal_index_np(plan: Plan, dim: int, keys, film_keys, j, tile: int
     m = (n.bit_length() - 1) // 2
     s = 1 << m
     film = scrambled_index_np(j, plan.count, plan.index_scramble, f1 >> np.uint32(3), f2)
-    a, b = _net_cell_np(plan, int(f0) % table.size, int(f1) & 7, film)
+    film_plan = plan if plan.film_table is None else dataclasses.replace(plan, table=plan.film_table)
+    a, b = _net_cell_np(film_plan, int(f0) % table.size, int(f1) & 7, film)
     t = (dim - 1 + int(mul_hi_np(mix_np(f0 ^ np.uint32(OA_PAIR)), s - 1))) % (s - 1)
     l1, l2 = 1 + (2 * t) % (s - 1), 1 + (2 * t + 1) % (s - 1)
     mul = gf_mul_np(m)
@@ -303,6 +304,8 @@ class Plan:
     net_orthogonal: bool = False
     light_end: int = 1
     emitter_count: int = 1
+    #: the film's table, whose cells the orthogonal-array dimensions pair with (None: ``table``)
+    film_table: Table | None = None
 
     @property
     def paired_dimensions(self) -> int:
@@ -320,7 +323,7 @@ class Plan:
     @classmethod
     def make(cls, table: Table, count: int, projections: str = "auto", randomize: str = "owen",
              index_scramble: str = "permute", who: str = "ART", light_end: int = 1,
-             emitter_count: int = 1) -> "Plan":
+             emitter_count: int = 1, film_table: Table | None = None) -> "Plan":
         count = integer("sample_count", count, 1, 2**31, who=who)
         for name, value, accepted in (("projections", projections, ("auto",) + PROJECTIONS),
                                       ("randomize", randomize, RANDOMIZE),
@@ -336,7 +339,7 @@ class Plan:
         digits = 16 if randomize != "none" and bits <= 16 else 32
         return cls(table, count, proj, randomize, index_scramble, projections, strata, orthogonal, bits, digits,
                    net_orthogonal(count, proj, index_scramble), integer("light_end", light_end, 1, who=who),
-                   integer("emitter_count", emitter_count, 1, 1 << 20, who=who))
+                   integer("emitter_count", emitter_count, 1, 1 << 20, who=who), film_table)
 
 
 # ---------------------------------------------------------------------------------
@@ -596,6 +599,9 @@ class ART:
             emitter_count=integer("emitter_count", emitter_count, 1, 1 << 20, who="ART"))
         self._offset = split_offset_np(self.seed, self.pixel, self.dimension)
         Plan.make(self.table, 1, **self._options)  # the options, checked now
+        # the dimensions after the film's read the table's light flips (where shipped)
+        self._dim_table = self.table if self.dimension == 0 else light_table(self.table)
+        self._options["film_table"] = self.table
         self.tile = int(self.keys[0]) % self.table.size
         self.symmetry = int(self.keys[1]) & 7
         self._tile = self._symmetry = None
@@ -603,7 +609,7 @@ class ART:
             self.tile = self._tile = integer("tile", tile, 0, self.table.size - 1, who="ART")
         if symmetry is not None:
             self.symmetry = self._symmetry = integer("symmetry", symmetry, 0, 7, who="ART")
-        self.plan = None if sample_count is None else Plan.make(self.table, sample_count, **self._options)
+        self.plan = None if sample_count is None else Plan.make(self._dim_table, sample_count, **self._options)
         self.num_generated = 0
 
     @property
@@ -620,7 +626,7 @@ class ART:
         it was given."""
         n = integer("n", n, 0, who="ART.random")
         if self.plan is None and n:
-            self.plan = Plan.make(self.table, n, **self._options)
+            self.plan = Plan.make(self._dim_table, n, **self._options)
         left = 0 if self.plan is None else self.plan.count - self.num_generated
         if n > left:
             raise ValueError(f"ART.random: a pixel of the sampler has sample_count={self.sample_count} samples; "

@@ -59,6 +59,9 @@ class Table:
     order: np.ndarray         # (M, r*r) uint8
     periodic_ids: np.ndarray  # (P,) int32: 1D IDs of the periodic environment
     provenance: dict = dataclasses.field(default_factory=dict)
+    #: Which spaced flips its net projections take: ``""`` its own, ``"light"`` those of
+    #: the light dimensions (:func:`art_core.flips.flips_variant`; same data and checksum).
+    flips: str = ""
 
     def __post_init__(self):
         self.points = np.ascontiguousarray(self.points, dtype=np.float64)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+from art_core.flips import light_table
 from art_core.samples import (
     AUTO_PROJECTIONS,
     RANDOMIZE,
@@ -160,6 +161,9 @@ class SamplerConfig(GroupConfig):
             self.progressive_table = fallback if fallback.classes == 1 else load_table(None)
         else:
             self.progressive_table = self.table
+        # the dimensions after the film's: the table's light flips where shipped (not with
+        # screen_space, whose block sequences are the film's too)
+        self.light_table = light_table(self.progressive_table) if screen_space == "none" else self.progressive_table
         self.check_sample_count(self.sample_count)
 
     def set_light_samples(self, k):
@@ -198,7 +202,7 @@ class SamplerConfig(GroupConfig):
         if self.projections == "nets":
             # read (and checksum) the spaced-nets files now, not at the first render
             from art_core.flips import net_flips
-            for t in {self.progressive_table, self.table}:
+            for t in {self.progressive_table, self.table, getattr(self, "light_table", self.table)}:
                 try:
                     net_flips(t)
                 except TableError as e:

@@ -800,22 +800,25 @@ class ARTSampler(GroupedSampler):
         cfg = self.cfg
         if cfg.strata:
             return self._multijittered(dim)
-        n, depth, bits, strata = self._plan()
+        known = self._known  # the dimension, where known while tracing (else None)
+        # the film's own spaced flips, and the light variant's after it (a dimension not
+        # known while tracing is inside a recorded loop: never the film's)
+        table = cfg.progressive_table if known == 0 else cfg.light_table
+        n, depth, bits, strata = self._plan(table)
         # h0: tile, shift and scramble; h1: symmetry (3 bits) and index key; h2: index
         # rotation and x shift; h3: y shift and scramble (Burley's hash mixes each again)
         h0, h1, h2, h3 = self._keys(dim)
         chunk = self._chunk(h0)
-        known = self._known  # the dimension, where known while tracing (else None)
         # dimensions 1 .. paired_dimensions take an orthogonal-array cell over the film's
         paired = cfg.net_orthogonal and known != 0 and (known is None or known <= cfg.paired_dimensions)
         kx, ky = self._shift_keys(h2 ^ h0, h3, bits)
         if paired:
             # the tile's sample in the orthogonal-array cell, read from its cell-ordered prefix
             X, Y = self._in_net_cell(h0, self._net_orthogonal_cell(dim, h1, h2, h3, n, depth, bits), n, bits,
-                                     chunk)
+                                     chunk, table)
         if not paired or known is None:
             # the shift replaces every digit below `bits` <= 16: 16 stored digits suffice
-            Xj, Yj = self._fixed(h0, self._scrambled_index(h1 >> 3, h2), n, depth, bits, chunk)
+            Xj, Yj = self._fixed(h0, self._scrambled_index(h1 >> 3, h2), n, depth, bits, chunk, table)
             if paired:
                 own = (dim == 0) | (dim > cfg.paired_dimensions)
                 X, Y = dr.select(own, Xj, X), dr.select(own, Yj, Y)
@@ -829,15 +832,18 @@ class ARTSampler(GroupedSampler):
         p = to_unit(X, Y, h1 & 7, kx, ky, self._scramble(bits, strata, h0, h3))
         return mi.Point2f(p.x, p.y)
 
-    def _plan(self):
-        """The constants of a progressive dimension for this sample count, computed once per
-        (table, count, options) and cached: ``(n, depth, bits, strata)`` -- the prefix (the
-        power of two >= ``sample_count``), the unrolled levels of Algorithm 2, the digits
-        already uniform (below them the shift and scramble act) and the log2 of the set's
-        1D strata (with ``screen_space``: of the block's sequence of n 4^K samples)."""
-        cfg, table = self.cfg, self.cfg.progressive_table
+    def _plan(self, table=None):
+        """The constants of a progressive dimension of ``table`` (default: the film's) for
+        this sample count, computed once per (table, count, options) and cached: ``(n,
+        depth, bits, strata)`` -- the prefix (the power of two >= ``sample_count``), the
+        unrolled levels of Algorithm 2, the digits already uniform (below them the shift and
+        scramble act) and the log2 of the set's 1D strata (with ``screen_space``: of the
+        block's sequence of n 4^K samples)."""
+        cfg = self.cfg
+        table = cfg.progressive_table if table is None else table
         key = (table, cfg.sample_count, cfg.index_scramble, cfg.projections, cfg.screen_space)
-        if getattr(self, "_plan_key", None) != key:
+        plans = self.__dict__.setdefault("_plans", {})
+        if key not in plans:
             n = _pow2(cfg.sample_count)
             if cfg.screen_space == "none":
                 bits = uniform_bits(table, self._index_range(), projections=cfg.projections, count=n)
@@ -845,14 +851,16 @@ class ARTSampler(GroupedSampler):
             else:
                 bits = screen_uniform_bits(table, n)
                 strata = n.bit_length() - 1 + 2 * cfg.screen_levels
-            self._plan_key, self._plan_value = key, (n, depth_for(table, n), bits, strata)
-        return self._plan_value
+            plans[key] = (n, depth_for(table, n), bits, strata)
+        return plans[key]
 
-    def _fixed(self, h0, j, n, depth, bits, chunk=None):
+    def _fixed(self, h0, j, n, depth, bits, chunk=None, table=None):
         """The 32-bit digits (before the symmetry) of sample ``j < n`` of the tile keyed
-        by ``h0``: of its n-prefix, or with ``screen_space`` sample ``chunk * n + j`` of
-        its block's sequence (:func:`art_core.screen.screen_prefix_np`)."""
-        cfg, table = self.cfg, self.cfg.progressive_table
+        by ``h0``: of its n-prefix in ``table`` (default: the film's), or with
+        ``screen_space`` sample ``chunk * n + j`` of its block's sequence
+        (:func:`art_core.screen.screen_prefix_np`)."""
+        cfg = self.cfg
+        table = cfg.progressive_table if table is None else table
         if chunk is None:
             return sample_fixed(table, h0 % table.size, j, depth=depth, check=False,
                                 digits=self._digits(bits), count=n, projections=cfg.projections)
@@ -875,11 +883,12 @@ class ARTSampler(GroupedSampler):
         X, Y = self._fixed(h0, j, n, depth, bits, self._chunk(h0))
         return _cell_after_symmetry(X, Y, h1 & 7, (n.bit_length() - 1) // 2)
 
-    def _in_net_cell(self, h0, cell, n, bits, chunk=None):
+    def _in_net_cell(self, h0, cell, n, bits, chunk=None, table=None):
         """The 32-bit digits of the sample of the tile keyed by ``h0`` in its own cell
-        ``cell = cy * s + cx`` (a net has one): one gather from the prefix in cell order
-        (with ``screen_space``, of the pixel's chunk of the block's sequence)."""
-        cfg, table = self.cfg, self.cfg.progressive_table
+        ``cell = cy * s + cx`` (a net has one): one gather from ``table``'s prefix in cell
+        order (with ``screen_space``, of the pixel's chunk of the block's sequence)."""
+        cfg = self.cfg
+        table = cfg.progressive_table if table is None else table
         if chunk is not None:
             return self._screen_read(h0, chunk * n + cell, n, bits, cells=True)
         digits = self._digits(bits)

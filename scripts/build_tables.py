@@ -6,6 +6,7 @@
     python scripts/build_tables.py --check              # rebuild, compare with the shipped checksums
     python scripts/build_tables.py --name art64_4x4 --seed 7 --out /tmp/tables   # an experiment
     python scripts/build_tables.py --nets               # the spaced net flips (art_core.nets), ~20 min a table
+                                                        # (and its light variant, ~1 min)
     python scripts/build_tables.py --nets --reuse       # only the prefix sizes the shipped files lack
     python scripts/build_tables.py --nets --check       # rebuild them, compare with the shipped checksums
 
@@ -34,20 +35,21 @@ from art_core.table import TABLE_DIR, TableError
 
 
 def build_nets(names, check: bool, out: Path, report: Path, progress: bool, reuse: bool = False) -> int:
-    """Spaced net flips of the shipped tables ``names`` (default: all of ``SHIPPED_NETS``);
-    ``reuse``: keep the prefixes the shipped file holds with this configuration (search
-    the others: those it lacks, or built with another radius, keys or moment weight)."""
+    """Spaced net flips of the shipped tables ``names`` (default: all of ``SHIPPED_NETS``),
+    their own and their variants' (``<table>.light``); ``reuse``: keep the prefixes the
+    shipped file holds with this configuration (search the others: those it lacks, or
+    built with another radius, keys or moment weight)."""
     from art_core import nets
     failures = 0
-    for name in names or sorted(nets.SHIPPED_NETS):
-        if name not in nets.SHIPPED_NETS:
-            print(f"{name}: no spaced net flips are recorded (art_core.nets.SHIPPED_NETS: "
+    for base in names or []:
+        if base not in {k.partition(".")[0] for k in nets.SHIPPED_NETS}:
+            print(f"{base}: no spaced net flips are recorded (art_core.nets.SHIPPED_NETS: "
                   f"{sorted(nets.SHIPPED_NETS)})")
             failures += 1
-            continue
+    for name in sorted(k for k in nets.SHIPPED_NETS if not names or k.partition(".")[0] in names):
         t0 = time.perf_counter()
         shipped_file = nets.NETS_DIR / f"{name}.npz"
-        table = load_table(name)
+        table = nets.shipped_table(name)
         kept = (nets.reusable(nets.load_flips(shipped_file), table, **nets.SHIPPED_NETS[name])
                 if reuse and shipped_file.is_file() else None)                 # none yet: all
         built = nets.build_flips(table, progress=progress, reuse=kept, **nets.SHIPPED_NETS[name])

@@ -104,18 +104,45 @@ def test_flips_between_and_apply_flips_round_trip(table4):
 
 @pytest.mark.parametrize("name", sorted(nets.SHIPPED_NETS))
 def test_shipped_nets_belong_to_their_table_and_reproduce(name):
-    """The shipped file names its table by checksum, and what the recorded seed builds
-    for a sample of tiles (each tile's set is optimized on its own) is what it holds."""
-    t = load_table(name)
-    nf = nets.load_flips(nets.NETS_DIR / f"{t.name}.npz")
+    """The shipped file (a table's own, or its light variant's) names its table by checksum,
+    and what the recorded seed builds for a sample of tiles (each tile's set is optimized
+    on its own) is what it holds."""
+    from art_core.flips import flips_path
+    t = nets.shipped_table(name)
+    nf = nets.load_flips(flips_path(t))
+    assert flips_path(t).name == f"{name}.npz"
     assert nf.table == t.name and nf.table_checksum == t.checksum() and nets.net_flips(t) is not None
-    assert sorted(nf.flips) == list(nets.SPACED_M)
-    spec = nets.SHIPPED_NETS[t.name]
+    spec = nets.SHIPPED_NETS[name]
+    assert sorted(nf.flips) == list(spec.get("ms", nets.SPACED_M))
     assert nf.provenance["seed"] == spec["seed"] and nf.provenance["sweeps"] == spec["sweeps"]
     tiles = np.random.default_rng(0).choice(t.size, 24, replace=False)
     again = nets.build_flips(t, tiles=tiles, **spec)
-    for m in nets.SPACED_M:
+    for m in nf.flips:
         assert np.array_equal(again.flips[m], nf.flips[m][tiles]), m
+
+
+def test_the_light_variant_takes_its_flips_and_the_tables_own_elsewhere():
+    """A table's light variant: the same table data (checksum), its file's flips at the
+    sizes it holds -- other flips than the table's own, with a lower bilinear moment
+    under fresh shifts --, the table's own at the others; a table without a light file is
+    its own light table."""
+    from art_core import random_table
+    from art_core.flips import light_table
+    t = load_table()
+    light = light_table(t)
+    assert light is not t and light.flips == "light" and light.checksum() == t.checksum()
+    assert light_table(t) is light and light_table(light) is light
+    own, var = nets.net_flips(t), nets.net_flips(light)
+    assert sorted(var.flips) == list(nets.SPACED_M)
+    fresh = nets._keys(np.random.default_rng(8), 16, 2)
+    for m in nets.SPACED_M:
+        same = np.array_equal(var.flips[m], own.flips[m])
+        assert same == (m not in nets.LIGHT_MOMENT), m
+        assert _is_net(prefix_np(light, 1 << m, "nets"), m)
+    S, L = prefix_np(t, 16, "nets").astype(np.uint64), prefix_np(light, 16, "nets").astype(np.uint64)
+    assert _brute_moment(L, fresh).sum() < 0.5 * _brute_moment(S, fresh).sum()
+    r = random_table()
+    assert light_table(r) is r
 
 
 def test_corrupt_flips_file_is_refused(tmp_path):
@@ -232,19 +259,23 @@ def _brute_moment(F, keys):
     return (np.array(c) ** 2).sum(0)
 
 
+@pytest.mark.parametrize("light", [False, True])
 @pytest.mark.parametrize("m", [2, 4, 6])
-def test_spaced_sets_beat_the_closest_flips_on_their_energy(m):
+def test_spaced_sets_beat_the_closest_flips_on_their_energy(m, light):
     """The energy the search lowers -- overlap (all pairs, float64) plus the weighted bilinear
     moment -- of the delivered spaced sets, under the build's shift keys, is at most the
     closest flips' in every sampled tile and lower on the whole; under fresh shift keys
     lower on the whole too."""
     from art_core.analysis import hexagonal_spacing
-    t = load_table()
+    from art_core.flips import light_table
+    t = light_table(load_table()) if light else load_table()
+    spec = nets.SHIPPED_NETS[f"{t.name}.light" if light and m in nets.LIGHT_MOMENT else t.name]
     tiles = np.random.default_rng(m).choice(t.size, 32, replace=False)
     S = prefix_np(t, 1 << m, "nets")[tiles].astype(np.uint64)
     C = prefix_np(t, 1 << m, "nets", spaced=False)[tiles].astype(np.uint64)
-    r0, mu = nets.R0[m] * hexagonal_spacing(1 << m), nets.MOMENT[m] * 4.0 ** m
-    built = nets._keys(np.random.default_rng([nets.SHIPPED_NETS[t.name]["seed"], m]), nets.KEYS[m], m // 2)
+    weight = spec.get("moment", nets.MOMENT).get(m, nets.MOMENT[m])
+    r0, mu = nets.R0[m] * hexagonal_spacing(1 << m), weight * 4.0 ** m
+    built = nets._keys(np.random.default_rng([spec["seed"], m]), nets.KEYS[m], m // 2)
     fresh = nets._keys(np.random.default_rng(99), 16, m // 2)
 
     def energy(F, keys):

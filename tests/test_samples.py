@@ -92,9 +92,11 @@ def test_engine_is_a_progressive_dimension_of_the_tiled_modes():
 
 def test_reference_takes_keys_tile_and_symmetry():
     """:func:`delivered_np` is the engine's reference: the sampler's keys give the engine's
-    points, and a tile and symmetry given replace the keyed ones."""
+    points (dimension 1 of the table's light variant, paired with the film's cells of the
+    table), and a tile and symmetry given replace the keyed ones."""
+    from art_core.flips import light_table
     t = art_core.load_table(None)
-    plan = Plan.make(t, 16)
+    plan = Plan.make(light_table(t), 16, film_table=t)
     keys = pixel_keys(SEED, 2, 1)
     np.testing.assert_array_equal(delivered_np(plan, keys, np.arange(16), 1, pixel_keys(SEED, 2, 0)),
                                   ART(seed=SEED, pixel=2, dimension=1).random(16))

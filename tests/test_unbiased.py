@@ -129,24 +129,29 @@ def chi2_fine_cells(pts, b):
     return ((counts - expect) ** 2 / expect).sum(), 4 ** b - 1
 
 
-@pytest.mark.parametrize("p", [4, 16])
-def test_uniform_bits_are_exact_and_the_test_sees_one_too_many(p, monkeypatch):
+@pytest.mark.parametrize("p,dim", [(4, 0), (16, 0), (4, 1), (16, 1)])
+def test_uniform_bits_are_exact_and_the_test_sees_one_too_many(p, dim, monkeypatch):
     """The shift keeps the digits in which the (tile, symmetry, index) draws are
     uniform, counted exactly: one sample falls uniformly into the cells one digit
-    finer (chi-square); claiming that digit too is caught.  (The spaced nets of 16 samples
-    are within 3.5 % of uniform one digit finer as well: the bias to catch is small.)"""
+    finer (chi-square); claiming that digit too is caught.  Dimension 0 reads the
+    table's spaced nets (uniform to log4 N digits, as a net guarantees; within 3.5 % of
+    uniform one digit finer at 16 samples: the bias to catch is small), dimension 1 its
+    light variant, whose sets at 4 and 16 samples count uniform one digit further."""
     from art_core import sequence
+    from art_core.flips import light_table
     table = art_core.load_table(None)
-    assert sequence.uniform_bits(table, p) == {4: 1, 16: 2}[p]      # the guarantee: 0, 2
+    table = light_table(table) if dim else table
+    bits = sequence.uniform_bits(table, p, projections="nets", count=p)
+    assert bits == {4: 1, 16: 2}[p] + (dim > 0)
     pixels = {4: 1 << 15, 16: 1 << 19}[p]
-    pts = light_samples({"type": "art"}, p, 1, pixels=pixels, seed=7)[:, 0, 0]
-    fine = {4: 2, 16: 3}[p]
+    pts = light_samples({"type": "art"}, p, 1, pixels=pixels, seed=7, light_dimension=dim)[:, 0, 0]
+    fine = bits + 1
     chi2, dof = chi2_fine_cells(pts, fine)
     assert chi2 < dof + 5 * np.sqrt(2 * dof), chi2
     real = sequence._enumerate_uniform_bits
     monkeypatch.setattr(sequence, "_uniform_cache", weakref.WeakKeyDictionary())
     monkeypatch.setattr(sequence, "_enumerate_uniform_bits", lambda *args: real(*args) + 1)
-    pts = light_samples({"type": "art"}, p, 1, pixels=pixels, seed=7)[:, 0, 0]
+    pts = light_samples({"type": "art"}, p, 1, pixels=pixels, seed=7, light_dimension=dim)[:, 0, 0]
     assert chi2_fine_cells(pts, fine)[0] > dof + 5 * np.sqrt(2 * dof)
 
 
