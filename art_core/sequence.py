@@ -44,8 +44,8 @@ from .validate import integer
 
 __all__ = ["sample_np", "sample", "sample_fixed", "depth_for", "uniform_bits", "prefix_np", "stratify_projections",
            "sequence_projections", "window_sequences_np", "window_stride", "window_uniform_bits", "class_points_np",
-           "strata_grid", "window_strata_np", "device_prefix", "device_windows", "device_strata", "device_fixed",
-           "apply_symmetry_np", "apply_symmetry_digits_np", "SOBOL2"]
+           "strata_grid", "strata_moment_score", "window_strata_np", "device_prefix", "device_windows",
+           "device_strata", "device_fixed", "apply_symmetry_np", "apply_symmetry_digits_np", "SOBOL2"]
 
 from .device import ONE_MINUS as _ONE_MINUS  # largest float32 below 1
 
@@ -388,18 +388,37 @@ def strata_grid(n: int):
 _strata_cache = weakref.WeakKeyDictionary()  # Table -> {(s, t, stride): permutations}
 
 
+def strata_moment_score(rho, n: int) -> np.ndarray:
+    """How much sub-strata permutations ``rho`` (``(..., n)``) add to a correlated
+    multi-jittered set's bilinear moment ``mean (x - 1/2)(y - 1/2)``: the mean over the
+    sampler's rotations ``tau`` of the squared covariance of a row's index with its
+    sub-stratum ``(rho + tau) mod n``, relative to the index's variance squared (a random
+    permutation scores ``1 / (n - 1)``).  In a set of ``s x t`` cells, row ``cy``'s points
+    all sit at x-sub-stratum ``rho_x[cy]``: the covariance of the two lines up x with y.
+
+    >>> float(strata_moment_score(np.arange(5), 5)) > float(strata_moment_score(np.array([0, 3, 1, 4, 2]), 5))
+    True
+    """
+    a = np.arange(n) - (n - 1) / 2
+    var = max(float((a * a).mean()), 1e-12)
+    rho = np.asarray(rho, dtype=np.int64)
+    return np.mean([((a * ((rho + tau) % n - (n - 1) / 2)).mean(-1) / var) ** 2 for tau in range(n)], 0)
+
+
 def window_strata_np(table: Table, s: int, t: int, stride: int = 1) -> np.ndarray:
     """The sub-strata permutations of correlated multi-jittered sets (Kensler 2013) read off
-    the ART lattice: ``(W, t + s)`` uint32, one row per window of ``s x t`` tiles of the
-    periodic environment (origins ``stride`` apart: ``W = ceil(P / stride)^2``), read-only,
-    cached.
+    the ART lattice: ``(W, t + s)`` uint32, one row per kept window of ``s x t`` tiles of
+    the periodic environment (origins ``stride`` apart), read-only, cached.
 
     Entries ``0 .. t-1`` are ``rho_x``: the rank of each row of tiles by the mean x of its
     tiles' points (a permutation of ``0 .. t-1``); entries ``t .. t+s-1`` are ``rho_y``: each
     column's rank by its mean y.  Cell ``(cx, cy)`` of the set takes x-sub-stratum
     ``rho_x[cy]`` of its column and y-sub-stratum ``rho_y[cx]`` of its row, so that the ``s t``
     points are jittered in ``s x t`` cells and N-rooks along both axes, each row's points
-    shifted along x as the window's row of tiles is, each column's along y.
+    shifted along x as the window's row of tiles is, each column's along y.  Kept: the
+    windows whose :func:`strata_moment_score` (x and y summed) is at most the
+    :data:`MIN_WINDOWS`-th lowest, so that the permutations add little to the set's
+    bilinear moment (a smooth integrand's cross term; every window where the scores tie).
     """
     s, t, stride = integer("s", s, 1), integer("t", t, 1), integer("stride", stride, 1)
     cache = _strata_cache.setdefault(table, {})
@@ -411,6 +430,8 @@ def window_strata_np(table: Table, s: int, t: int, stride: int = 1) -> np.ndarra
         u = u.reshape(Q * Q, t, s, 2)
         rank = lambda v: np.argsort(np.argsort(v, axis=-1, kind="stable"), axis=-1, kind="stable")  # noqa: E731
         F = np.concatenate([rank(u[..., 0].mean(2)), rank(u[..., 1].mean(1))], -1).astype(np.uint32)
+        score = strata_moment_score(F[:, :t], t) + strata_moment_score(F[:, t:], s)
+        F = np.ascontiguousarray(F[score <= np.sort(score)[min(MIN_WINDOWS, len(score)) - 1]])
         F.flags.writeable = False
         cache[(s, t, stride)] = F
     return cache[(s, t, stride)]

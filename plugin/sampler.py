@@ -43,6 +43,7 @@ from art_core.sequence import (
     prefix_np,
     sample_fixed,
     uniform_bits,
+    window_strata_np,
     window_stride,
     window_uniform_bits,
 )
@@ -950,7 +951,7 @@ class ARTSampler(GroupedSampler):
             c = dr.select((dim == 0) | (dim > cfg.paired_dimensions), c, self._orthogonal_cell(dim, h2, s))
         cy = c // s
         cx = c - cy * s
-        W = (-(-cfg.progressive_table.period // stride)) ** 2
+        W = window_strata_np(cfg.progressive_table, s, t, stride).shape[0]
         F = device_strata(DeviceTable.get(cfg.progressive_table, mi.UInt32), s, t, stride)
         w = (h0 % W) * (s + t)
         a, b = dr.gather(mi.UInt32, F, w + cy), dr.gather(mi.UInt32, F, w + t + cx)
