@@ -759,3 +759,23 @@ def test_several_emitters_take_a_lattice_of_offsets(desc, p, k, split):
     else:
         np.testing.assert_array_equal(pts, own)
     assert not (np.ptp(own * M - np.floor(own * M), axis=1) < 1e-3).any()   # the test sees jittered offsets
+
+
+@pytest.mark.parametrize("n", [25, 49, 100])
+def test_kept_strata_windows_lower_the_bilinear_moment(n):
+    """The multi-jittered windows kept score at most 0.6 of a random permutation's on the
+    bilinear moment (:func:`~art_core.sequence.strata_moment_score`), at least 256 of them;
+    at 49 and 100 the delivered sets' rms of c = mean (x - 1/2)(y - 1/2) over pixels is below
+    what every window gives (measured over 16384 pixels: 6.2e-3 / 4.0e-3 with all of them,
+    4.9e-3 / 2.7e-3 kept).  Where the scores tie (s = 3) every window is kept."""
+    from art_core.sequence import strata_grid, strata_moment_score, strata_stride, window_strata_np
+    t = art_core.load_table(None)
+    s, q = strata_grid(n)
+    F = window_strata_np(t, s, q, strata_stride(t, s, q))
+    score = strata_moment_score(F[:, :q], q) + strata_moment_score(F[:, q:], s)
+    assert len(F) >= 256 and score.max() <= 0.6 * (1 / (q - 1) + 1 / (s - 1))
+    if n in (49, 100):
+        pts = light_samples({"type": "art"}, n, 1, pixels=1 << 14, seed=3)[:, :, 0]
+        c = np.sqrt((((pts[..., 0] - 0.5) * (pts[..., 1] - 0.5)).mean(1) ** 2).mean())
+        assert c < {49: 5.5e-3, 100: 3.3e-3}[n], c
+    assert len(window_strata_np(t, 3, 3, strata_stride(t, 3, 3))) == (-(-t.period // strata_stride(t, 3, 3))) ** 2
