@@ -79,6 +79,8 @@ STRATA_Y, JITTER = 0x510E527F, 0x9B05688C
 OA_X, OA_Y, OA_PAIR = 0x1F83D9AB, 0x5BE0CD19, 0x2F9C3A1D
 #: keys of the per-(pixel, dimension) permutations of the array's column values
 OA_PERM_X, OA_PERM_Y = 0x6A09E667, 0xBB67AE85
+#: keys of the multi-jittered sets' offsets inside their 1D strata (a permutation per axis)
+OFFSET_X, OFFSET_Y = 0x082EFA98, 0xEC4E6C89
 #: salt of the dimension whose TEA keys the light group's lattice offset (``emitter_count``)
 SPLIT = 0x428A2F98
 
@@ -475,7 +477,9 @@ def multijittered_np(plan: Plan, keys, j, dim: int = 0, film_keys=None, symmetry
     h1, h2, h3)``: ``(len(j), 2)`` float32.  Cell ``pi(j) = (cx, cy)`` of the ``s x t``
     cells (or, for ``dim >= 1`` of an orthogonal plan, the orthogonal-array cell over the
     film's, whose keys are ``film_keys``), x-sub-stratum ``rho_x[cy] + tau_x`` (mod ``t``),
-    y-sub-stratum ``rho_y[cx] + tau_y`` (mod ``s``), jittered, then a symmetry."""
+    y-sub-stratum ``rho_y[cx] + tau_y`` (mod ``s``), then a symmetry; inside its 1D stratum
+    of ``N``, each axis's offset is sub-stratum ``pi(g)`` of ``N`` (a uniformly rotated
+    permutation of the strata ``g`` per axis), jittered."""
     (s, t, stride), N = _strata(plan), plan.count
     h0, h1, h2, h3 = (np.uint32(np.asarray(h).reshape(())) for h in keys)
     j = np.asarray(j, dtype=np.int64)
@@ -501,6 +505,12 @@ def multijittered_np(plan: Plan, keys, j, dim: int = 0, film_keys=None, symmetry
         gx, gy, dx, dy = gy, gx, dy, dx
     gx = N - 1 - gx if sym & 1 else gx
     gy = N - 1 - gy if sym & 2 else gy
+    if plan.randomize != "none":  # the offsets inside the 1D strata: a permutation of N sub-strata
+        ix = index_np(gx, N, mix_np(h0 ^ np.uint32(OFFSET_X)), mix_np(h2 ^ np.uint32(OFFSET_X)))
+        iy = index_np(gy, N, mix_np(h0 ^ np.uint32(OFFSET_Y)), mix_np(h2 ^ np.uint32(OFFSET_Y)))
+        rcp = np.float32(1.0 / N)
+        dx = (ix.astype(np.float32) + np.minimum(dx, ONE_MINUS)) * rcp
+        dy = (iy.astype(np.float32) + np.minimum(dy, ONE_MINUS)) * rcp
     if offset is not None:  # a light dimension's lattice offset (:func:`split_strata`)
         dx = np.full(j.shape, offset, dtype=np.float32)
     return np.stack([_in_cell_np(gx, dx, N), _in_cell_np(gy, dy, N)], -1)

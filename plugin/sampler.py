@@ -27,6 +27,8 @@ from art_core.samples import OA_PERM_X as _OA_PERM_X
 from art_core.samples import OA_PERM_Y as _OA_PERM_Y
 from art_core.samples import OA_X as _OA_X
 from art_core.samples import OA_Y as _OA_Y
+from art_core.samples import OFFSET_X as _OFFSET_X
+from art_core.samples import OFFSET_Y as _OFFSET_Y
 from art_core.samples import OWEN_X as _OWEN_X
 from art_core.samples import OWEN_Y as _OWEN_Y
 from art_core.samples import SPLIT as _SPLIT
@@ -965,6 +967,13 @@ class ARTSampler(GroupedSampler):
                               dr.select(swap, dy, dx), dr.select(swap, dx, dy))
         gx = dr.select((sym & 1) != 0, N - 1 - gx, gx)
         gy = dr.select((sym & 2) != 0, N - 1 - gy, gy)
+        if cfg.randomize != "none":
+            # the offsets inside the 1D strata: sub-stratum pi(g) of N, pi a uniformly rotated
+            # permutation of the strata per axis (as a net's ranked offsets), then jittered
+            ix = self._index(_mix(h0 ^ _OFFSET_X), _mix(h2 ^ _OFFSET_X), gx)
+            iy = self._index(_mix(h0 ^ _OFFSET_Y), _mix(h2 ^ _OFFSET_Y), gy)
+            dx = (mi.Float(ix) + dr.minimum(dx, float(ONE_MINUS))) * (1.0 / N)
+            dy = (mi.Float(iy) + dr.minimum(dy, float(ONE_MINUS))) * (1.0 / N)
         mask = self._in_light_group(dim) if cfg.split_strata else False
         if mask is not False:  # a light dimension's lattice offset (see _split_lattice)
             dx = self._split_offset(dim) if mask is True else dr.select(mask, self._split_offset(dim), dx)

@@ -395,23 +395,31 @@ def test_only_other_counts_take_the_multi_jittered_sets():
 @pytest.mark.parametrize("p", [3, 9, 25, 49])
 def test_other_counts_sub_cells_are_uniform_and_the_test_sees_the_randomization(p, monkeypatch):
     """One sample falls uniformly into the N x N sub-cells of the multi-jittered set (2N x 2N
-    bins, chi-square): the rotations of the sub-strata and the jitter make it uniform.
-    Without the jitter the samples sit at the sub-cells' centres; without the rotations (at
-    N = 9) the sub-strata keep the bias of the lattice window's ranks -- both are caught."""
+    bins, chi-square) and, along x, into the N^2 sub-strata of its offsets (2N^2 bins): the
+    rotations of the sub-strata, the rotated permutation of the offsets and the jitter make
+    it uniform.  Without the jitter the samples sit at the offsets' centres; without the
+    rotations (at N = 9) the sub-strata keep the bias of the lattice window's ranks -- both
+    are caught."""
     pixels = 1 << 16
 
-    def chi2(bins):
-        pts = light_samples({"type": "art"}, p, 1, pixels=pixels, seed=13)[:, 0, 0]
-        return chi2_fine_cells_n(pts, bins)
-    bins = 2 * p
+    def points():
+        return light_samples({"type": "art"}, p, 1, pixels=pixels, seed=13)[:, 0, 0]
+
+    def chi2_x(pts, n):
+        counts = np.bincount(np.minimum((pts[:, 0] * n).astype(int), n - 1), minlength=n)
+        return ((counts - len(pts) / n) ** 2 / (len(pts) / n)).sum()
+    bins, fine = 2 * p, 2 * p * p
     dof = bins * bins - 1
     limit = dof + 5 * np.sqrt(2 * dof)
-    assert chi2(bins) < limit
+    limit_x = fine - 1 + 5 * np.sqrt(2 * (fine - 1))
+    pts = points()
+    assert chi2_fine_cells_n(pts, bins) < limit and chi2_x(pts, fine) < limit_x
     cls = type(mi.load_dict({"type": "art", "sample_count": p}))
     real = cls._strata_randomization
     monkeypatch.setattr(cls, "_strata_randomization",
                         lambda self, *a: real(self, *a)[:2] + (mi.Float(0.5), mi.Float(0.5)))
-    assert chi2(bins) > limit
+    assert chi2_x(points(), fine) > limit_x
+    chi2 = lambda bins: chi2_fine_cells_n(points(), bins)  # noqa: E731
     if p == 9:
         monkeypatch.setattr(cls, "_strata_randomization",
                             lambda self, *a: (mi.UInt32(0), mi.UInt32(0)) + real(self, *a)[2:])
@@ -779,3 +787,15 @@ def test_kept_strata_windows_lower_the_bilinear_moment(n):
         c = np.sqrt((((pts[..., 0] - 0.5) * (pts[..., 1] - 0.5)).mean(1) ** 2).mean())
         assert c < {49: 5.5e-3, 100: 3.3e-3}[n], c
     assert len(window_strata_np(t, 3, 3, strata_stride(t, 3, 3))) == (-(-t.period // strata_stride(t, 3, 3))) ** 2
+
+
+
+@pytest.mark.parametrize("p", [9, 25, 12])
+def test_other_counts_offsets_inside_the_strata_are_a_permutation(p):
+    """In a pixel's multi-jittered set the offsets inside the N 1D strata of each axis fall
+    in N different sub-strata of 1/N^2 (as a net's ranked offsets): x and y are stratified
+    two levels deep.  Jittered independently they would collide (about 1 - 1/e of them)."""
+    pts = light_samples({"type": "art"}, p, 1, pixels=256, seed=5)[:, :, 0]      # (pixels, p, 2)
+    for a in (0, 1):
+        sub = np.floor(pts[..., a] * p * p).astype(int) % p
+        assert all(len(set(row)) == p for row in sub), a
