@@ -356,18 +356,22 @@ def test_renders_agree_with_independent(tpath, integrator, mode, k):
                              seed=100 + i).numpy() for i in range(4)], 0)
     sc = shadow_scene({"type": "art", "sample_count": 16, "table": tpath, "mode": mode,
                        "light_samples": k}, integrator)
-    ind = shadow_scene({"type": "independent", "sample_count": 16}, integrator)
+    _unbiased_and_better_than_independent(sc, shadow_scene({"type": "independent", "sample_count": 16}, integrator),
+                                          ref)
+
+
+def _unbiased_and_better_than_independent(sc, ind, ref, seeds=8):
+    """Renders of ``sc`` over ``seeds`` seeds: finite, their mean image's mean within the
+    noise of the reference's (unbiased), and a lower MSE than ``ind``'s at the same budget."""
     means, err, err_ind = [], [], []
-    for seed in range(8):
+    for seed in range(seeds):
         img = mi.render(sc, seed=seed).numpy()
         assert np.all(np.isfinite(img))
         means.append(img.mean())
         err.append(np.mean((img - ref) ** 2))
         err_ind.append(np.mean((mi.render(ind, seed=seed).numpy() - ref) ** 2))
-    # unbiased: the image mean agrees with the reference's to within its noise
     se = np.std(means, ddof=1) / np.sqrt(len(means))
     assert abs(np.mean(means) - ref.mean()) < 4 * se + 2e-3 * ref.mean(), (np.mean(means), ref.mean(), se)
-    # and better than independent sampling at the same budget
     assert np.mean(err) < np.mean(err_ind)
 
 
@@ -457,16 +461,7 @@ def test_three_lights_render_unbiased_and_better_than_independent():
                    for i in range(4)], 0)
     sc = _three_lights({"type": "art", "sample_count": 16})
     assert mitsuba_art.check_scene(sc).cfg.split_strata == 16
-    ind = _three_lights({"type": "independent", "sample_count": 16})
-    means, err, err_ind = [], [], []
-    for seed in range(8):
-        img = mi.render(sc, seed=seed).numpy()
-        means.append(img.mean())
-        err.append(np.mean((img - ref) ** 2))
-        err_ind.append(np.mean((mi.render(ind, seed=seed).numpy() - ref) ** 2))
-    se = np.std(means, ddof=1) / np.sqrt(len(means))
-    assert abs(np.mean(means) - ref.mean()) < 4 * se + 2e-3 * ref.mean(), (np.mean(means), ref.mean(), se)
-    assert np.mean(err) < np.mean(err_ind)
+    _unbiased_and_better_than_independent(sc, _three_lights({"type": "independent", "sample_count": 16}), ref)
 
 
 def test_mode_aliases_and_auto_light_samples(tpath):
