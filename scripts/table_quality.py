@@ -10,7 +10,8 @@ random top-level tiles with random symmetries, as the table holds them and as th
 sampler delivers them (net projections; ``randomize=owen``, the default, and ``digits``: a
 digital shift below the level at which a sample is uniform, with or without the nested
 scramble of the digits down to the 1D strata; and the default without the table's spaced net
-flips, ``closest flips``), next to Owen-scrambled Sobol, one pixel of
+flips, ``closest flips``; and the dimensions after the film's, ``light dimensions``: the table's
+light variant), next to Owen-scrambled Sobol, one pixel of
 Mitsuba's ``multijitter`` and jittered sampling (square N):
 integration MSE of half-planes (the shadow-edge proxy), Gaussians and linear ramps (the same
 functions for every sampler), the fraction of filled 1D strata, and the mean normalized minimum
@@ -36,6 +37,7 @@ import numpy as np
 from checkout import ROOT  # this checkout's art_core and mitsuba_art, not an installed copy
 
 from art_core import analysis, load_table, tables
+from art_core.flips import light_table
 from art_core.lattice import environment_points
 from art_core.sequence import sample_np
 
@@ -43,6 +45,7 @@ NS = (4, 16, 64, 256, 1024)
 DEFAULT_ROW = "ART (sampler: nets, randomize=owen)"           # what the art sampler delivers by default
 DIGITS_ROW = "ART (sampler: nets, randomize=digits)"
 CLOSEST_ROW = "ART (sampler: nets, closest flips)"              # the default without the spaced flips
+LIGHT_ROW = "ART (sampler: light dimensions)"                   # dimensions 1, 2, ...: the light variant's flips
 KINDS = ("halfplane", "gaussian", "ramp")
 #: The point-set bars of the unbiased low-discrepancy ART issue (for the shipped default).
 BARS = {"occupancy": 1.0, "halfplane_vs_sobol": 1.1, "gaussian_vs_sobol": 1.25, "ramp_vs_multijitter": 1.25,
@@ -110,6 +113,7 @@ def evaluate(table, Ns=NS, tiles=128, n_functions=256, seed=0):
                 DEFAULT_ROW: randomized(table, N, tile, sym, np.random.default_rng(keys), randomize="owen"),
                 DIGITS_ROW: randomized(table, N, tile, sym, np.random.default_rng(keys), randomize="digits"),
                 CLOSEST_ROW: randomized(table, N, tile, sym, np.random.default_rng(keys), spaced=False),
+                LIGHT_ROW: randomized(light_table(table), N, tile, sym, np.random.default_rng(keys)),
                 "Owen-Sobol": analysis.sobol_owen(N, rng=rng, n_sets=tiles),
                 "multijitter (Mitsuba)": multijitter(N, tiles, seed)}
         if math.isqrt(N) ** 2 == N:
@@ -227,12 +231,14 @@ def main(argv=None) -> int:
         env["after snapping (table)"] = analysis.normalized_min_distance(after, toroidal=True)
         checks = {"the sampler's default randomized sequences": bars(rows, env["after snapping (table)"]),
                   "randomize=digits": bars(rows, env["after snapping (table)"], DIGITS_ROW),
-                  "closest flips": bars(rows, env["after snapping (table)"], CLOSEST_ROW)}
+                  "closest flips": bars(rows, env["after snapping (table)"], CLOSEST_ROW),
+                  "light dimensions": bars(rows, env["after snapping (table)"], LIGHT_ROW)}
         md.append(markdown(table.name, table, rows, env, checks))
         report[table.name] = {"rows": rows, "environment_min_distance": env,
                               "bars": checks["the sampler's default randomized sequences"],
                               "bars_digits": checks["randomize=digits"],
                               "bars_closest_flips": checks["closest flips"],
+                              "bars_light_dimensions": checks["light dimensions"],
                               "provenance_seed": table.provenance.get("seed")}
         all_rows += rows
         if not args.no_figures:
