@@ -60,6 +60,7 @@ from .validate import integer
 __all__ = ["Plan", "ART", "RANDOMIZE", "INDEX_SCRAMBLES", "AUTO_PROJECTIONS", "STRATA_LIMIT", "seed_hash",
            "pixel_seed", "pixel_seed_np", "pixel_keys", "resolve_projections", "strata_for", "odd_prime",
            "index_np", "scrambled_index_np", "progressive_np", "multijittered_np", "delivered_np", "split_strata",
+           "offset_order_np",
            "split_offset_np"]
 
 #: How an ART sample is made uniform over the sampler's randomization.
@@ -445,6 +446,27 @@ def _in_cell_np(c, local, count: int) -> np.ndarray:
     return np.minimum(np.minimum(g, up.view(np.float32)), ONE_MINUS)
 
 
+@functools.lru_cache(maxsize=8)
+def offset_order_np(n: int) -> np.ndarray:
+    """The order of the offsets inside the ``n`` 1D strata of a multi-jittered set: stratum
+    ``g`` takes sub-stratum ``sigma(g)``, the rank of ``g``'s base-2 radical inverse among
+    those of ``0 .. n-1`` (read-only uint32): neighbouring strata get offsets far apart, as
+    in a van der Corput sequence.  The sampler rotates it uniformly per (pixel, dimension).
+
+    >>> offset_order_np(5).tolist()                  # radical inverses 0, .5, .25, .75, .125
+    [0, 3, 2, 4, 1]
+    """
+    n = integer("n", n, 1)
+    g = np.arange(n, dtype=np.uint32)
+    rev = np.zeros(n, dtype=np.uint64)
+    for b in range(32):
+        rev |= ((g.astype(np.uint64) >> np.uint64(b)) & np.uint64(1)) << np.uint64(31 - b)
+    sigma = np.empty(n, dtype=np.uint32)
+    sigma[np.argsort(rev, kind="stable")] = np.arange(n, dtype=np.uint32)
+    sigma.setflags(write=False)
+    return sigma
+
+
 def _strata(plan: Plan) -> tuple:
     """``plan.strata``, which a multi-jittered dimension needs (``ValueError`` if the plan has none)."""
     if plan.strata is None:
@@ -478,8 +500,8 @@ def multijittered_np(plan: Plan, keys, j, dim: int = 0, film_keys=None, symmetry
     cells (or, for ``dim >= 1`` of an orthogonal plan, the orthogonal-array cell over the
     film's, whose keys are ``film_keys``), x-sub-stratum ``rho_x[cy] + tau_x`` (mod ``t``),
     y-sub-stratum ``rho_y[cx] + tau_y`` (mod ``s``), then a symmetry; inside its 1D stratum
-    of ``N``, each axis's offset is sub-stratum ``pi(g)`` of ``N`` (a uniformly rotated
-    permutation of the strata ``g`` per axis), jittered."""
+    ``g`` of ``N``, each axis's offset is sub-stratum ``sigma(g) + r`` (mod ``N``) of ``N``
+    (:func:`offset_order_np`, ``r`` a uniform rotation per axis), jittered."""
     (s, t, stride), N = _strata(plan), plan.count
     h0, h1, h2, h3 = (np.uint32(np.asarray(h).reshape(())) for h in keys)
     j = np.asarray(j, dtype=np.int64)
@@ -506,8 +528,9 @@ def multijittered_np(plan: Plan, keys, j, dim: int = 0, film_keys=None, symmetry
     gx = N - 1 - gx if sym & 1 else gx
     gy = N - 1 - gy if sym & 2 else gy
     if plan.randomize != "none":  # the offsets inside the 1D strata: a permutation of N sub-strata
-        ix = index_np(gx, N, mix_np(h0 ^ np.uint32(OFFSET_X)), mix_np(h2 ^ np.uint32(OFFSET_X)))
-        iy = index_np(gy, N, mix_np(h0 ^ np.uint32(OFFSET_Y)), mix_np(h2 ^ np.uint32(OFFSET_Y)))
+        sigma = offset_order_np(N).astype(np.uint64)
+        rx, ry = (int(mul_hi_np(mix_np(h2 ^ np.uint32(k)), N)) for k in (OFFSET_X, OFFSET_Y))
+        ix, iy = ((sigma[np.asarray(g, dtype=np.int64)] + np.uint64(r)) % np.uint64(N) for g, r in ((gx, rx), (gy, ry)))
         rcp = np.float32(1.0 / N)
         dx = (ix.astype(np.float32) + np.minimum(dx, ONE_MINUS)) * rcp
         dy = (iy.astype(np.float32) + np.minimum(dy, ONE_MINUS)) * rcp

@@ -33,7 +33,7 @@ from art_core.samples import OWEN_X as _OWEN_X
 from art_core.samples import OWEN_Y as _OWEN_Y
 from art_core.samples import SPLIT as _SPLIT
 from art_core.samples import STRATA_Y as _STRATA_Y
-from art_core.samples import gf_mul_np, net_inverse_np, pixel_seed, seed_hash
+from art_core.samples import gf_mul_np, net_inverse_np, offset_order_np, pixel_seed, seed_hash
 from art_core.scramble import kensler_pow2 as _permute_pow2
 from art_core.scramble import mix as _mix
 from art_core.screen import device_screen, screen_tiles, screen_uniform_bits
@@ -83,6 +83,14 @@ def _gf_pair_table(m):
         t = np.arange(s - 1)
         l1, l2 = 1 + (2 * t) % (s - 1), 1 + (2 * t + 1) % (s - 1)
         _DEVICE_ARRAYS[key] = mi.UInt32((mul[l1] | (mul[l2] << np.uint32(16))).ravel())
+    return _DEVICE_ARRAYS[key]
+
+
+def _offset_order(n):
+    """:func:`art_core.samples.offset_order_np` on the device."""
+    key = (mi.variant(), "offset order", n)
+    if key not in _DEVICE_ARRAYS:
+        _DEVICE_ARRAYS[key] = mi.UInt32(offset_order_np(n))
     return _DEVICE_ARRAYS[key]
 
 
@@ -968,10 +976,11 @@ class ARTSampler(GroupedSampler):
         gx = dr.select((sym & 1) != 0, N - 1 - gx, gx)
         gy = dr.select((sym & 2) != 0, N - 1 - gy, gy)
         if cfg.randomize != "none":
-            # the offsets inside the 1D strata: sub-stratum pi(g) of N, pi a uniformly rotated
-            # permutation of the strata per axis (as a net's ranked offsets), then jittered
-            ix = self._index(_mix(h0 ^ _OFFSET_X), _mix(h2 ^ _OFFSET_X), gx)
-            iy = self._index(_mix(h0 ^ _OFFSET_Y), _mix(h2 ^ _OFFSET_Y), gy)
+            # the offsets inside the 1D strata: sub-stratum sigma(g) + r of N (the strata's
+            # radical-inverse order, uniformly rotated per axis), as a net's ranked offsets
+            sigma = _offset_order(N)
+            ix = _add_mod(dr.gather(mi.UInt32, sigma, gx), dr.mul_hi(_mix(h2 ^ _OFFSET_X), mi.UInt32(N)), N)
+            iy = _add_mod(dr.gather(mi.UInt32, sigma, gy), dr.mul_hi(_mix(h2 ^ _OFFSET_Y), mi.UInt32(N)), N)
             dx = (mi.Float(ix) + dr.minimum(dx, float(ONE_MINUS))) * (1.0 / N)
             dy = (mi.Float(iy) + dr.minimum(dy, float(ONE_MINUS))) * (1.0 / N)
         mask = self._in_light_group(dim) if cfg.split_strata else False
