@@ -39,12 +39,13 @@ from .flips import (  # noqa: F401  (the flips as data, also reachable from here
     NetFlips,
     apply_flips,
     flips_between,
+    flips_variant,
     free_depth,
     load_flips,
     net_flips,
 )
 from .sequence import prefix_np
-from .table import Table
+from .table import Table, load_table
 
 __all__ = ["NetFlips", "SPACED_M", "SHARED_SHIFT_DIGITS", "SHIPPED_NETS", "LIGHT_MOMENT", "build_flips", "load_flips",
            "reusable", "net_flips", "free_depth", "optimize", "apply_flips", "flips_between", "shipped_table"]
@@ -224,8 +225,6 @@ def optimize(F, m: int, keys, sweeps: int = 2, progress: bool = False, chunk: in
 def shipped_table(name: str) -> Table:
     """The table an entry of :data:`SHIPPED_NETS` builds for: ``table`` or ``table.variant``
     (:func:`~art_core.flips.flips_variant` of the shipped table)."""
-    from .flips import flips_variant
-    from .table import load_table
     base, _, variant = name.partition(".")
     return flips_variant(load_table(base), variant)
 

@@ -202,7 +202,7 @@ class SamplerConfig(GroupConfig):
         if self.projections == "nets":
             # read (and checksum) the spaced-nets files now, not at the first render
             from art_core.flips import net_flips
-            for t in {self.progressive_table, self.table, getattr(self, "light_table", self.table)}:
+            for t in {self.progressive_table, self.table, self.light_table}:
                 try:
                     net_flips(t)
                 except TableError as e:

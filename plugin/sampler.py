@@ -45,7 +45,6 @@ from art_core.sequence import (
     prefix_np,
     sample_fixed,
     uniform_bits,
-    window_strata_np,
     window_stride,
     window_uniform_bits,
 )
@@ -961,8 +960,8 @@ class ARTSampler(GroupedSampler):
             c = dr.select((dim == 0) | (dim > cfg.paired_dimensions), c, self._orthogonal_cell(dim, h2, s))
         cy = c // s
         cx = c - cy * s
-        W = window_strata_np(cfg.progressive_table, s, t, stride).shape[0]
         F = device_strata(DeviceTable.get(cfg.progressive_table, mi.UInt32), s, t, stride)
+        W = dr.width(F) // (s + t)  # the windows kept (window_strata_np)
         w = (h0 % W) * (s + t)
         a, b = dr.gather(mi.UInt32, F, w + cy), dr.gather(mi.UInt32, F, w + t + cx)
         tx, ty, dx, dy = self._strata_randomization(h0, h3, c, s, t)
@@ -975,15 +974,16 @@ class ARTSampler(GroupedSampler):
                               dr.select(swap, dy, dx), dr.select(swap, dx, dy))
         gx = dr.select((sym & 1) != 0, N - 1 - gx, gx)
         gy = dr.select((sym & 2) != 0, N - 1 - gy, gy)
+        mask = self._in_light_group(dim) if cfg.split_strata else False
         if cfg.randomize != "none":
             # the offsets inside the 1D strata: sub-stratum sigma(g) + r of N (the strata's
             # radical-inverse order, uniformly rotated per axis), as a net's ranked offsets
             sigma = _offset_order(N)
-            ix = _add_mod(dr.gather(mi.UInt32, sigma, gx), dr.mul_hi(_mix(h2 ^ _OFFSET_X), mi.UInt32(N)), N)
+            if mask is not True:  # (x's is replaced by the emitter lattice's in the light group)
+                ix = _add_mod(dr.gather(mi.UInt32, sigma, gx), dr.mul_hi(_mix(h2 ^ _OFFSET_X), mi.UInt32(N)), N)
+                dx = (mi.Float(ix) + dr.minimum(dx, float(ONE_MINUS))) * (1.0 / N)
             iy = _add_mod(dr.gather(mi.UInt32, sigma, gy), dr.mul_hi(_mix(h2 ^ _OFFSET_Y), mi.UInt32(N)), N)
-            dx = (mi.Float(ix) + dr.minimum(dx, float(ONE_MINUS))) * (1.0 / N)
             dy = (mi.Float(iy) + dr.minimum(dy, float(ONE_MINUS))) * (1.0 / N)
-        mask = self._in_light_group(dim) if cfg.split_strata else False
         if mask is not False:  # a light dimension's lattice offset (see _split_lattice)
             dx = self._split_offset(dim) if mask is True else dr.select(mask, self._split_offset(dim), dx)
         return mi.Point2f(_in_cell(mi.Float(gx), dx, N), _in_cell(mi.Float(gy), dy, N))
