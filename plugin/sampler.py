@@ -52,9 +52,11 @@ from art_core.sequence import (
 from . import ld, zsobol
 from .config import LDConfig, SamplerConfig, ZSobolConfig
 
-#: ``screen_space``: the lowest Morton levels whose digit permutation is shared by the
-#: whole block, chosen by measurement (docs/sampler.md, "Screen space").
-SHARED_LEVELS = 2
+#: ``screen_space``: the permutations of the two lowest Morton digits, the same under every
+#: parent (then XORed with a digit hashed per block and dimension): pixel (x, y) of a 4 x 4
+#: tile takes chunk residue ``x0 + 2 y0 + 4 y1 + 8 x1`` (bits of x, y mod 4), the best of
+#: the 24 x 24 pairs by a search (docs/sampler.md, "Screen space").
+SHARED_PERMUTATIONS = (zsobol.pack_permutation((0, 1, 2, 3)), zsobol.pack_permutation((0, 2, 1, 3)))
 
 #: Hash inputs that separate the per-pixel group keys from the per-dimension ones.
 _WINDOW_KEY, _GROUP_KEY, _SCREEN_KEY, _FILM_ORDER_KEY = 0x7A11ED5, 0x6E0C1A55, 0x5C4EE17, 0x3C6EF372
@@ -615,18 +617,19 @@ class ARTSampler(GroupedSampler):
             K += 1
         return K if window_stride(c.table, n << 2 * K, c.window) else 0
 
-    def _chunk(self, key):
+    def _chunk(self, key, film=False):
         """``screen_space``: this lane's pixel's chunk in its block's sequence for the
         dimension keyed by ``key`` -- its Morton code, every base-4 digit permuted by a
-        hash of the digits above it (Ahmed & Wonka 2020), except that the lowest
-        :data:`SHARED_LEVELS` digits take one permutation per block and dimension, so
+        hash of the digits above it (Ahmed & Wonka 2020), except that outside the
+        ``film`` the lowest two take :data:`SHARED_PERMUTATIONS` under every parent, so
         that every 2 x 2 and 4 x 4 window of pixels, aligned or not, holds every chunk
-        residue mod 4 and 16: uniform over the block's 4^K chunks.  None without
-        ``screen_space``."""
+        residue mod 4 and 16 (the film's jitter in one fixed tile repeated over the block
+        aliases with the image's edges).  Uniform over the block's 4^K chunks.  None
+        without ``screen_space``."""
         if self.cfg.screen_space == "none":
             return None
         return zsobol.index_code(self.m_block_code, self.cfg.screen_levels, 0, _mix(key ^ _SCREEN_KEY),
-                                 SHARED_LEVELS)
+                                 () if film else SHARED_PERMUTATIONS)
 
     def _seed_group(self):
         if self.cfg.screen_space != "none":
@@ -656,7 +659,7 @@ class ARTSampler(GroupedSampler):
         Kg = self._group_plan()[0]
         if Kg:  # the pixel's chunk of its block's window sequence
             chunk = zsobol.index_code(self.m_group_code, Kg, 0, _mix(self.m_group.x ^ _SCREEN_KEY),
-                                      SHARED_LEVELS)
+                                      SHARED_PERMUTATIONS)
             self.m_group_index = chunk * _pow2(self.cfg.sample_count) + self.m_group_index
 
     def advance(self):
@@ -818,7 +821,7 @@ class ARTSampler(GroupedSampler):
         # h0: tile, shift and scramble; h1: symmetry (3 bits) and index key; h2: index
         # rotation and x shift; h3: y shift and scramble (Burley's hash mixes each again)
         h0, h1, h2, h3 = self._keys(dim)
-        chunk = self._chunk(h0)
+        chunk = self._chunk(h0, film=known == 0)
         # dimensions 1 .. paired_dimensions take an orthogonal-array cell over the film's
         paired = cfg.net_orthogonal and known != 0 and (known is None or known <= cfg.paired_dimensions)
         kx, ky = self._shift_keys(h2 ^ h0, h3, bits)
@@ -890,7 +893,7 @@ class ARTSampler(GroupedSampler):
     def _net_cell(self, h0, h1, j, n, depth, bits):
         """The final s x s cell (after the symmetry; the shift and scramble act below
         it) of index ``j`` of the tile and symmetry keyed by ``h0``, ``h1``: (cx, cy)."""
-        X, Y = self._fixed(h0, j, n, depth, bits, self._chunk(h0))
+        X, Y = self._fixed(h0, j, n, depth, bits, self._chunk(h0, film=True))
         return _cell_after_symmetry(X, Y, h1 & 7, (n.bit_length() - 1) // 2)
 
     def _in_net_cell(self, h0, cell, n, bits, chunk=None, table=None):

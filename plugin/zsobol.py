@@ -30,11 +30,24 @@ from art_core.scramble import mix_np as _mix32
 from . import ld
 
 __all__ = ["PERMUTATIONS", "index_bits", "morton_np", "index_np", "point_np", "dimension_key_np",
-           "morton", "index", "index_code", "point", "dimension_key", "mix"]
+           "morton", "index", "index_code", "pack_permutation", "point", "dimension_key", "mix"]
 
 _M32 = 0xFFFFFFFF
-#: The 24 permutations of {0, 1, 2, 3}, each packed as four 2-bit entries (entry d at bits 2d).
-PERMUTATIONS = tuple(sum(v << (2 * d) for d, v in enumerate(p)) for p in itertools.permutations(range(4)))
+
+
+def pack_permutation(p) -> int:
+    """A permutation of {0, 1, 2, 3} as four 2-bit entries (entry d at bits 2d).
+
+    >>> PERMUTATIONS.index(pack_permutation((0, 1, 2, 3)))
+    0
+    """
+    if sorted(p) != [0, 1, 2, 3]:
+        raise ValueError(f"not a permutation of 0..3: {p}")
+    return sum(v << (2 * d) for d, v in enumerate(p))
+
+
+#: The 24 permutations of {0, 1, 2, 3}, packed.
+PERMUTATIONS = tuple(pack_permutation(p) for p in itertools.permutations(range(4)))
 _DIM_SALT, _LEVEL_SALT, _OWEN_Y = 0x55555555, 0x68E31DA4, 0xB5297A4D
 
 
@@ -130,23 +143,25 @@ def index(x, y, j, levels, m, key):
     return index_code((morton(x, y) << m) | j if m < 32 else j, levels, m, key)
 
 
-def index_code(code, levels, m, key, shared=0):
+def index_code(code, levels, m, key, shared=()):
     """:func:`index` of the unpermuted index ``code`` (Morton code, then sample bits).
-    ``shared``: the lowest ``shared`` base-4 digits take one permutation per level (keyed
-    by ``key`` alone, not by the digits above)."""
+    ``shared``: permutations (packed as :data:`PERMUTATIONS`' entries) of the lowest
+    ``len(shared)`` base-4 digits, the same under every parent, each followed by an XOR
+    with a digit hashed from ``key`` and the level alone (so that each digit stays uniform)."""
     import drjit as dr
     UInt = type(key)
     total, low = 2 * levels + m, m & 1
     perms = UInt(PERMUTATIONS)
     out = UInt(0)
-    for shift in range(low, total, 2):
-        higher = code >> (shift + 2) if shift + 2 < 32 else UInt(0)
-        if shift < low + 2 * shared:
-            higher = UInt(0)
-        h = mix(higher ^ mix(key + (shift * _LEVEL_SALT & _M32)))
-        p = dr.gather(UInt, perms, ((h >> 8) * 24) >> 24)
+    for level, shift in enumerate(range(low, total, 2)):
         d = (code >> shift) & 3
-        out |= ((p >> (d << 1)) & 3) << shift
+        if level < len(shared):
+            digit = ((UInt(shared[level]) >> (d << 1)) & 3) ^ (mix(mix(key + (shift * _LEVEL_SALT & _M32))) >> 30)
+        else:
+            higher = code >> (shift + 2) if shift + 2 < 32 else UInt(0)
+            h = mix(higher ^ mix(key + (shift * _LEVEL_SALT & _M32)))
+            digit = (dr.gather(UInt, perms, ((h >> 8) * 24) >> 24) >> (d << 1)) & 3
+        out |= digit << shift
     if low:
         out |= (code & 1) ^ (mix((code >> 1) ^ key) & 1)
     return out

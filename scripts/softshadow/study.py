@@ -959,9 +959,9 @@ def figures(cfg: StudyConfig, rows, progress=None):
     fcfg = dataclasses.replace(cfg, res=res)
     p0 = _p0(rows)
     cells = [(r["sampler"], r["p"], r["k"]) for r in rows if r["p"] == p0]
-    ref_scene = _load(fcfg, "independent", 64, 16)
-    it = range(2)
-    ref = np.mean([render(ref_scene, seed=REFERENCE_SEED + i)[0] for i in it], 0)
+    # its reference: 2 passes of 64 x 16 independent samples, cached as the study's is
+    ref = reference(dataclasses.replace(fcfg, ref_sampler="independent", ref_spp=64, ref_light_samples=16,
+                                        ref_passes=2))[0]
     images = {}
     it = progress(cells, desc=f"figures {Path(cfg.scene).stem} ({res}²)", leave=False) if progress else cells
     (out / f"renders_{res}").mkdir(parents=True, exist_ok=True)
