@@ -35,3 +35,28 @@ def test_table_quality_reports_the_point_set_bars(tmp_path):
     for N in (4, 16):
         assert bars[f"every 1D stratum filled at N={N}"]["met"]
         assert bars[f"ramp MSE <= 1.25x multijitter at N={N}"]["value"] < 0.2
+
+
+def test_screen_tile_search_ranks_every_tile_and_its_model_is_exact_at_the_limits(tmp_path):
+    """The tile search end to end on a small configuration: one row per tile (36 up to the
+    XOR) and model; the sampler's tile is one of them; and the model's error is that of
+    the points it draws (a half-plane that covers the square has none); a sample count it
+    has no block size for is refused."""
+    import csv
+
+    import numpy as np
+
+    from mitsuba_art.sampler import SHARED_PERMUTATIONS
+    script = _script("screen_tile")
+    assert script.main(["--spp", "1", "--trials", "2", "--out", str(tmp_path)]) == 0
+    rows = list(csv.DictReader(open(tmp_path / "tiles.csv")))
+    assert len(rows) == 36 * len(script.MODELS)
+    assert all(float(r["pmse1_vs_hashed"]) > 0 for r in rows)
+    ours = tuple("".join(str(p >> 2 * d & 3) for d in range(4)) for p in SHARED_PERMUTATIONS)
+    assert ours in {(r["p0"], r["p1"]) for r in rows}
+    model = script.Model(1, 30.0, 0.0)
+    model.t[:] = 2.0                                             # every half-plane covers the square
+    model.area = np.ones_like(model.area)
+    assert model.pmse1(None, 1, 0) == 0.0
+    with pytest.raises(SystemExit):
+        script.main(["--spp", "2", "--out", str(tmp_path)])
