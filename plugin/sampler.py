@@ -57,6 +57,11 @@ from .config import LDConfig, SamplerConfig, ZSobolConfig
 #: tile takes chunk residue ``x0 + 2 y0 + 4 y1 + 8 x1`` (bits of x, y mod 4), the best of
 #: the 24 x 24 pairs by a search (docs/sampler.md, "Screen space").
 SHARED_PERMUTATIONS = (zsobol.pack_permutation((0, 1, 2, 3)), zsobol.pack_permutation((0, 2, 1, 3)))
+#: The film's tile at one sample per pixel (every digit hashed at more): residue
+#: ``(x0 ^ y0) + 2 y0 + 4 (x1 ^ y1) + 8 x1``, the jitters' halves of x a checkerboard.  Of
+#: the film model's best tiles the one that gained in the renders on every scene; the
+#: light dimensions' tile in the film costs up to 1.3x (docs/sampler.md, "Screen space").
+FILM_PERMUTATIONS = (zsobol.pack_permutation((0, 1, 3, 2)), zsobol.pack_permutation((0, 3, 1, 2)))
 
 #: Hash inputs that separate the per-pixel group keys from the per-dimension ones.
 _WINDOW_KEY, _GROUP_KEY, _SCREEN_KEY, _FILM_ORDER_KEY = 0x7A11ED5, 0x6E0C1A55, 0x5C4EE17, 0x3C6EF372
@@ -620,16 +625,16 @@ class ARTSampler(GroupedSampler):
     def _chunk(self, key, film=False):
         """``screen_space``: this lane's pixel's chunk in its block's sequence for the
         dimension keyed by ``key`` -- its Morton code, every base-4 digit permuted by a
-        hash of the digits above it (Ahmed & Wonka 2020), except that outside the
-        ``film`` the lowest two take :data:`SHARED_PERMUTATIONS` under every parent, so
-        that every 2 x 2 and 4 x 4 window of pixels, aligned or not, holds every chunk
-        residue mod 4 and 16 (the film's jitter in one fixed tile repeated over the block
-        aliases with the image's edges).  Uniform over the block's 4^K chunks.  None
-        without ``screen_space``."""
+        hash of the digits above it (Ahmed & Wonka 2020), except that the lowest two take
+        one 4 x 4 tile of permutations under every parent, so that every 2 x 2 and 4 x 4
+        window of pixels, aligned or not, holds every chunk residue mod 4 and 16:
+        :data:`SHARED_PERMUTATIONS`, or in the ``film`` :data:`FILM_PERMUTATIONS` at one
+        sample per pixel and none (every digit hashed) at more.  Uniform over the
+        block's 4^K chunks.  None without ``screen_space``."""
         if self.cfg.screen_space == "none":
             return None
-        return zsobol.index_code(self.m_block_code, self.cfg.screen_levels, 0, _mix(key ^ _SCREEN_KEY),
-                                 () if film else SHARED_PERMUTATIONS)
+        tile = (FILM_PERMUTATIONS if self.cfg.sample_count == 1 else ()) if film else SHARED_PERMUTATIONS
+        return zsobol.index_code(self.m_block_code, self.cfg.screen_levels, 0, _mix(key ^ _SCREEN_KEY), tile)
 
     def _seed_group(self):
         if self.cfg.screen_space != "none":

@@ -10,11 +10,15 @@ to the XOR) in a model of soft-shadow pixels: pixel ``p`` integrates the half-pl
 drifting smoothly across the screen, from ``spp`` points of one fully Owen-scrambled
 Sobol (0,2)-sequence per block (the ``zsobol`` map above the tile).  The score is
 ``pmse1``, the mean square of the error image after a normalized Gaussian of sigma = 1
-pixel, relative to Ahmed & Wonka's map (every digit hashed); lower is better.
+pixel, relative to Ahmed & Wonka's map (every digit hashed); lower is better.  With
+``--film`` the model is the film's instead: one sample per pixel jitters its position,
+and the image is a sum of straight edges across the block (the pixel's value is its
+coverage).
 
     python scripts/screen_tile.py --spp 1,4 --trials 100
+    python scripts/screen_tile.py --film --trials 60
 
-writes ``results/screen_tile/tiles.csv`` (one row per tile, model and sample count).
+write ``results/screen_tile/tiles.csv`` (``film_tiles.csv``): one row per tile and model.
 """
 import argparse
 import csv
@@ -77,17 +81,50 @@ class Model:
         out = []
         for _ in range(trials):
             j = rng.permuted(np.tile(np.arange(self.spp), (self.code.size, 1)), axis=1)
-            n = (self.chunks(rng, tile)[:, None] << self.m) | j
-            X, Y = np.zeros_like(n), np.zeros_like(n)
-            for b in range(bits):
-                bit = (n >> b) & 1
-                X |= bit << (31 - b)
-                Y ^= np.where(bit == 1, SOBOL2[b], 0)
-            X, Y = (owen(V, rng) * 2.0 ** -32 - 0.5 for V in (X, Y))
+            X, Y = (V - 0.5 for V in sobol_points((self.chunks(rng, tile)[:, None] << self.m) | j, bits, rng))
             f = (X * np.cos(self.a)[:, None] + Y * np.sin(self.a)[:, None] < self.t[:, None]).mean(1)
             e = (f - self.area).reshape(1 << self.K, 1 << self.K)
             out.append(np.mean(gaussian_filter(e, 1.0, mode="wrap") ** 2))
         return float(np.mean(out))
+
+
+class FilmModel(Model):
+    """One block of pixels at 1 spp whose integrand is the image over the pixel's square:
+    six straight edges at random angles and offsets (``seed``), of weights 0.3 ... 0.8."""
+
+    def __init__(self, seed):
+        self.spp, self.m, self.K = 1, 0, 6
+        y, x = np.divmod(np.arange(4 ** self.K), 1 << self.K)
+        self.x, self.y, self.code = x, y, morton(x, y)
+        rng = np.random.default_rng(seed)
+        self.edges = [(rng.uniform(0, 2 * np.pi), rng.uniform(-20, 20)) for _ in range(6)]
+        g = (np.arange(32) + 0.5) / 32
+        gx, gy = (v.ravel() for v in np.meshgrid(g, g))
+        self.area = np.array([self.image(px + gx, py + gy).mean() for px, py in zip(x, y)])
+
+    def image(self, X, Y):
+        c = 1 << (self.K - 1)
+        return sum((0.3 + 0.1 * k) * ((X - c) * np.cos(a) + (Y - c) * np.sin(a) < t)
+                   for k, (a, t) in enumerate(self.edges))
+
+    def pmse1(self, tile, trials, seed):
+        rng = np.random.default_rng(seed)
+        out = []
+        for _ in range(trials):
+            X, Y = sobol_points(self.chunks(rng, tile), 2 * self.K, rng)
+            e = (self.image(self.x + X, self.y + Y) - self.area).reshape(1 << self.K, 1 << self.K)
+            out.append(np.mean(gaussian_filter(e, 1.0, mode="wrap") ** 2))
+        return float(np.mean(out))
+
+
+def sobol_points(n, bits, rng):
+    """Points ``n`` (``bits``-digit indices) of one Owen-scrambled Sobol (0,2)-sequence in [0, 1)^2."""
+    X, Y = np.zeros_like(n), np.zeros_like(n)
+    for b in range(bits):
+        bit = (n >> b) & 1
+        X |= bit << (31 - b)
+        Y ^= np.where(bit == 1, SOBOL2[b], 0)
+    return (owen(V, rng) * 2.0 ** -32 for V in (X, Y))
 
 
 def owen(V, rng, depth=16):
@@ -108,6 +145,7 @@ def main(argv=None):
     ap.add_argument("--spp", default="1,4", help="comma-separated sample counts (1, 4, 16)")
     ap.add_argument("--trials", type=int, default=100, help="renders of the model per tile")
     ap.add_argument("--seed", type=int, default=11)
+    ap.add_argument("--film", action="store_true", help="the film's model (1 spp; three images of edges)")
     ap.add_argument("--out", default="results/screen_tile")
     args = ap.parse_args(argv)
     spps = [int(s) for s in args.spp.split(",")]
@@ -115,17 +153,21 @@ def main(argv=None):
         raise SystemExit(f"--spp: each count must be 1, 4 or 16, got {args.spp}")
     from tqdm import tqdm
     tiles = [(tuple(map(int, p0)), tuple(map(int, p1))) for p0 in PERMS if p0[0] == 0 for p1 in PERMS if p1[0] == 0]
+    models = ([({"spp": 1, "image": s}, lambda s=s: FilmModel(s)) for s in range(3)] if args.film else
+              [({"spp": spp, "scale": sc, "phase": ph}, lambda a=(spp, sc, ph): Model(*a))
+               for spp, (sc, ph) in itertools.product(spps, MODELS)])
     rows = []
-    for spp, (scale, phase) in tqdm(list(itertools.product(spps, MODELS)), desc="models"):
-        model = Model(spp, scale, phase)
+    for info, make in tqdm(models, desc="models"):
+        model = make()
         hashed = model.pmse1(None, args.trials, args.seed)
-        for p0, p1 in tqdm(tiles, desc=f"{spp} spp, scale {scale:g}", leave=False):
+        for p0, p1 in tqdm(tiles, desc=" ".join(f"{k} {v:g}" for k, v in info.items()), leave=False):
             v = model.pmse1(tile_of(np.array(p0), np.array(p1)), args.trials, args.seed)
-            rows.append({"spp": spp, "scale": scale, "phase": phase, "p0": "".join(map(str, p0)),
-                         "p1": "".join(map(str, p1)), "pmse1": v, "pmse1_vs_hashed": v / hashed})
+            rows.append({**info, "p0": "".join(map(str, p0)), "p1": "".join(map(str, p1)), "pmse1": v,
+                         "pmse1_vs_hashed": v / hashed})
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    with open(out / "tiles.csv", "w", newline="") as f:
+    name = "film_tiles.csv" if args.film else "tiles.csv"
+    with open(out / name, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
@@ -137,7 +179,7 @@ def main(argv=None):
     for (p0, p1), v in best[:5]:
         print(f"  {p0} {p1}: " + " ".join(f"{x:.3f}" for x in v))
     print(f"  ... worst {best[-1][0]}: " + " ".join(f"{x:.3f}" for x in best[-1][1]))
-    print(f"tiles          {out / 'tiles.csv'}")
+    print(f"tiles          {out / name}")
     return 0
 
 

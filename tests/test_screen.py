@@ -212,29 +212,32 @@ def test_the_pixel_order_is_a_bijection_and_every_window_holds_all_residues():
     every key; with the lowest two levels' permutations shared by the block, every 2 x 2
     and 4 x 4 window of pixels -- aligned or not -- holds every chunk residue mod 4 and
     mod 16, which the map with every level hashed (Ahmed & Wonka's) does not; the residue
-    of pixel (x, y) is the tile's ``x0 + 2 y0 + 4 y1 + 8 x1`` up to one XOR per block, and
-    over the keys every pixel takes every residue."""
+    of pixel (x, y) is the tile's (``x0 + 2 y0 + 4 y1 + 8 x1`` for the light dimensions,
+    ``(x0 ^ y0) + 2 y0 + 4 (x1 ^ y1) + 8 x1`` for the film at 1 spp) up to one XOR per
+    block, and over the keys every pixel takes every residue."""
     import drjit as dr
 
     from mitsuba_art import zsobol
-    from mitsuba_art.sampler import SHARED_PERMUTATIONS
+    from mitsuba_art.sampler import FILM_PERMUTATIONS, SHARED_PERMUTATIONS
     K = 4
     y, x = np.divmod(np.arange(16 * 16), 16)
     code = zsobol.morton(mi.UInt32(x), mi.UInt32(y))
-    tile = (x & 1) | (y & 1) << 1 | (y >> 1 & 1) << 2 | (x >> 1 & 1) << 3
-    seen = set()
-    for key in range(1, 65):
-        maps = {len(s): zsobol.index_code(code, K, 0, mi.UInt32(key * 0x9E3779B1 & 0xFFFFFFFF), s).numpy()
-                for s in ((), SHARED_PERMUTATIONS)}
-        for c in maps.values():
-            assert sorted(c) == list(range(256))
-        shared = maps[2].reshape(16, 16)
-        for w in (2, 4):
-            windows = np.lib.stride_tricks.sliding_window_view(shared % (w * w), (w, w))
-            assert all(len(set(v.ravel())) == w * w for v in windows.reshape(-1, w, w))
-        assert len(set((maps[2] % 16) ^ tile)) == 1           # one XOR for the whole block
-        seen.add(int(maps[2][0] % 16))
-        hashed = np.lib.stride_tricks.sliding_window_view(maps[0].reshape(16, 16) % 4, (2, 2)).reshape(-1, 4)
-        assert not all(len(set(v)) == 4 for v in hashed)
-    assert seen == set(range(16))
+    tiles = {SHARED_PERMUTATIONS: (x & 1) | (y & 1) << 1 | (y >> 1 & 1) << 2 | (x >> 1 & 1) << 3,
+             FILM_PERMUTATIONS: (x ^ y) & 1 | (y & 1) << 1 | ((x ^ y) >> 1 & 1) << 2 | (x >> 1 & 1) << 3}
+    for perms, tile in tiles.items():
+        seen = set()
+        for key in range(1, 65):
+            key = mi.UInt32(key * 0x9E3779B1 & 0xFFFFFFFF)
+            maps = {len(s): zsobol.index_code(code, K, 0, key, s).numpy() for s in ((), perms)}
+            for c in maps.values():
+                assert sorted(c) == list(range(256))
+            shared = maps[2].reshape(16, 16)
+            for w in (2, 4):
+                windows = np.lib.stride_tricks.sliding_window_view(shared % (w * w), (w, w))
+                assert all(len(set(v.ravel())) == w * w for v in windows.reshape(-1, w, w))
+            assert len(set((maps[2] % 16) ^ tile)) == 1           # one XOR for the whole block
+            seen.add(int(maps[2][0] % 16))
+            hashed = np.lib.stride_tricks.sliding_window_view(maps[0].reshape(16, 16) % 4, (2, 2)).reshape(-1, 4)
+            assert not all(len(set(v)) == 4 for v in hashed)
+        assert seen == set(range(16))
     dr.eval()
