@@ -497,13 +497,17 @@ class ARTSampler(GroupedSampler):
          randomized ART sequence per dimension, the first ``sample_count`` 4^K
          <= 4096 samples of a tile made a scrambled (0, 2)-sequence in chunks
          (:mod:`art_core.screen`), in a Morton order whose base-4 digits are
-         permuted by hashes of the digits above (Ahmed & Wonka 2020): every pixel's
-         set and every aligned sub-block's is a net, the error image blue noise.
-         Each sample stays uniform: the pixel's chunk is uniform over the block's
-         (and its index within the chunk over the chunk), so the argument below
-         holds for the block's sequence.  Mode ``tiled``: the pixels of a block of
-         ``4^K_g p k <= 256`` samples share one window's sequence; ``multiclass``:
-         the light group stays per pixel.  Power-of-two ``sample_count`` up to 1024.
+         permuted by hashes of the digits above (Ahmed & Wonka 2020), the two
+         lowest by a fixed 4 x 4 tile (:data:`SHARED_PERMUTATIONS`,
+         :data:`FILM_PERMUTATIONS`): every pixel's set and every aligned
+         sub-block's is a net, the error image blue noise.  Each sample stays
+         uniform: the pixel's chunk is uniform over the block's (and its index
+         within the chunk over the chunk), so the argument below holds for the
+         block's sequence.  Mode ``tiled``: the pixels of a block of
+         ``4^K_g p k <= 256`` samples share one window's sequence;
+         ``multiclass``: 2 x 2 pixels share one window where the table has 4 p
+         classes, else the light group stays per pixel.  Power-of-two
+         ``sample_count`` up to 1024.
      * - film_width, film_height
        - |int|
        - The film's crop size (with the border when the film samples it), which
