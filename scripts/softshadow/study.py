@@ -211,12 +211,24 @@ def plan(cfg: StudyConfig):
             desc = {"type": s, "sample_count": b.p}
             if s.startswith("art"):
                 desc["table"] = cfg.table or (_multiclass_table(b.p) if base == "art_multiclass" else table.name)
-            actual = mi.load_dict(desc).sample_count()
+            actual = _rendered_count(desc)
             if actual != b.p:
                 # a sampler is compared only at the counts it renders
                 note = f"{s} renders p={b.p} as {actual}: left out at {b}"
             cells.append((s, b, actual, note))
     return cells
+
+
+def _rendered_count(desc):
+    """The sample count the sampler ``desc`` renders, without Mitsuba's warning that it
+    rounds the requested one (the study says so in the cell's note instead)."""
+    import mitsuba as mi
+    level = mi.log_level()
+    mi.set_log_level(mi.LogLevel.Error)
+    try:
+        return mi.load_dict(desc).sample_count()
+    finally:
+        mi.set_log_level(level)
 
 
 def check_scene_file(path):
