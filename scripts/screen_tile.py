@@ -27,19 +27,18 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from checkout import ROOT  # noqa: F401  (this checkout's art_core and mitsuba_art)
 from scipy.ndimage import gaussian_filter
 
+from art_core.scramble import owen_np
+from art_core.sequence import sobol_np
+from mitsuba_art.zsobol import morton_np
+
 PERMS = np.array(list(itertools.permutations(range(4))))
-SOBOL2 = [1 << 31]
-for _ in range(31):
-    SOBOL2.append(SOBOL2[-1] ^ (SOBOL2[-1] >> 1))
 
 
 def morton(x, y):
-    out = np.zeros_like(x)
-    for b in range(8):
-        out |= ((x >> b) & 1) << (2 * b) | ((y >> b) & 1) << (2 * b + 1)
-    return out
+    return morton_np(x, y).astype(np.int64)
 
 
 def tile_of(p0, p1):
@@ -77,11 +76,10 @@ class Model:
 
     def pmse1(self, tile, trials, seed):
         rng = np.random.default_rng(seed)
-        bits = 2 * self.K + self.m
         out = []
         for _ in range(trials):
             j = rng.permuted(np.tile(np.arange(self.spp), (self.code.size, 1)), axis=1)
-            X, Y = (V - 0.5 for V in sobol_points((self.chunks(rng, tile)[:, None] << self.m) | j, bits, rng))
+            X, Y = (V - 0.5 for V in sobol_points((self.chunks(rng, tile)[:, None] << self.m) | j, rng))
             f = (X * np.cos(self.a)[:, None] + Y * np.sin(self.a)[:, None] < self.t[:, None]).mean(1)
             e = (f - self.area).reshape(1 << self.K, 1 << self.K)
             out.append(np.mean(gaussian_filter(e, 1.0, mode="wrap") ** 2))
@@ -111,30 +109,18 @@ class FilmModel(Model):
         rng = np.random.default_rng(seed)
         out = []
         for _ in range(trials):
-            X, Y = sobol_points(self.chunks(rng, tile), 2 * self.K, rng)
+            X, Y = sobol_points(self.chunks(rng, tile), rng)
             e = (self.image(self.x + X, self.y + Y) - self.area).reshape(1 << self.K, 1 << self.K)
             out.append(np.mean(gaussian_filter(e, 1.0, mode="wrap") ** 2))
         return float(np.mean(out))
 
 
-def sobol_points(n, bits, rng):
-    """Points ``n`` (``bits``-digit indices) of one Owen-scrambled Sobol (0,2)-sequence in [0, 1)^2."""
-    X, Y = np.zeros_like(n), np.zeros_like(n)
-    for b in range(bits):
-        bit = (n >> b) & 1
-        X |= bit << (31 - b)
-        Y ^= np.where(bit == 1, SOBOL2[b], 0)
-    return (owen(V, rng) * 2.0 ** -32 for V in (X, Y))
-
-
-def owen(V, rng, depth=16):
-    """A random Owen scramble of the 32-bit values ``V``: the leading ``depth`` digits
-    flipped per prefix, the rest uniform."""
-    out = V.copy()
-    for d in range(depth):
-        prefix = V >> (32 - d) if d else np.zeros_like(V)
-        out ^= rng.integers(2, size=1 << d)[prefix] << (31 - d)
-    return out ^ rng.integers(1 << (32 - depth), size=V.shape)
+def sobol_points(n, rng):
+    """Points ``n`` of one Owen-scrambled Sobol (0,2)-sequence in
+    [0, 1)^2, a fresh scramble per call (:func:`art_core.scramble.owen_np`)."""
+    n = np.asarray(n, dtype=np.uint64)
+    seeds = rng.integers(0, 1 << 32, size=2, dtype=np.uint64)
+    return (owen_np(sobol_np(n, d, 32), s).astype(np.float64) * 2.0 ** -32 for d, s in zip((0, 1), seeds))
 
 
 MODELS = ((30.0, 0.0), (10.0, 1.0))  # (scale in pixels, phase) of the drifting half-planes
