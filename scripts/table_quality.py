@@ -11,7 +11,8 @@ sampler delivers them (net projections; ``randomize=owen``, the default, and ``d
 digital shift below the level at which a sample is uniform, with or without the nested
 scramble of the digits down to the 1D strata; and the default without the table's spaced net
 flips, ``closest flips``; and the dimensions after the film's, ``light dimensions``: the table's
-light variant), next to Owen-scrambled Sobol, one pixel of
+light variant; and one pixel's chunk of a block's sequence under ``screen_space``, ``screen_space
+chunk``), next to Owen-scrambled Sobol, one pixel of
 Mitsuba's ``multijitter`` and jittered sampling (square N):
 integration MSE of half-planes (the shadow-edge proxy), Gaussians and linear ramps (the same
 functions for every sampler), the fraction of filled 1D strata, and the mean normalized minimum
@@ -46,6 +47,7 @@ DEFAULT_ROW = "ART (sampler: nets, randomize=owen)"           # what the art sam
 DIGITS_ROW = "ART (sampler: nets, randomize=digits)"
 CLOSEST_ROW = "ART (sampler: nets, closest flips)"              # the default without the spaced flips
 LIGHT_ROW = "ART (sampler: light dimensions)"                   # dimensions 1, 2, ...: the light variant's flips
+SCREEN_ROW = "ART (sampler: screen_space chunk)"                # one pixel's chunk of its block's sequence
 KINDS = ("halfplane", "gaussian", "ramp")
 #: The point-set bars of the unbiased low-discrepancy ART issue (for the shipped default).
 BARS = {"occupancy": 1.0, "halfplane_vs_sobol": 1.1, "gaussian_vs_sobol": 1.25, "ramp_vs_multijitter": 1.25,
@@ -84,6 +86,29 @@ def randomized(table, N, tile, sym, rng, projections="nets", randomize="owen", s
     return np.stack(out, -1)
 
 
+def screen_chunks(table, N, sets, rng):
+    """What one pixel of ``screen_space=morton`` gets (one dimension): chunk ``c`` of a random
+    screen tile's block sequence (``art_core.screen.screen_prefix_np``, ``c`` uniform over the
+    block's 4^K chunks), under a random symmetry, the digital shift below the level at which
+    a sample of the block is uniform and the nested scramble from its third digit to the block
+    sequence's 1D strata, as the sampler does."""
+    from art_core.flips import SHARED_SHIFT_DIGITS
+    from art_core.scramble import owen_digits_np
+    from art_core.screen import screen_levels, screen_prefix_np, screen_uniform_bits
+    from art_core.sequence import apply_symmetry_digits_np
+    K = screen_levels(N)
+    F = screen_prefix_np(table, N)
+    tile, chunk, sym = (rng.integers(k, size=sets) for k in (F.shape[0], 4 ** K, 8))
+    P = F[tile[:, None], chunk[:, None] * N + np.arange(N)]
+    bits, strata = screen_uniform_bits(table, N), N.bit_length() - 1 + 2 * K
+    XY = apply_symmetry_digits_np(P[..., 0], P[..., 1], sym[:, None])
+    keys = rng.integers(0, 2**32, size=(sets, 1, 2), dtype=np.uint64) & np.uint64(0xFFFFFFFF >> bits)
+    seeds = rng.integers(0, 2**32, size=(sets, 1, 2), dtype=np.uint64)
+    out = [owen_digits_np(V.astype(np.uint64) ^ keys[..., a], min(bits + SHARED_SHIFT_DIGITS, strata), strata,
+                          seeds[..., a]) for a, V in enumerate(XY)]
+    return np.stack([(W >> np.uint64(8)).astype(np.float64) * 2.0**-24 for W in out], -1)
+
+
 def multijitter(N, sets, seed=0):
     """(sets, N, 2): one pixel's N points from Mitsuba's ``multijitter`` per seed."""
     import mitsuba as mi
@@ -114,6 +139,7 @@ def evaluate(table, Ns=NS, tiles=128, n_functions=256, seed=0):
                 DIGITS_ROW: randomized(table, N, tile, sym, np.random.default_rng(keys), randomize="digits"),
                 CLOSEST_ROW: randomized(table, N, tile, sym, np.random.default_rng(keys), spaced=False),
                 LIGHT_ROW: randomized(light_table(table), N, tile, sym, np.random.default_rng(keys)),
+                SCREEN_ROW: screen_chunks(table, N, tiles, np.random.default_rng(keys)),
                 "Owen-Sobol": analysis.sobol_owen(N, rng=rng, n_sets=tiles),
                 "multijitter (Mitsuba)": multijitter(N, tiles, seed)}
         if math.isqrt(N) ** 2 == N:

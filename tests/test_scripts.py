@@ -25,8 +25,16 @@ def test_build_script_refuses_reuse_outside_a_nets_build(capsys):
 def test_table_quality_reports_the_point_set_bars(tmp_path):
     """The report script end to end on a small configuration: its files, and the bars that
     hold by construction for the sampler's sets (every 1D stratum filled; ramps, whose
-    offsets are a permutation, far below multijitter's error)."""
+    offsets are a permutation, far below multijitter's error); the screen-space row's sets
+    are nets, as a pixel's chunk of its block's sequence is."""
+    import numpy as np
+    from helpers import nets
+
+    from art_core import load_table
     script = _script("table_quality")
+    for N in (4, 16, 64):
+        sets = script.screen_chunks(load_table(), N, 32, np.random.default_rng(N))
+        assert sets.shape == (32, N, 2) and nets(sets, N.bit_length() - 1)
     assert script.main(["--table", "art64_4x4", "--N", "4", "16", "--tiles", "32", "--functions", "32",
                         "--out", str(tmp_path), "--no-figures"]) == 0
     assert {p.name for p in tmp_path.iterdir()} == {"quality.csv", "quality.json", "quality.md"}
@@ -35,6 +43,8 @@ def test_table_quality_reports_the_point_set_bars(tmp_path):
     for N in (4, 16):
         assert bars[f"every 1D stratum filled at N={N}"]["met"]
         assert bars[f"ramp MSE <= 1.25x multijitter at N={N}"]["value"] < 0.2
+    rows = json.loads((tmp_path / "quality.json").read_text())["art64_4x4"]["rows"]
+    assert sorted(r["N"] for r in rows if r["sampler"] == script.SCREEN_ROW) == [4, 16]
 
 
 def test_screen_tile_search_ranks_every_tile_and_its_model_is_exact_at_the_limits(tmp_path):
