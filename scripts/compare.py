@@ -10,7 +10,8 @@ Per scene (in --out/<scene>/ when all scenes run): results.csv/.json/.md (mse, b
 mse_penumbra, the perceptual pmse1/pmse2, ratios to independent, ld_grouped and zsobol),
 mse_vs_samples.png, fig9_insets.png, error_maps.png, error_spectra.csv/.png (the error's power
 spectrum), reference.exr, renders/*.exr, and the Fig. 9 / error-map figures at
---figure-res (PNG + EXR).  Over all scenes: summary.csv/.md and results_all.csv.
+--figure-res (PNG + EXR; with --scene all for --figure-scenes).  The screen-space samplers
+render the budgets in --screen-budgets.  Over all scenes: summary.csv/.md and results_all.csv.
 References and visibility masks are cached in --cache.
 """
 import argparse
@@ -49,6 +50,11 @@ def main(argv=None):
     ap.add_argument("--variant", default=d.variant)
     ap.add_argument("--no-figures", action="store_true", help="skip the high-resolution Fig. 9 renders")
     ap.add_argument("--figure-res", type=int, default=d.figure_res)
+    ap.add_argument("--figure-scenes", default=",".join(d.figure_scenes),
+                    help="with --scene all: the scenes whose high-resolution figures are rendered "
+                         "(comma-separated, or 'all')")
+    ap.add_argument("--screen-budgets", default=",".join(map(str, d.screen_budgets)),
+                    help="the budgets the screen-space samplers render (comma-separated PxK, or 'all')")
     ap.add_argument("--readme", default=None, help="also put the table and plot into this README "
                                                    "(between <!-- study:begin --> and <!-- study:end -->)")
     a = ap.parse_args(argv)
@@ -63,7 +69,11 @@ def main(argv=None):
                                 integrator=a.integrator, max_depth=a.max_depth,
                                 path_scenes=tuple(n.strip() for n in a.path_scenes.split(",")
                                                   if n.strip() and n.strip() != "none"),
-                                path_budgets=tuple(study.parse_budgets(a.path_budgets)))
+                                path_budgets=tuple(study.parse_budgets(a.path_budgets)),
+                                figure_scenes=None if a.figure_scenes == "all" else
+                                tuple(n.strip() for n in a.figure_scenes.split(",") if n.strip()),
+                                screen_budgets=None if a.screen_budgets == "all" else
+                                tuple(study.parse_budgets(a.screen_budgets)))
         if a.scene == "all":
             rows, summary, files = study.run_all(cfg)
             md = Path(files["summary_md"]).read_text()

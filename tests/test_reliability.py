@@ -213,6 +213,7 @@ def _compare():
     (["--scene", "{notxml}"], "is not a Mitsuba XML scene file"),
     (["--scene", "{nosampler}"], 'has no <sampler type="$sampler">'),
     (["--variant", "scalar_rgb"], "use an llvm_* or cuda_* variant"),
+    (["--samplers", "zsobol", "--budgets", "16x4"], "the screen-space samplers render the perceptual budgets"),
 ])
 def test_study_arguments_checked_before_rendering(tmp_path, capsys, args, message):
     (tmp_path / "a_file").write_text("x")
@@ -236,3 +237,18 @@ def test_duplicate_samplers_and_budgets_render_once():
                             budgets=tuple(study.parse_budgets("4x1,4x4,4x1")))
     assert cfg.samplers == ("art", "independent") and [str(b) for b in cfg.budgets] == ["4x1", "4x4"]
     assert len(study.plan(cfg)) == 4
+
+
+def test_screen_samplers_render_the_perceptual_budgets_and_say_what_they_leave_out(tmp_path):
+    """The default study leaves the screen-space samplers out at 16 x k with a note (and
+    keeps them with ``screen_budgets=None``); unknown figure scenes fail before rendering."""
+    budgets = tuple(study.parse_budgets("4x4,16x4"))
+    cells = study.plan(study.StudyConfig(samplers=("zsobol", "art_screen", "art_tiled"), budgets=budgets))
+    rendered = {(s, str(b)) for s, b, actual, _ in cells if actual == b.p}
+    assert rendered == {("zsobol", "4x4"), ("art_screen", "4x4"), ("art_tiled", "4x4"), ("art_tiled", "16x4")}
+    assert all("--screen-budgets" in note for s, b, actual, note in cells if actual != b.p)
+    every = study.plan(study.StudyConfig(samplers=("zsobol",), budgets=budgets, screen_budgets=None))
+    assert all(actual == b.p for _, b, actual, _ in every) and len(every) == 2
+    with pytest.raises(ValueError, match="figure_scenes"):
+        study.run_all(study.StudyConfig(figure_scenes=("nope",), out=str(tmp_path / "o")))
+    assert not (tmp_path / "o").exists()

@@ -135,6 +135,12 @@ class StudyConfig:
     path_res: int = 64
     path_seeds: int = 8
     path_ref_passes: int = 16
+    #: run_all: the scenes whose ``figure_res`` figures it renders (docs/ shows these two);
+    #: None: every scene
+    figure_scenes: tuple | None = ("box_room", "slanted")
+    #: the budgets the screen-space samplers (:data:`SCREEN_SAMPLERS`) render: the perceptual
+    #: study's p x 1 and 4 x k (the 16 x k budgets serve the multi-class comparison); None: all
+    screen_budgets: tuple | None = tuple(parse_budgets("1x1,4x1,9x1,16x1,25x1,49x1,64x1,4x4,4x16"))
 
     def __post_init__(self):
         # each sampler and budget once, in the order given
@@ -199,6 +205,10 @@ def plan(cfg: StudyConfig):
                 raise ValueError(f"budget {b}: sampler {s} needs a square light count k (1, 4, 9, 16, ...)")
             if s.endswith("_screen") and b.p & (b.p - 1):
                 continue  # the screen-space order serves power-of-two pixel-sample counts
+            if s in SCREEN_SAMPLERS and cfg.screen_budgets is not None and b not in cfg.screen_budgets:
+                cells.append((s, b, 0, f"{s}: left out at {b} (the screen-space samplers render the "
+                                       f"perceptual budgets, --screen-budgets)"))
+                continue
             if base == "art_multiclass":
                 # one pixel sample per class: budgets of other p are skipped (said in the notes),
                 # and an error is raised only when no budget fits
@@ -216,6 +226,9 @@ def plan(cfg: StudyConfig):
                 # a sampler is compared only at the counts it renders
                 note = f"{s} renders p={b.p} as {actual}: left out at {b}"
             cells.append((s, b, actual, note))
+    if not any(actual == b.p for _, b, actual, _ in cells):
+        raise ValueError(f"no sampler renders any of the budgets {', '.join(map(str, cfg.budgets))}: "
+                         + "; ".join(sorted({n for *_, n in cells if n})))
     return cells
 
 
@@ -1088,10 +1101,14 @@ def run_all(cfg: StudyConfig, scene_paths=None):
     ``summary.md``).  Returns ``(rows of every scene, summary rows, files)``."""
     scene_paths = list(scene_paths or scenes())
     by_stem = {Path(p).stem: p for p in scenes()}
-    unknown = [n for n in cfg.path_scenes if n not in by_stem]
-    if unknown:
-        raise ValueError(f"path_scenes {unknown}: not shipped scenes ({sorted(by_stem)})")
-    configs = [dataclasses.replace(cfg, scene=sc, out=str(Path(cfg.out) / Path(sc).stem)) for sc in scene_paths]
+    for name, given in (("path_scenes", cfg.path_scenes), ("figure_scenes", cfg.figure_scenes or ())):
+        unknown = [n for n in given if n not in by_stem]
+        if unknown:
+            raise ValueError(f"{name} {unknown}: not shipped scenes ({sorted(by_stem)})")
+    configs = [dataclasses.replace(cfg, scene=sc, out=str(Path(cfg.out) / Path(sc).stem),
+                                   figures=cfg.figures and (cfg.figure_scenes is None or
+                                                            Path(sc).stem in cfg.figure_scenes))
+               for sc in scene_paths]
     configs += [path_config(cfg, by_stem[n]) for n in cfg.path_scenes]
     for c in configs:  # validate every setting before rendering any
         plan(c)
