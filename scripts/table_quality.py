@@ -69,20 +69,28 @@ def randomized(table, N, tile, sym, rng, projections="nets", randomize="owen", s
     ``randomize='owen'`` the digits from the third shifted one to the 1D strata then
     nested-scrambled (``art_core.scramble.owen_digits_np``), as the sampler does.  ``spaced``:
     with the table's spaced net flips where it has them (``art_core.nets``)."""
+    from art_core.sequence import prefix_np, uniform_bits
+    bits = uniform_bits(table, N, projections=projections)
+    return _shifted(prefix_np(table, N, projections, spaced=spaced)[tile], sym, bits, N.bit_length() - 1, rng,
+                    owen=randomize == "owen")
+
+
+def _shifted(P, sym, bits, strata, rng, owen=True):
+    """The sets ``P`` (``(sets, N, 2)`` 32-bit digits) as the sampler randomizes them: the
+    symmetry ``sym`` per set, a digital shift of the digits below ``bits`` and, with ``owen``,
+    the nested scramble of digits ``bits + 3 .. strata - 1``; the sampler's 24 digits, truncated."""
     from art_core.flips import SHARED_SHIFT_DIGITS
     from art_core.scramble import owen_digits_np
-    from art_core.sequence import apply_symmetry_digits_np, prefix_np, uniform_bits
-    bits, m = uniform_bits(table, N, projections=projections), N.bit_length() - 1
-    P = prefix_np(table, N, projections, spaced=spaced)[tile]
+    from art_core.sequence import apply_symmetry_digits_np
     XY = apply_symmetry_digits_np(P[..., 0], P[..., 1], sym[:, None])
-    keys = rng.integers(0, 2**32, size=(len(tile), 1, 2), dtype=np.uint64) & np.uint64(0xFFFFFFFF >> bits)
-    seeds = rng.integers(0, 2**32, size=(len(tile), 1, 2), dtype=np.uint64)
+    keys = rng.integers(0, 2**32, size=(len(P), 1, 2), dtype=np.uint64) & np.uint64(0xFFFFFFFF >> bits)
+    seeds = rng.integers(0, 2**32, size=(len(P), 1, 2), dtype=np.uint64)
     out = []
     for a, V in enumerate(XY):
         W = V.astype(np.uint64) ^ keys[..., a]
-        if randomize == "owen":
-            W = owen_digits_np(W, min(bits + SHARED_SHIFT_DIGITS, m), m, seeds[..., a])
-        out.append((W >> np.uint64(8)).astype(np.float64) * 2.0**-24)   # the sampler's 24 digits, truncated
+        if owen:
+            W = owen_digits_np(W, min(bits + SHARED_SHIFT_DIGITS, strata), strata, seeds[..., a])
+        out.append((W >> np.uint64(8)).astype(np.float64) * 2.0**-24)
     return np.stack(out, -1)
 
 
@@ -92,21 +100,12 @@ def screen_chunks(table, N, sets, rng):
     block's 4^K chunks), under a random symmetry, the digital shift below the level at which
     a sample of the block is uniform and the nested scramble from its third digit to the block
     sequence's 1D strata, as the sampler does."""
-    from art_core.flips import SHARED_SHIFT_DIGITS
-    from art_core.scramble import owen_digits_np
     from art_core.screen import screen_levels, screen_prefix_np, screen_uniform_bits
-    from art_core.sequence import apply_symmetry_digits_np
     K = screen_levels(N)
     F = screen_prefix_np(table, N)
     tile, chunk, sym = (rng.integers(k, size=sets) for k in (F.shape[0], 4 ** K, 8))
     P = F[tile[:, None], chunk[:, None] * N + np.arange(N)]
-    bits, strata = screen_uniform_bits(table, N), N.bit_length() - 1 + 2 * K
-    XY = apply_symmetry_digits_np(P[..., 0], P[..., 1], sym[:, None])
-    keys = rng.integers(0, 2**32, size=(sets, 1, 2), dtype=np.uint64) & np.uint64(0xFFFFFFFF >> bits)
-    seeds = rng.integers(0, 2**32, size=(sets, 1, 2), dtype=np.uint64)
-    out = [owen_digits_np(V.astype(np.uint64) ^ keys[..., a], min(bits + SHARED_SHIFT_DIGITS, strata), strata,
-                          seeds[..., a]) for a, V in enumerate(XY)]
-    return np.stack([(W >> np.uint64(8)).astype(np.float64) * 2.0**-24 for W in out], -1)
+    return _shifted(P, sym, screen_uniform_bits(table, N), N.bit_length() - 1 + 2 * K, rng)
 
 
 def multijitter(N, sets, seed=0):
