@@ -507,7 +507,9 @@ class ARTSampler(GroupedSampler):
          ``4^K_g p k <= 256`` samples share one window's sequence;
          ``multiclass``: 2 x 2 pixels share one window where the table has 4 p
          classes, else the light group stays per pixel.  Power-of-two
-         ``sample_count`` up to 1024.
+         ``sample_count`` up to 1024.  A pixel's chunk is a Sobol-like net, not
+         ``art``'s own set: the order pays at low counts, and at 256 and 1024
+         samples a pixel's set is spaced worse than Owen-Sobol's.
      * - film_width, film_height
        - |int|
        - The film's crop size (with the border when the film samples it), which
