@@ -43,6 +43,7 @@ from .scramble import (
     owen_digits_np,
     owen_index_np,
     permute_kensler_np,
+    reverse_bits_np,
 )
 from .sequence import (
     PROJECTIONS,
@@ -457,12 +458,8 @@ def offset_order_np(n: int) -> np.ndarray:
     [0, 3, 2, 4, 1]
     """
     n = integer("n", n, 1)
-    g = np.arange(n, dtype=np.uint32)
-    rev = np.zeros(n, dtype=np.uint64)
-    for b in range(32):
-        rev |= ((g.astype(np.uint64) >> np.uint64(b)) & np.uint64(1)) << np.uint64(31 - b)
     sigma = np.empty(n, dtype=np.uint32)
-    sigma[np.argsort(rev, kind="stable")] = np.arange(n, dtype=np.uint32)
+    sigma[np.argsort(reverse_bits_np(np.arange(n), 32), kind="stable")] = np.arange(n, dtype=np.uint32)
     sigma.setflags(write=False)
     return sigma
 
