@@ -42,6 +42,7 @@ from .scramble import (
     mul_hi_np,
     owen_digits_np,
     owen_index_np,
+    owen_np,
     permute_kensler_np,
     reverse_bits_np,
 )
@@ -61,8 +62,7 @@ from .validate import integer
 __all__ = ["Plan", "ART", "RANDOMIZE", "INDEX_SCRAMBLES", "AUTO_PROJECTIONS", "STRATA_LIMIT", "seed_hash",
            "pixel_seed", "pixel_seed_np", "pixel_keys", "resolve_projections", "strata_for", "odd_prime",
            "index_np", "scrambled_index_np", "progressive_np", "multijittered_np", "delivered_np", "split_strata",
-           "offset_order_np",
-           "split_offset_np"]
+           "offset_order_np", "split_offset_np", "draw_1d_np"]
 
 #: How an ART sample is made uniform over the sampler's randomization.
 RANDOMIZE = ("owen", "digits", "none")
@@ -85,6 +85,8 @@ OA_PERM_X, OA_PERM_Y = 0x6A09E667, 0xBB67AE85
 OFFSET_X, OFFSET_Y = 0x082EFA98, 0xEC4E6C89
 #: salt of the dimension whose TEA keys the light group's lattice offset (``emitter_count``)
 SPLIT = 0x428A2F98
+#: salt of the dimension whose TEA keys a 1D draw (``next_1d``)
+SALT_1D = 0x5BD1E995
 
 
 # ---------------------------------------------------------------------------------
@@ -410,7 +412,7 @@ def progressive_np(plan: Plan, keys, j, tile=None, symmetry=None, dim: int = 0, 
     ``(len(j), 2)`` float32.  ``tile`` / ``symmetry`` replace ``h0 mod size`` / ``h1 & 7``.
     With a ``net_orthogonal`` plan, dimension ``dim`` >= 1 needs the film's keys."""
     h0, h1, h2, h3 = (np.uint32(np.asarray(h).reshape(())) for h in keys)
-    table, n = plan.table, _pow2(plan.count)
+    table = plan.table
     tile = int(h0) % table.size if tile is None else tile
     sym = int(h1) & 7 if symmetry is None else symmetry
     if plan.net_orthogonal and 1 <= dim <= plan.paired_dimensions:
@@ -424,10 +426,10 @@ def progressive_np(plan: Plan, keys, j, tile=None, symmetry=None, dim: int = 0, 
     if plan.randomize != "none":  # the digital shift of the digits below the uniform level
         mask = np.uint32((0xFFFFFFFF >> plan.bits) if plan.bits < 32 else 0)
         X, Y = X ^ ((h2 ^ h0) & mask), Y ^ (h3 & mask)
-    first, m = plan.bits + SHARED_SHIFT_DIGITS, n.bit_length() - 1
-    if plan.randomize == "owen" and first < m:  # the nested scramble of digits b + 3 .. log2 n
-        X = owen_digits_np(X, first, m, mix_np(h0 ^ np.uint32(OWEN_X)))
-        Y = owen_digits_np(Y, first, m, mix_np(h3 ^ np.uint32(OWEN_Y)))
+    first = plan.bits + SHARED_SHIFT_DIGITS
+    if plan.randomize == "owen" and first < 32:  # the nested scramble of every digit from b + 3 down
+        X = owen_digits_np(X, first, 32, mix_np(h0 ^ np.uint32(OWEN_X)))
+        Y = owen_digits_np(Y, first, 32, mix_np(h3 ^ np.uint32(OWEN_Y)))
     return np.stack([_to_float(X), _to_float(Y)], -1)
 
 
@@ -552,6 +554,36 @@ def delivered_np(plan: Plan, keys, j, dim: int = 0, film_keys=None, tile=None, s
     if M:  # M a power of two: the stratum floor(x M) is exact
         x[:, 0] = _in_cell_np(np.floor(x[:, 0] * np.float32(M)), np.float32(offset), M)
     return x
+
+
+def draw_1d_np(plan: Plan, seed: int, pixel: int, dim: int, j) -> np.ndarray:
+    """Pixel samples ``j`` of the ``art`` sampler's 1D draw (``next_1d``) in dimension
+    ``dim`` of ``pixel`` under sampler seed ``seed``: float32, bit for bit (per-pixel
+    order, no ``screen_space``).
+
+    Power-of-two counts: the base-2 radical inverse of the scrambled index with nested
+    uniform (Owen) scrambling -- each 1/N stratum holds one sample, and each stratum's
+    offset is drawn apart (a digital shift would repeat one offset δ + i/N).  Other
+    counts: stratum pi(j) of N (for an orthogonal plan, dimensions 1 ..
+    ``paired_dimensions`` read their array cell's strata), jittered.
+
+    >>> import art_core
+    >>> plan = Plan.make(art_core.load_table(), 4)
+    >>> u = draw_1d_np(plan, seed=1, pixel=0, dim=2, j=range(4))
+    >>> sorted((u * 4).astype(int).tolist()), len(set((u * 4) % 1))   # stratified, offsets apart
+    ([0, 1, 2, 3], 4)
+    """
+    h0, h1, h2, _ = (np.uint32(np.asarray(h).reshape(())) for h in pixel_keys(seed, pixel, dim ^ SALT_1D))
+    j, N = np.asarray(j, dtype=np.uint32), plan.count
+    if plan.strata:
+        c = index_np(j, N, h1, h2).astype(np.int64)
+        if plan.orthogonal and 1 <= dim <= plan.paired_dimensions:
+            s = plan.strata[0]
+            oc = _orthogonal_cell_np(plan, dim, h2, pixel_keys(seed, pixel, 0))[j.astype(np.int64)]
+            c = (oc % s) * s + oc // s
+        return _in_cell_np(c, _jitter_np(h0, c), N)
+    i = scrambled_index_np(j, N, plan.index_scramble, h1, h2)
+    return _to_float(owen_np(reverse_bits_np(i, 32), h0))
 
 
 # ---------------------------------------------------------------------------------

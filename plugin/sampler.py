@@ -31,6 +31,7 @@ from art_core.samples import OFFSET_X as _OFFSET_X
 from art_core.samples import OFFSET_Y as _OFFSET_Y
 from art_core.samples import OWEN_X as _OWEN_X
 from art_core.samples import OWEN_Y as _OWEN_Y
+from art_core.samples import SALT_1D as _SALT_1D
 from art_core.samples import SPLIT as _SPLIT
 from art_core.samples import STRATA_Y as _STRATA_Y
 from art_core.samples import gf_mul_np, net_inverse_np, offset_order_np, pixel_seed, seed_hash
@@ -551,9 +552,9 @@ class ARTSampler(GroupedSampler):
     which cell) and the same argument holds within the cell, its tile drawn
     as the periodic environment holds them (window sequences: the level
     counted over the windows, :func:`art_core.sequence.window_uniform_bits`).  1D
-    requests (``next_1d``) get a base-2 radical inverse of π(*j*) with a
-    uniform 32-bit digital shift: uniform, and stratified for every
-    power-of-two block (*N* not a power of two: stratum π(*j*) of *N*,
+    requests (``next_1d``) get a base-2 radical inverse of π(*j*) with
+    nested uniform (Owen) scrambling: uniform, stratified for every
+    power-of-two block, and each stratum's offset drawn apart (*N* not a power of two: stratum π(*j*) of *N*,
     jittered).  Multi-jittered sets (*N* not a power of two): the cell π(*j*)
     is uniform, uniform rotations of the sub-strata and a jitter make the
     position within it uniform.
@@ -752,7 +753,7 @@ class ARTSampler(GroupedSampler):
 
     def next_1d(self, active=True):
         dim = self._next_dimension("1d")
-        h0, h1, h2, _ = self._keys(dim, 0x5BD1E995)
+        h0, h1, h2, _ = self._keys(dim, _SALT_1D)
         if self.cfg.strata:  # N not a power of two: stratum pi(j) of N, jittered
             N, c = self.cfg.sample_count, self._index(h1, h2)
             if self.cfg.orthogonal:  # the cell of an array column pair, read as the N strata
@@ -763,7 +764,11 @@ class ARTSampler(GroupedSampler):
         j = self._scrambled_index(h1, h2)
         if self.cfg.screen_space != "none":  # the pixel's chunk of one van der Corput sequence per block
             j = self._chunk(h0) * self.cfg.sample_count + j
-        return mi.radical_inverse_2(j, h0)
+        # van der Corput with nested uniform (Owen) scrambling: stratified at every power of
+        # two, and each stratum's offset drawn apart (a digital shift would give every
+        # sample of the pixel the same offset, which periodic consumers such as the
+        # spectral variants' u + i/4 collapse)
+        return ld.to_unit(ld.owen(dr.brev(j), h0), mi.Float)
 
     def next_2d(self, active=True):
         dim = self._next_dimension("2d")
@@ -828,7 +833,7 @@ class ARTSampler(GroupedSampler):
         # the film's own spaced flips, and the light variant's after it (a dimension not
         # known while tracing is inside a recorded loop: never the film's)
         table = cfg.progressive_table if known == 0 else cfg.light_table
-        n, depth, bits, strata = self._plan(table)
+        n, depth, bits, _ = self._plan(table)
         # h0: tile, shift and scramble; h1: symmetry (3 bits) and index key; h2: index
         # rotation and x shift; h3: y shift and scramble (Burley's hash mixes each again)
         h0, h1, h2, h3 = self._keys(dim)
@@ -853,7 +858,7 @@ class ARTSampler(GroupedSampler):
             self._film_chunk = None
             self._film_cell = (*_cell_after_symmetry(X, Y, h1 & 7, m),
                                dr.mul_hi(_mix(h0 ^ _OA_PAIR), mi.UInt32((1 << m) - 1)))
-        p = to_unit(X, Y, h1 & 7, kx, ky, self._scramble(bits, strata, h0, h3))
+        p = to_unit(X, Y, h1 & 7, kx, ky, self._scramble(bits, h0, h3))
         return mi.Point2f(p.x, p.y)
 
     def _plan(self, table=None):
@@ -1047,14 +1052,17 @@ class ARTSampler(GroupedSampler):
         randomizes everything below ``bits <= 16`` (half the memory traffic)."""
         return 16 if self.cfg.randomize != "none" and bits <= 16 else 32
 
-    def _scramble(self, uniform, strata, kx, ky):
-        """With ``randomize='owen'``: the nested scramble of digits ``uniform + 3 ..
-        strata - 1`` of both axes, seeded from the sequence's keys (else None)."""
+    def _scramble(self, uniform, kx, ky):
+        """With ``randomize='owen'``: the nested scramble of every digit from ``uniform +
+        3`` down, both axes, seeded from the sequence's keys (else None).  It keeps every
+        stratum, and below the strata it draws each point's finer digits apart, so that
+        consumers that rescale (``frac(2^k x)``, ``frac(n x)``) see no two samples of a
+        set alike; a digital shift alone would repeat the table's self-similar digits."""
         first = uniform + SHARED_SHIFT_DIGITS
-        if self.cfg.randomize != "owen" or first >= strata:
+        if self.cfg.randomize != "owen" or first >= 32:
             return None
         sx, sy = _mix(kx ^ _OWEN_X), _mix(ky ^ _OWEN_Y)
-        return lambda X, Y: (ld.owen_digits(X, first, strata, sx), ld.owen_digits(Y, first, strata, sy))
+        return lambda X, Y: (ld.owen_digits(X, first, 32, sx), ld.owen_digits(Y, first, 32, sy))
 
     def _group_point(self, q):
         """Emitter sample ``q`` (a Python int or a UInt32) of the pixel's light group:
@@ -1076,13 +1084,13 @@ class ARTSampler(GroupedSampler):
         shift; with ``screen_space`` the sequence serves the block's pixels, one chunk each."""
         cfg, table, i = self.cfg, self.cfg.table, self.cfg.window
         ox, oy, _, _ = self.m_window
-        m, b = n.bit_length() - 1, i.bit_length() - 1
+        b = i.bit_length() - 1
         Q = -(-table.period // stride)
         j = (((oy * Q + (ox >> 3)) * n + self._sequence_chunk()) * i + wy) * i + wx
         windows = device_windows(DeviceTable.get(table, mi.UInt32), n, i, stride, cfg.mode == "multiclass")
         X, Y = gather_pair(windows, j)
         g = self.m_group
-        p = to_unit(X, Y, ox & 7, g.z >> b, g.w >> b, self._scramble(b + gbits, m + 2 * b, g.x, g.y))
+        p = to_unit(X, Y, ox & 7, g.z >> b, g.w >> b, self._scramble(b + gbits, g.x, g.y))
         return mi.Point2f(p.x, p.y)
 
     def _sequence_chunk(self):
@@ -1119,7 +1127,7 @@ class ARTSampler(GroupedSampler):
         ox, oy, _, _ = self.m_window
         dev = DeviceTable.get(table, mi.UInt32)
         n = _pow2(cfg.sample_count)
-        m, b = n.bit_length() - 1, i.bit_length() - 1    # a tile's 1D strata: 2^m; cells: 2^b
+        b = i.bit_length() - 1    # the window's cells: 2^b
         sym_w, g = ox & 7, self.m_group
         ids = dev.periodic(table.period + i)
         wtile = dr.gather(mi.UInt32, ids, oy + wy) * table.m + dr.gather(mi.UInt32, ids, (ox >> 3) + wx)
@@ -1131,9 +1139,9 @@ class ARTSampler(GroupedSampler):
         if i == 1 << b:  # i = 2^b: the cell's digits lead the point's, all exact
             if b > 0:
                 X, Y = (mi.UInt32(wx) << (32 - b)) | (X >> b), (mi.UInt32(wy) << (32 - b)) | (Y >> b)
-            p = to_unit(X, Y, sym_w, g.z >> b, g.w >> b, self._scramble(b + gbits, b + m, g.x, g.y))
+            p = to_unit(X, Y, sym_w, g.z >> b, g.w >> b, self._scramble(b + gbits, g.x, g.y))
             return mi.Point2f(p.x, p.y)
-        local = to_unit(X, Y, sym_w, g.z, g.w, self._scramble(gbits, m, g.x, g.y))
+        local = to_unit(X, Y, sym_w, g.z, g.w, self._scramble(gbits, g.x, g.y))
         # otherwise (c + local) / i in float, clamped into the cell (rounding must not cross its edge)
         cx, cy = apply_symmetry(mi.Float(wx), mi.Float(wy), sym_w, extent=float(i - 1))
         return mi.Point2f(_in_cell(cx, local.x, i), _in_cell(cy, local.y, i))
@@ -1218,7 +1226,7 @@ class LDGroupedSampler(GroupedSampler):
 
     def next_1d(self, active=True):
         dim = self._next_dimension("1d")
-        h0, h1, h2, _ = self._keys(dim, 0x5BD1E995)
+        h0, h1, h2, _ = self._keys(dim, _SALT_1D)
         b = ld.sobol_bits(self._index(h1, h2), 0)
         return ld.to_unit(ld.owen(b, h0) if self.cfg.scramble == "owen" else b ^ h0, mi.Float)
 

@@ -162,10 +162,10 @@ def test_1d_dimensions_are_stratified(tpath, scramble):
         for k in ((2, 4, 8, 16) if scramble == "none" else (16,)):
             strata = np.floor(v[:, :k] * k).astype(int)
             assert all(len(set(row)) == k for row in strata)
-    # with the index permutation, two 1D dimensions are not a digital shift of one another
+    # nested scrambling: two 1D dimensions are not a digital shift of one another, with or
+    # without the index permutation
     d = np.round((v1 - v2).reshape(pixels, spp) % 1.0, 6)
-    distinct = np.mean([len(np.unique(row)) for row in d])
-    assert distinct > 8 if scramble == "permute" else distinct <= 8
+    assert np.mean([len(np.unique(row)) for row in d]) > 15
 
 
 def test_passes_continue_the_sequence(tpath):
