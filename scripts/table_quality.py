@@ -9,7 +9,7 @@ For every table and N in ``--N`` (default 4 16 64 256 1024): the first N samples
 random top-level tiles with random symmetries, as the table holds them and as the ``art``
 sampler delivers them (net projections; ``randomize=owen``, the default, and ``digits``: a
 digital shift below the level at which a sample is uniform, with or without the nested
-scramble of the digits down to the 1D strata; and the default without the table's spaced net
+scramble of every digit below; and the default without the table's spaced net
 flips, ``closest flips``; and the dimensions after the film's, ``light dimensions``: the table's
 light variant; and one pixel's chunk of a block's sequence under ``screen_space``, ``screen_space
 chunk``), next to Owen-scrambled Sobol, one pixel of
@@ -66,19 +66,18 @@ def randomized(table, N, tile, sym, rng, projections="nets", randomize="owen", s
     """What the ``art`` sampler delivers (``projections='nets'``) for the same tiles and
     symmetries: each tile's projected N-set (``prefix_np``), the symmetry, and each axis
     digitally shifted below the level at which a sample is uniform (``uniform_bits``); with
-    ``randomize='owen'`` the digits from the third shifted one to the 1D strata then
+    ``randomize='owen'`` every digit from the third shifted one down then
     nested-scrambled (``art_core.scramble.owen_digits_np``), as the sampler does.  ``spaced``:
     with the table's spaced net flips where it has them (``art_core.nets``)."""
     from art_core.sequence import prefix_np, uniform_bits
     bits = uniform_bits(table, N, projections=projections)
-    return _shifted(prefix_np(table, N, projections, spaced=spaced)[tile], sym, bits, N.bit_length() - 1, rng,
-                    owen=randomize == "owen")
+    return _shifted(prefix_np(table, N, projections, spaced=spaced)[tile], sym, bits, rng, owen=randomize == "owen")
 
 
-def _shifted(P, sym, bits, strata, rng, owen=True):
+def _shifted(P, sym, bits, rng, owen=True):
     """The sets ``P`` (``(sets, N, 2)`` 32-bit digits) as the sampler randomizes them: the
     symmetry ``sym`` per set, a digital shift of the digits below ``bits`` and, with ``owen``,
-    the nested scramble of digits ``bits + 3 .. strata - 1``; the sampler's 24 digits, truncated."""
+    the nested scramble of every digit from ``bits + 3`` down; the sampler's 24 digits, truncated."""
     from art_core.flips import SHARED_SHIFT_DIGITS
     from art_core.scramble import owen_digits_np
     from art_core.sequence import apply_symmetry_digits_np
@@ -89,7 +88,7 @@ def _shifted(P, sym, bits, strata, rng, owen=True):
     for a, V in enumerate(XY):
         W = V.astype(np.uint64) ^ keys[..., a]
         if owen:
-            W = owen_digits_np(W, min(bits + SHARED_SHIFT_DIGITS, strata), strata, seeds[..., a])
+            W = owen_digits_np(W, min(bits + SHARED_SHIFT_DIGITS, 32), 32, seeds[..., a])
         out.append((W >> np.uint64(8)).astype(np.float64) * 2.0**-24)
     return np.stack(out, -1)
 
@@ -98,14 +97,14 @@ def screen_chunks(table, N, sets, rng):
     """What one pixel of ``screen_space=morton`` gets (one dimension): chunk ``c`` of a random
     screen tile's block sequence (``art_core.screen.screen_prefix_np``, ``c`` uniform over the
     block's 4^K chunks), under a random symmetry, the digital shift below the level at which
-    a sample of the block is uniform and the nested scramble from its third digit to the block
-    sequence's 1D strata, as the sampler does."""
+    a sample of the block is uniform and the nested scramble from its third digit down, as the
+    sampler does."""
     from art_core.screen import screen_levels, screen_prefix_np, screen_uniform_bits
     K = screen_levels(N)
     F = screen_prefix_np(table, N)
     tile, chunk, sym = (rng.integers(k, size=sets) for k in (F.shape[0], 4 ** K, 8))
     P = F[tile[:, None], chunk[:, None] * N + np.arange(N)]
-    return _shifted(P, sym, screen_uniform_bits(table, N), N.bit_length() - 1 + 2 * K, rng)
+    return _shifted(P, sym, screen_uniform_bits(table, N), rng)
 
 
 def multijitter(N, sets, seed=0):
