@@ -1,0 +1,394 @@
+"""The generalization study: ``art`` against every Mitsuba built-in on the scene corpus.
+
+The corpus (``scenes/corpus.json``) is split once into a *tuning* half, where designs are
+measured while they are made, and a *validation* half, which judges a design already
+made.  Each scene is rendered in its settings -- ``direct`` (one emitter sample per pixel
+sample), ``path`` and ``spectral`` (``llvm_ad_spectral``) -- at every count p x 1 of
+``COUNTS``, ``seeds`` times per sampler.  A cell's MSE is against a cached reference
+(``independent``), less the reference's own noise; its standard error is over the seeds.
+The headline ratio of a cell is ``art``'s MSE over the best built-in's that renders the
+same count (a sampler that rounds the count, checked with ``sample_count()``, is left out
+of that cell).  With ``ablations`` the ``art`` sampler is also rendered with each public
+mechanism switched to its alternative (:data:`ABLATIONS`).
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+
+from .exr import read_exr, write_exr
+from .study import check_writable, error_stats, render, scene_files
+
+ROOT = Path(__file__).resolve().parents[2]
+CORPUS = ROOT / "scenes" / "corpus.json"
+HALVES = ("tuning", "validation")
+SETTINGS = ("direct", "path", "spectral")
+COUNTS = (1, 4, 9, 16, 25, 49, 64)
+BUILTINS = ("independent", "stratified", "multijitter", "orthogonal", "ldsampler")
+#: The ``art`` sampler with one mechanism switched: plugin name -> parameters it sets.
+ABLATIONS = {
+    "art_randomize_digits": {"randomize": "digits"},        # a digital shift below the strata, no Owen digits
+    "art_index_xor": {"index_scramble": "xor"},             # the index digitally shifted, not permuted
+    "art_index_none": {"index_scramble": "none"},           # the table's own order
+    "art_projections_rooks": {"projections": "rooks"},      # N-rooks sets instead of nets
+    "art_projections_table": {"projections": "table"},      # the table's own points
+}
+VARIANT = {"direct": "llvm_ad_rgb", "path": "llvm_ad_rgb", "spectral": "llvm_ad_spectral"}
+REFERENCE_SEED = 1 << 20
+
+
+@dataclasses.dataclass(frozen=True)
+class Entry:
+    """One scene of the corpus in one setting."""
+
+    half: str
+    scene: Path
+    setting: str
+
+    @property
+    def name(self) -> str:
+        return f"{self.scene.stem}/{self.setting}"
+
+
+def load_corpus(path: Path = CORPUS) -> list[Entry]:
+    """The corpus's entries, checked: every half named, every scene a file, every setting known."""
+    data = json.loads(Path(path).read_text())
+    entries = []
+    for half in HALVES:
+        if half not in data:
+            raise ValueError(f"{path}: no {half!r} half (a corpus has {', '.join(HALVES)})")
+        for scene, settings in data[half].items():
+            file = Path(path).parent / scene
+            if not file.is_file():
+                raise ValueError(f"{path}: scene {scene!r} of the {half} half does not exist")
+            for s in settings:
+                if s not in SETTINGS:
+                    raise ValueError(f"{path}: scene {scene!r}: unknown setting {s!r}; accepted: {', '.join(SETTINGS)}")
+                entries.append(Entry(half, file, s))
+    return entries
+
+
+@dataclasses.dataclass
+class CorpusConfig:
+    """What :func:`run` renders."""
+
+    halves: tuple = HALVES
+    settings: tuple = SETTINGS
+    counts: tuple = COUNTS
+    samplers: tuple = ("art",) + BUILTINS
+    ablations: bool = False
+    scenes: tuple = ()          # scene stems to keep (empty: all)
+    res: int = 64
+    seeds: int = 16
+    max_depth: int = 5          # path on a scene whose file has the direct integrator
+    ref_spp: int = 1024
+    ref_passes: int = 8
+    out: str = "results/generalize"
+    cache: str = "results/references"
+
+    def __post_init__(self):
+        for name, values, accepted in (("halves", self.halves, HALVES), ("settings", self.settings, SETTINGS),
+                                       ("samplers", self.samplers, ("art",) + BUILTINS + tuple(ABLATIONS))):
+            bad = [v for v in values if v not in accepted] or ([] if values else ["(none)"])
+            if bad:
+                raise ValueError(f"{name}: unknown {bad}; accepted: {', '.join(accepted)}")
+        for name, v, lo in (("res", self.res, 8), ("seeds", self.seeds, 2), ("ref_spp", self.ref_spp, 1),
+                            ("ref_passes", self.ref_passes, 2), ("max_depth", self.max_depth, 2)):
+            if not isinstance(v, int) or v < lo:
+                raise ValueError(f"{name} must be an integer >= {lo}, got {v!r}")
+        if not self.counts or any(not isinstance(c, int) or not 1 <= c <= 1024 for c in self.counts):
+            raise ValueError(f"counts must be integers in 1..1024, got {self.counts!r}")
+        check_writable(self.out, "out")
+        check_writable(self.cache, "cache")
+
+    def entries(self) -> list[Entry]:
+        keep = [e for e in load_corpus() if e.half in self.halves and e.setting in self.settings
+                and (not self.scenes or e.scene.stem in self.scenes)]
+        if not keep:
+            raise ValueError(f"no corpus entry has a half in {self.halves}, a setting in {self.settings} and a scene "
+                             f"in {self.scenes or 'the corpus'}")
+        return keep
+
+    def all_samplers(self) -> tuple:
+        return self.samplers + (tuple(ABLATIONS) if self.ablations else ())
+
+
+@dataclasses.dataclass
+class Cell:
+    """One sampler at one count on one corpus entry."""
+
+    half: str
+    scene: str
+    setting: str
+    sampler: str
+    count: int
+    mse: float
+    mse_stderr: float
+    bias2: float
+    bias2_stderr: float
+    seconds: float
+
+
+# ---------------------------------------------------------------------------------
+# rendering
+# ---------------------------------------------------------------------------------
+
+def _declared(scene: Path) -> set:
+    """The parameters (``<default name=...>``) a scene file declares."""
+    return {d.get("name") for d in ET.parse(scene).getroot().iter("default")}
+
+
+def register_ablations() -> None:
+    """The :data:`ABLATIONS` as plugins of the current variant."""
+    import drjit as dr
+    import mitsuba as mi
+
+    from mitsuba_art.sampler import make_classes
+    art = make_classes(mi, dr)["art"]
+    for name, options in ABLATIONS.items():
+        def make(props, options=options):
+            for k, v in options.items():
+                props[k] = v
+            return art(props)
+        mi.register_sampler(name, make)
+
+
+def load(entry: Entry, sampler: str, spp: int, res: int):
+    """The entry's scene with ``sampler`` at ``spp`` (one emitter sample under ``direct``)."""
+    import mitsuba_art
+    params = {"sampler": sampler, "spp": spp, "res": res}
+    if "light_samples" in _declared(entry.scene):
+        params["light_samples"] = 1
+    return mitsuba_art.load_file(entry.scene, **params)
+
+
+def integrator(entry: Entry, scene, max_depth: int):
+    """``path`` for a path entry whose file has another integrator; else None (the file's)."""
+    import mitsuba as mi
+    if entry.setting == "path" and type(scene.integrator()).__name__ != "PathIntegrator":
+        return mi.load_dict({"type": "path", "max_depth": max_depth})
+    return None
+
+
+def reference(cfg: CorpusConfig, entry: Entry):
+    """The cached reference image of the entry and the variance of its mean (noise)."""
+    key = f"{entry.scene.stem}_{entry.setting}_{cfg.res}_{cfg.ref_spp}x{cfg.ref_passes}_d{cfg.max_depth}"
+    path = Path(cfg.cache) / "corpus" / f"{key}.exr"
+    files = {str(Path(k).relative_to(ROOT)) if Path(k).is_relative_to(ROOT) else k: v
+             for k, v in scene_files(entry.scene).items()}
+    if path.is_file():
+        img, meta = read_exr(path)
+        if meta.get("files") == files:
+            return img, meta["noise"]
+    scene = load(entry, "independent", cfg.ref_spp, cfg.res)
+    integ = integrator(entry, scene, cfg.max_depth)
+    imgs = np.array([render(scene, REFERENCE_SEED + i, integ)[0] for i in range(cfg.ref_passes)], dtype=np.float64)
+    img = imgs.mean(0)
+    noise = float(imgs.var(0, ddof=1).mean() / cfg.ref_passes)
+    write_exr(path, img.astype(np.float32), {"files": files, "noise": noise, "spp": cfg.ref_spp * cfg.ref_passes})
+    return img, noise
+
+
+def rendered_count(entry: Entry, sampler: str, count: int, res: int) -> int:
+    """The count ``sampler`` renders when asked for ``count``."""
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        scene = load(entry, sampler, count, res)
+    return int(scene.sensors()[0].sampler().sample_count())
+
+
+def render_cell(cfg: CorpusConfig, entry: Entry, sampler: str, count: int, ref, noise) -> Cell | None:
+    """The cell's statistics over ``cfg.seeds`` renders; None if the sampler rounds the count."""
+    import time
+
+    import mitsuba as mi
+    level = mi.Thread.thread().logger().log_level()
+    mi.Thread.thread().logger().set_log_level(mi.LogLevel.Error)   # the built-ins' rounding warnings
+    try:
+        if rendered_count(entry, sampler, count, cfg.res) != count:
+            return None
+        scene = load(entry, sampler, count, cfg.res)
+    finally:
+        mi.Thread.thread().logger().set_log_level(level)
+    integ = integrator(entry, scene, cfg.max_depth)
+    t = time.perf_counter()
+    imgs = [render(scene, seed, integ)[0] for seed in range(cfg.seeds)]
+    s = error_stats(imgs, ref, noise)
+    return Cell(entry.half, entry.scene.stem, entry.setting, sampler, count, s["mse_corrected"], s["mse_stderr"],
+                s["bias2"], s["bias2_stderr"], time.perf_counter() - t)
+
+
+def run(cfg: CorpusConfig, progress=None) -> list[Cell]:
+    """Every cell of the configuration, entry by entry (``progress``: a tqdm-like wrapper)."""
+    import mitsuba as mi
+    entries = cfg.entries()
+    jobs = [(e, s, c) for e in entries for s in cfg.all_samplers() for c in cfg.counts]
+    bar = progress(total=len(jobs), desc="corpus cells") if progress else None
+    cells = []
+    for entry in entries:
+        mi.set_variant(VARIANT[entry.setting])
+        register_ablations()
+        ref, noise = reference(cfg, entry)
+        for sampler in cfg.all_samplers():
+            for count in cfg.counts:
+                cell = render_cell(cfg, entry, sampler, count, ref, noise)
+                if cell is not None:
+                    cells.append(cell)
+                if bar:
+                    bar.update(1)
+                    bar.set_postfix_str(f"{entry.name} {sampler} {count}")
+    if bar:
+        bar.close()
+    return cells
+
+
+# ---------------------------------------------------------------------------------
+# statistics and report
+# ---------------------------------------------------------------------------------
+
+@dataclasses.dataclass
+class Ratio:
+    """A sampler's MSE over another's in one cell, with the standard error of the ratio."""
+
+    half: str
+    scene: str
+    setting: str
+    count: int
+    sampler: str
+    against: str
+    ratio: float
+    stderr: float
+
+    @property
+    def loses(self) -> bool:
+        """Above 1 by more than two standard errors."""
+        return self.ratio - 2 * self.stderr > 1.0
+
+
+def _ratio(a: Cell, b: Cell) -> tuple[float, float]:
+    r = a.mse / b.mse
+    return r, r * math.hypot(a.mse_stderr / a.mse, b.mse_stderr / b.mse)
+
+
+def ratios(cells: list[Cell], sampler: str = "art", against: str = "best") -> list[Ratio]:
+    """``sampler`` over the best built-in rendering the same count (``against='best'``) or
+    over the named sampler, per (entry, count)."""
+    groups: dict = {}
+    for c in cells:
+        groups.setdefault((c.half, c.scene, c.setting, c.count), {})[c.sampler] = c
+    out = []
+    for (half, scene, setting, count), g in groups.items():
+        if sampler not in g:
+            continue
+        peers = [g[s] for s in BUILTINS if s in g] if against == "best" else [g[against]] if against in g else []
+        if not peers:
+            continue
+        best = min(peers, key=lambda c: c.mse)
+        r, se = _ratio(g[sampler], best)
+        out.append(Ratio(half, scene, setting, count, sampler, best.sampler, r, se))
+    return out
+
+
+def geomean(values) -> float:
+    v = [x for x in values if x > 0 and math.isfinite(x)]
+    return float(math.exp(np.mean(np.log(v)))) if v else float("nan")
+
+
+def summary(rs: list[Ratio]) -> dict:
+    """Per half: the geometric mean, per setting and per count, the cells that lose."""
+    out = {}
+    for half in HALVES:
+        h = [r for r in rs if r.half == half]
+        if not h:
+            continue
+        out[half] = {"geomean": geomean(r.ratio for r in h), "cells": len(h),
+                     "by_setting": {s: geomean(r.ratio for r in h if r.setting == s) for s in SETTINGS
+                                    if any(r.setting == s for r in h)},
+                     "by_count": {c: geomean(r.ratio for r in h if r.count == c)
+                                  for c in sorted({r.count for r in h})},
+                     "losses": [f"{r.scene}/{r.setting} at {r.count}: {r.ratio:.3f} ± {r.stderr:.3f} "
+                                f"(vs {r.against})" for r in h if r.loses]}
+    return out
+
+
+def ratio_table(rs: list[Ratio], half: str) -> str:
+    """Markdown: one row per entry, one column per count, ``ratio (best built-in)``."""
+    h = [r for r in rs if r.half == half]
+    counts = sorted({r.count for r in h})
+    rows = sorted({(r.scene, r.setting) for r in h})
+    cell = {(r.scene, r.setting, r.count): r for r in h}
+    lines = ["| scene / setting | " + " | ".join(f"{c} spp" for c in counts) + " |",
+             "|---|" + "---|" * len(counts)]
+    for scene, setting in rows:
+        vals = []
+        for c in counts:
+            r = cell.get((scene, setting, c))
+            vals.append("—" if r is None else f"{'**' if r.loses else ''}{r.ratio:.2f}{'**' if r.loses else ''} "
+                                              f"({r.against[:5]})")
+        lines.append(f"| {scene} / {setting} | " + " | ".join(vals) + " |")
+    return "\n".join(lines)
+
+
+def ablation_table(cells: list[Cell], half: str) -> str:
+    """Markdown: per ablation, its MSE over the default ``art``'s, geometric mean per setting and count."""
+    lines = ["| mechanism switched | setting | " + " | ".join(f"{c} spp" for c in COUNTS) + " | all |",
+             "|---|---|" + "---|" * (len(COUNTS) + 1)]
+    for name, options in ABLATIONS.items():
+        rs = [r for r in ratios(cells, name, "art") if r.half == half]
+        if not rs:
+            continue
+        label = ", ".join(f"{k}={v}" for k, v in options.items())
+        for setting in SETTINGS:
+            s = [r for r in rs if r.setting == setting]
+            if s:
+                by = [geomean(r.ratio for r in s if r.count == c) for c in COUNTS]
+                lines.append(f"| {label} | {setting} | " + " | ".join("—" if math.isnan(v) else f"{v:.2f}" for v in by)
+                             + f" | {geomean(r.ratio for r in s):.2f} |")
+    return "\n".join(lines)
+
+
+def markdown(cells: list[Cell]) -> str:
+    rs = ratios(cells)
+    s = summary(rs)
+    parts = ["# Generalization study: `art` on the scene corpus", "",
+             "MSE of `art` ÷ the best Mitsuba built-in rendering the same count (which one in brackets), "
+             "p × 1 samples; **bold**: above 1 by more than two standard errors.", ""]
+    for half in ("validation", "tuning"):
+        if half not in s:
+            continue
+        v = s[half]
+        parts += [f"## {half.capitalize()} half", "",
+                  f"Geometric mean over {v['cells']} cells: **{v['geomean']:.3f}**; by setting: "
+                  + ", ".join(f"{k} {x:.3f}" for k, x in v["by_setting"].items()) + "; by count: "
+                  + ", ".join(f"{k} spp {x:.3f}" for k, x in v["by_count"].items()) + ".", "",
+                  ratio_table(rs, half), "",
+                  "Cells that lose: " + ("; ".join(v["losses"]) if v["losses"] else "none") + ".", ""]
+        if any(c.sampler in ABLATIONS for c in cells):
+            parts += [f"### Ablation ({half}): MSE with the mechanism switched ÷ the default `art`'s", "",
+                      ablation_table(cells, half), ""]
+    return "\n".join(parts)
+
+
+def write(cfg: CorpusConfig, cells: list[Cell]) -> Path:
+    """``cells.csv``, ``ratios.csv``, ``summary.json`` and ``summary.md`` in ``cfg.out``."""
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    for name, rows in (("cells.csv", cells), ("ratios.csv", ratios(cells))):
+        with open(out / name, "w", newline="") as f:
+            fields = [f.name for f in dataclasses.fields(rows[0])] if rows else []
+            w = csv.DictWriter(f, fieldnames=fields)
+            w.writeheader()
+            w.writerows(dataclasses.asdict(r) for r in rows)
+    config = {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(cfg).items()}
+    (out / "summary.json").write_text(json.dumps({"config": config, "summary": summary(ratios(cells))}, indent=1))
+    md = markdown(cells)
+    (out / "summary.md").write_text(md)
+    return out / "summary.md"
