@@ -591,13 +591,22 @@ def draw_1d_np(plan: Plan, seed: int, pixel: int, dim: int, j) -> np.ndarray:
 # ---------------------------------------------------------------------------------
 
 class ART:
-    """One pixel's dimension of the ``art`` sampler in [0, 1)^2, ``scipy.stats.qmc`` style.
+    """ART samples in [0, 1)^2, ``scipy.stats.qmc`` style: the progressive randomized ART
+    sequence, or one pixel's dimension of the ``art`` sampler.
 
-    ``ART(seed=s, pixel=p, dimension=d, ...).random(N)`` is, float32 value for float32
-    value, what the Mitsuba sampler ``art`` with ``sample_count=N`` and the same
-    ``projections``, ``randomize`` and ``index_scramble`` delivers to dimension ``d`` of
-    pixel ``p`` under seed ``s`` (mode ``progressive``, or a dimension outside the light
-    group): N samples of one randomized set of the table (:func:`delivered_np`).
+    Without ``sample_count``, the engine is the progressive sequence of one randomized
+    top-level tile (Algorithm 2, the table's own order): :meth:`random` may be called any
+    number of times, every prefix of 4^m samples (2 x 2 tables; 16^m for 4 x 4) has one
+    point in each 2^-m x 2^-m cell, and every sample is exactly uniform (a random tile and
+    symmetry, a digital shift of the digits below the level at which that is uniform, and
+    nested scrambling below).
+
+    With ``sample_count=N``, ``ART(seed=s, pixel=p, dimension=d, ...).random(N)`` is, float32
+    value for float32 value, what the Mitsuba sampler ``art`` with ``sample_count=N`` and
+    the same ``projections``, ``randomize`` and ``index_scramble`` delivers to dimension
+    ``d`` of pixel ``p`` under seed ``s`` (mode ``progressive``, or a dimension outside the
+    light group): N samples of one randomized set of the table (:func:`delivered_np`),
+    drawn in one or several calls.
 
     Parameters
     ----------
@@ -608,13 +617,15 @@ class ART:
         An int in [0, 2^32) is the sampler's seed (its ``seed`` parameter plus the seed
         passed to ``Sampler.seed``); None or a Generator draws one.
     sample_count : int, optional
-        The sampler's ``sample_count`` N, the size of the set; by default the ``n`` of the
-        first :meth:`random` call.
+        The sampler's ``sample_count`` N, the size of the set; None (default): the
+        progressive sequence, of up to :attr:`PROGRESSIVE_LIMIT` samples.
     pixel, dimension : int
         The pixel (lane ``pixel * samples_per_pass + j``) and the sampler's dimension.
-    projections, randomize, index_scramble : str
-        As for the sampler (defaults equal): ``randomize='none', projections='table',
-        index_scramble='none'`` gives the table's own points in sequence order.
+    projections, randomize, index_scramble : str, optional
+        As for the sampler (defaults equal; the progressive sequence takes
+        ``projections='table'`` and ``index_scramble='none'``, the only ones it has):
+        ``randomize='none', projections='table', index_scramble='none'`` gives the table's
+        own points in sequence order.
     light_samples : int
         The sampler's ``light_samples`` k (default 1): dimensions 1 .. k are its light
         group, which the orthogonal-array pairing covers (:func:`paired_dimensions`).
@@ -629,23 +640,28 @@ class ART:
     Examples
     --------
     >>> from art_core import ART
-    >>> engine = ART(seed=7)
-    >>> x = engine.random(16)              # a (0, 4, 2)-net: one point in every 1/16 x 1 strip
-    >>> x.shape, len(set((x[:, 0] * 16).astype(int)))
-    ((16, 2), 16)
-    >>> _ = engine.reset()
-    >>> bool((engine.random(4) == x[:4]).all())
-    True
+    >>> engine = ART(seed=7)               # the progressive sequence
+    >>> a, b = engine.random(4), engine.random(12)
+    >>> x = np.concatenate([a, b])         # 16 samples: one in each 1/4 x 1/4 cell
+    >>> len({(int(u * 4), int(v * 4)) for u, v in x})
+    16
+    >>> pixel = ART(seed=7, sample_count=16).random(16)   # one pixel of the sampler: a (0, 4, 2)-net
+    >>> len(set((pixel[:, 0] * 16).astype(int)))
+    16
     """
 
     d = 2
 
     #: Samples computed per block by :meth:`random` (bounds its temporaries).
     CHUNK = 1 << 20
+    #: Most samples one :meth:`random` call returns (``(n, 2)`` float64: 256 MiB).
+    MAX_DRAW = 1 << 24
+    #: Length of the progressive sequence (Algorithm 2 unrolled to 24 binary digits per axis).
+    PROGRESSIVE_LIMIT = 1 << 24
 
     def __init__(self, table=None, seed=None, *, sample_count: int | None = None, pixel: int = 0,
-                 dimension: int = 0, projections: str = "auto", randomize: str = "owen",
-                 index_scramble: str = "permute", light_samples: int = 1, tile: int | None = None,
+                 dimension: int = 0, projections: str | None = None, randomize: str = "owen",
+                 index_scramble: str | None = None, light_samples: int = 1, tile: int | None = None,
                  symmetry: int | None = None, emitter_count: int = 1):
         self.table = load_table(table)
         if seed is None or isinstance(seed, np.random.Generator):
@@ -655,12 +671,19 @@ class ART:
         self.dimension = integer("dimension", dimension, 0, 2**32 - 1, who="ART")
         self.keys = pixel_keys(self.seed, self.pixel, self.dimension)
         self._film_keys = pixel_keys(self.seed, self.pixel, 0)
+        Plan.make(self.table, 1, projections or "auto", randomize, index_scramble or "permute")  # names checked
+        self.progressive = sample_count is None
+        if self.progressive:
+            for name, value, only in (("projections", projections, "table"), ("index_scramble", index_scramble, "none")):
+                if value not in (None, only):
+                    raise ValueError(f"ART: the progressive sequence (no sample_count) is the table's own order, "
+                                     f"{name}={only!r}; {name}={value!r} makes a set of N samples: give sample_count")
+            projections, index_scramble = "table", "none"
         self._options: dict[str, Any] = dict(
-            projections=projections, randomize=randomize, index_scramble=index_scramble,
+            projections=projections or "auto", randomize=randomize, index_scramble=index_scramble or "permute",
             light_end=integer("light_samples", light_samples, 1, who="ART"),
             emitter_count=integer("emitter_count", emitter_count, 1, 1 << 20, who="ART"))
         self._offset = split_offset_np(self.seed, self.pixel, self.dimension)
-        Plan.make(self.table, 1, **self._options)  # the options, checked now
         # the dimensions after the film's read the table's light flips (where shipped)
         self._dim_table = self.table if self.dimension == 0 else light_table(self.table)
         self._options["film_table"] = self.table
@@ -671,49 +694,45 @@ class ART:
             self.tile = self._tile = integer("tile", tile, 0, self.table.size - 1, who="ART")
         if symmetry is not None:
             self.symmetry = self._symmetry = integer("symmetry", symmetry, 0, 7, who="ART")
-        self.plan = None if sample_count is None else Plan.make(self._dim_table, sample_count, **self._options)
+        count = self.PROGRESSIVE_LIMIT if self.progressive else sample_count
+        self.plan = Plan.make(self._dim_table, count, **self._options)
         self.num_generated = 0
 
     @property
     def sample_count(self) -> int | None:
-        return None if self.plan is None else self.plan.count
+        """The set's size N, or None for the progressive sequence."""
+        return None if self.progressive else self.plan.count
 
     def __repr__(self):
         return (f"ART(table={self.table.name!r}, seed={self.seed}, pixel={self.pixel}, dimension={self.dimension}, "
                 f"sample_count={self.sample_count}, num_generated={self.num_generated})")
 
+    def _left(self) -> int:
+        return self.plan.count - self.num_generated
+
     def random(self, n: int = 1) -> np.ndarray:
-        """The next ``n`` of the pixel's samples, shape ``(n, 2)``, float64 (holding the
-        sampler's float32 values).  The first call fixes ``sample_count`` to ``n`` unless
-        it was given."""
-        n = integer("n", n, 0, who="ART.random")
-        if self.plan is None and n:
-            self.plan = Plan.make(self._dim_table, n, **self._options)
-        left = 0 if self.plan is None else self.plan.count - self.num_generated
-        if n > left:
-            raise ValueError(f"ART.random: a pixel of the sampler has sample_count={self.sample_count} samples; "
-                             f"{self.num_generated} were drawn, so at most {left} remain, not {n}: construct "
-                             f"ART(sample_count=...) with the total to draw them in several calls")
-        out, plan = np.empty((n, 2)), self.plan
-        if plan is None:  # n == 0 before any draw
-            return out
+        """The next ``n`` samples, shape ``(n, 2)``, float64 (holding the sampler's float32 values)."""
+        n = integer("n", n, 0, self.MAX_DRAW, who="ART.random", why="samples per call; draw more in several calls")
+        if n > self._left():
+            what = (f"the progressive sequence has {self.plan.count}" if self.progressive else
+                    f"a pixel of the sampler has sample_count={self.sample_count}")
+            raise ValueError(f"ART.random: {what} samples; {self.num_generated} were drawn, so at most "
+                             f"{self._left()} remain, not {n}")
+        out = np.empty((n, 2))
         for lo in range(0, n, self.CHUNK):
             j = np.arange(self.num_generated + lo, self.num_generated + min(n, lo + self.CHUNK))
-            out[lo:lo + len(j)] = delivered_np(plan, self.keys, j, self.dimension, self._film_keys,
+            out[lo:lo + len(j)] = delivered_np(self.plan, self.keys, j, self.dimension, self._film_keys,
                                                self._tile, self._symmetry, self._offset)
         self.num_generated += n
         return out
 
     def reset(self) -> "ART":
-        """Back to the first sample of the same set."""
+        """Back to the first sample of the same sequence or set."""
         self.num_generated = 0
         return self
 
     def fast_forward(self, n: int) -> "ART":
-        """Skip ``n`` samples (the set has ``sample_count``)."""
-        if self.plan is None:
-            raise ValueError("ART.fast_forward: the set's size is not known yet: construct ART(sample_count=...) "
-                             "or draw with random() first")
-        n = integer("n", n, 0, self.plan.count - self.num_generated, who="ART.fast_forward")
+        """Skip ``n`` samples."""
+        n = integer("n", n, 0, self._left(), who="ART.fast_forward")
         self.num_generated += n
         return self

@@ -158,13 +158,19 @@ def check_scene(scene, sensor: int = 0):
     parameter to change; returns the sampler (or None if it is not ``art``).
     """
     import re
-    camera = scene.sensors()[sensor]
+    sensors = scene.sensors()
+    if not sensors:
+        raise ValueError("check_scene: the scene has no sensor: add a <sensor> (with the sampler) to render it")
+    if isinstance(sensor, bool) or not isinstance(sensor, int) or not 0 <= sensor < len(sensors):
+        raise ValueError(f"check_scene: 'sensor' must be an index in [0, {len(sensors) - 1}] (the scene has "
+                         f"{len(sensors)} sensor(s)), got {sensor!r}")
+    camera = sensors[sensor]
     s = camera.sampler()
     cfg = getattr(s, "cfg", None)
     if not isinstance(cfg, GroupConfig):
         return None
     if isinstance(cfg, ZSobolConfig) or (isinstance(cfg, SamplerConfig) and cfg.screen_space != "none"):
-        cfg.set_film(*film_size(camera))
+        _check_films(cfg, sensors, s, sensor)
     if isinstance(cfg, SamplerConfig) and cfg.emitter_count == 0:
         cfg.emitter_count = emitter_count(scene)
     integ = scene.integrator()
@@ -197,6 +203,21 @@ def check_scene(scene, sensor: int = 0):
         raise ValueError(f"{cfg.plugin} sampler: 'light_dimension' is {cfg.light_dimension}, but this sensor draws "
                          f"{expect} dimension(s) before the emitter samples: set light_dimension={expect}")
     return s
+
+
+def _check_films(cfg, sensors, sampler, selected):
+    """The film sizes of every sensor that shares ``sampler`` registered with it (the
+    ``selected`` one set); an explicit ``film_width`` x ``film_height`` must be the selected
+    sensor's film."""
+    for i, camera in enumerate(sensors):
+        if i == selected or camera.sampler() is sampler:
+            cfg.add_film(*film_size(camera), sensor=i)
+    w, h = film_size(sensors[selected])
+    if cfg.film_explicit is not None and cfg.film_explicit != (w, h):
+        raise ValueError(f"{cfg.plugin} sampler: film_width x film_height is {cfg.film_explicit[0]} x "
+                         f"{cfg.film_explicit[1]}, but sensor {selected}'s film is {w} x {h} pixels (with its "
+                         f"border): remove both parameters (check_scene fills them) or set them to {w} and {h}")
+    cfg.set_film(w, h)
 
 
 def integrator_samples_per_pass(path: str | os.PathLike, **params) -> int | None:

@@ -95,6 +95,25 @@ class GroupConfig:
             raise ValueError(f"{self.plugin} sampler: 'sample_count' ({spp}) must be a multiple of "
                              f"'samples_per_pass' ({self.samples_per_pass})")
 
+    def add_film(self, width, height, sensor=0):
+        """Register sensor ``sensor``'s film (``check_scene``): a sampler that sensors share
+        (Mitsuba shares one sampler between sensors with equal sampler parameters) takes,
+        at each ``seed``, the film whose pixel count the wavefront has.  Two films of equal
+        pixel count and different shapes cannot be told apart: ``ValueError``."""
+        films = self.__dict__.setdefault("films", {})
+        w, h = int(width), int(height)
+        other = films.get(w * h)
+        if other is not None and other[:2] != (w, h):
+            raise ValueError(f"{self.plugin} sampler: sensors {other[2]} and {sensor} share one sampler but their films "
+                             f"are {other[0]} x {other[1]} and {w} x {h} pixels, which a wavefront cannot tell apart: "
+                             f"give each sensor its own sampler (e.g. a different 'seed')")
+        films[w * h] = (w, h, sensor)
+
+    def film_for(self, pixels):
+        """The registered film of ``pixels`` pixels, as ``(width, height)``, or None."""
+        f = self.__dict__.get("films", {}).get(pixels)
+        return None if f is None else f[:2]
+
     def copy(self):
         new = type(self).__new__(type(self))
         new.__dict__.update(self.__dict__)
@@ -133,6 +152,7 @@ class SamplerConfig(GroupConfig):
         why = "the film's (crop) size in pixels; 0 = unset, filled by mitsuba_art.load_file/check_scene"
         self.set_film(integer("film_width", film_width, 0, 1 << 16, who="art sampler", why=why),
                       integer("film_height", film_height, 0, 1 << 16, who="art sampler", why=why))
+        self.film_explicit = (self.film_width, self.film_height) if self.film_width else None
         # 0 = auto: the scene's, set by mitsuba_art.load_file/check_scene (unset: taken as 1)
         self.emitter_count = integer("emitter_count", emitter_count, 0, 1 << 20, who="art sampler",
                                      why="the emitters the integrator picks from uniformly; 0 = auto")
@@ -188,6 +208,7 @@ class SamplerConfig(GroupConfig):
         return multiclass_table(spp)
 
     def check_sample_count(self, spp):
+        super().check_sample_count(spp)  # >= 1 and a multiple of samples_per_pass, first
         blocks = self.table.classes // spp if self.mode == "multiclass" and self.table.classes % spp == 0 else 0
         shared = blocks in (1, 4) and (blocks == 1 or self.screen_space != "none")
         if self.mode == "multiclass" and not shared:
@@ -197,7 +218,6 @@ class SamplerConfig(GroupConfig):
                 raise ValueError(
                     f"art sampler: mode 'multiclass' takes one pixel sample per class: 'sample_count' must be "
                     f"{self.table.classes} for table {self.table.name!r}, got {spp}")
-        super().check_sample_count(spp)
         self.projections = self._projections(spp)
         if self.projections == "nets":
             # read (and checksum) the spaced-nets files now, not at the first render
@@ -329,6 +349,7 @@ class ZSobolConfig(GroupConfig):
         why = "the film's (crop) size in pixels; 0 = unset, filled by mitsuba_art.load_file/check_scene"
         self.set_film(integer("film_width", film_width, 0, 1 << 16, who=who, why=why),
                       integer("film_height", film_height, 0, 1 << 16, who=who, why=why))
+        self.film_explicit = (self.film_width, self.film_height) if self.film_width else None
         self.check_sample_count(self.sample_count)
 
     def set_film(self, width, height):

@@ -155,14 +155,28 @@ class GroupedSampler:
 
     # -- sample count and seeding --------------------------------------------
     def set_sample_count(self, spp):
+        if isinstance(spp, bool) or not isinstance(spp, (int, np.integer)):
+            raise TypeError(f"{self.cfg.plugin} sampler: set_sample_count(): 'spp' must be an int, got "
+                            f"{type(spp).__name__} {spp!r}")
         spp = int(spp)
+        if spp < 1:
+            raise ValueError(f"{self.cfg.plugin} sampler: set_sample_count(): 'spp' must be >= 1, got {spp}")
         if self.cfg.samples_per_pass_auto:
             self.cfg.samples_per_pass = max(1, spp)  # mi.render(scene, spp=N): one pass of N
         self.cfg.check_sample_count(spp)
         self.cfg.sample_count = spp
         mi.Sampler.set_sample_count(self, spp)
 
+    #: Whether a frozen function (``dr.freeze``) may record this sampler: every JIT array
+    #: its kernels read must then be one of its members, created before the recording.
+    freezable = True
+
     def seed(self, seed, wavefront_size=2**32 - 1):
+        if not self.freezable and dr.flag(dr.JitFlag.FreezingScope):
+            raise RuntimeError(f"{self.cfg.plugin} sampler: frozen functions (dr.freeze) are not supported: its "
+                               f"lookup tables are uploaded when a kernel is first traced, which a frozen "
+                               f"recording cannot take as inputs; call mi.render without dr.freeze (zsobol, "
+                               f"ld_grouped and Mitsuba's samplers can be frozen)")
         W = int(wavefront_size)
         if W == 1:  # mi.render re-seeds to one lane once the render is done
             self._check_trace()
@@ -192,18 +206,30 @@ class GroupedSampler:
 
     def _check_film(self, who):
         """The film width, after checking that the film's size numbers the lanes
-        (``pixel * samples_per_pass + j``, pixels row-major)."""
+        (``pixel * samples_per_pass + j``, pixels row-major): of the film ``check_scene``
+        registered with the wavefront's pixel count (sensors may share the sampler), or
+        the ``film_width`` x ``film_height`` set."""
         cfg = self.cfg
-        w, h, spw = cfg.film_width, cfg.film_height, cfg.samples_per_pass
+        spw = cfg.samples_per_pass
         W = self.wavefront_size()  # 1: mi.render's re-seed once the render is done
-        if W > 1 and w == 0:
+        if W <= 1:
+            return cfg.film_width
+        film = cfg.film_for(W // spw) if W % spw == 0 else None
+        if film is not None:
+            cfg.set_film(*film)
+        w, h = cfg.film_width, cfg.film_height
+        if w == 0:
             raise RuntimeError(f"{who}: the film size is unknown: load the scene with "
                                f"mitsuba_art.load_file() or call mitsuba_art.check_scene(scene), or set "
                                f"film_width and film_height")
-        if W > 1 and W != w * h * spw:
+        if W != w * h * spw:
+            if W % (w * h) == 0:
+                raise RuntimeError(f"{who}: the integrator renders {W // (w * h)} samples per pixel in a pass of {W} "
+                                   f"lanes over the {w} x {h} film, but the sampler's samples_per_pass is {spw}: "
+                                   f"give the sampler the integrator's samples_per_pass")
             raise RuntimeError(f"{who}: a wavefront of {W} lanes is not film_width x film_height x "
-                               f"samples_per_pass = {w} x {h} x {spw}: set the film's crop size "
-                               f"(mitsuba_art.check_scene does)")
+                               f"samples_per_pass = {w} x {h} x {spw}: set film_width and film_height to the "
+                               f"film's crop size (mitsuba_art.check_scene does)")
         return w
 
     def _seed_of(self, pixel):
@@ -572,6 +598,7 @@ class ARTSampler(GroupedSampler):
     #: Power-of-two sample counts: a nested uniform scramble of the index digits
     #: (half the cost of Kensler's hash, the same MSE in the study).
     _pow2_permutation = staticmethod(_owen_index)
+    freezable = False
 
     def __init__(self, props=None, config=None, mode=None, screen_space=None):
         props = mi.Properties() if props is None else props
@@ -1295,6 +1322,7 @@ class ZSobolSampler(GroupedSampler):
         GroupedSampler.__init__(self, props, config or ZSobolConfig.from_properties(props, mi.is_spectral))
         self.m_code = mi.UInt32(0)
         self.m_seed_hash = mi.UInt32(0)
+        self.m_permutations = mi.UInt32(zsobol.PERMUTATIONS)  # a member: an input of frozen functions
 
     def _state(self):
         return GroupedSampler._state(self) + ("m_code", "m_seed_hash")
@@ -1311,7 +1339,7 @@ class ZSobolSampler(GroupedSampler):
         """The permuted sequence index of this lane's sample in dimension ``dim``, and the
         dimension's key."""
         key = zsobol.dimension_key(self.m_seed_hash, dim)
-        return zsobol.index_code(self.m_code | self.m_sample_index, *self._bits, key), key
+        return zsobol.index_code(self.m_code | self.m_sample_index, *self._bits, key, perms=self.m_permutations), key
 
     def next_1d(self, active=True):
         n, key = self._index(self._next_dimension("1d"))

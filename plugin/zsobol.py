@@ -143,15 +143,17 @@ def index(x, y, j, levels, m, key):
     return index_code((morton(x, y) << m) | j if m < 32 else j, levels, m, key)
 
 
-def index_code(code, levels, m, key, shared=()):
+def index_code(code, levels, m, key, shared=(), perms=None):
     """:func:`index` of the unpermuted index ``code`` (Morton code, then sample bits).
     ``shared``: permutations (packed as :data:`PERMUTATIONS`' entries) of the lowest
     ``len(shared)`` base-4 digits, the same under every parent, each followed by an XOR
-    with a digit hashed from ``key`` and the level alone (so that each digit stays uniform)."""
+    with a digit hashed from ``key`` and the level alone (so that each digit stays uniform).
+    ``perms``: :data:`PERMUTATIONS` as a UInt32 array the caller holds (a sampler holds
+    it as its own member, so that a frozen function sees it as an input)."""
     import drjit as dr
     UInt = type(key)
     total, low = 2 * levels + m, m & 1
-    perms = UInt(PERMUTATIONS)
+    perms = UInt(PERMUTATIONS) if perms is None else perms
     out = UInt(0)
     for level, shift in enumerate(range(low, total, 2)):
         d = (code >> shift) & 3

@@ -45,7 +45,7 @@ def _engine_equals_pixels(desc, N, dims, **options):
     got = dimensions(desc, N, max(dims) + 1, pixels=PIXELS, seed=SEED)
     for p in range(PIXELS):
         for d in dims:
-            e = ART(seed=SEED, pixel=p, dimension=d, **options)
+            e = ART(seed=SEED, pixel=p, dimension=d, sample_count=N, **options)
             x = e.random(N)
             assert x.dtype == np.float64 and np.array_equal(x.astype(np.float32), x)
             np.testing.assert_array_equal(x, got[p, d], err_msg=f"pixel {p}, dimension {d}")
@@ -54,7 +54,7 @@ def _engine_equals_pixels(desc, N, dims, **options):
 @pytest.mark.parametrize("randomize", ["owen", "digits", "none"])
 @pytest.mark.parametrize("N", [4, 16, 64, 9])
 def test_engine_is_one_pixel_of_art(N, randomize):
-    """ART(seed, pixel, dimension).random(N) is what ``art`` delivers there, float32 for
+    """ART(seed, pixel, dimension, sample_count=N).random(N) is what ``art`` delivers there, float32 for
     float32: nets, spaced flips, Owen digits at 64 and power-of-two counts; at 9 the
     correlated multi-jittered sets, later dimensions on orthogonal-array cells over the
     film's."""
@@ -87,7 +87,7 @@ def test_engine_is_a_progressive_dimension_of_the_tiled_modes():
     got = dimensions({"type": "art_tiled", "light_samples": 4}, 16, 6, pixels=PIXELS, seed=SEED)
     for p in range(PIXELS):
         for d in (0, 5):
-            np.testing.assert_array_equal(ART(seed=SEED, pixel=p, dimension=d).random(16), got[p, d])
+            np.testing.assert_array_equal(ART(seed=SEED, pixel=p, dimension=d, sample_count=16).random(16), got[p, d])
 
 
 def test_reference_takes_keys_tile_and_symmetry():
@@ -99,12 +99,12 @@ def test_reference_takes_keys_tile_and_symmetry():
     plan = Plan.make(light_table(t), 16, film_table=t)
     keys = pixel_keys(SEED, 2, 1)
     np.testing.assert_array_equal(delivered_np(plan, keys, np.arange(16), 1, pixel_keys(SEED, 2, 0)),
-                                  ART(seed=SEED, pixel=2, dimension=1).random(16))
-    e = ART(seed=SEED, pixel=2, dimension=1, tile=3, symmetry=0)
+                                  ART(seed=SEED, pixel=2, dimension=1, sample_count=16).random(16))
+    e = ART(seed=SEED, pixel=2, dimension=1, tile=3, symmetry=0, sample_count=16)
     assert (e.tile, e.symmetry) == (3, 0)
     np.testing.assert_array_equal(e.random(16), delivered_np(plan, keys, np.arange(16), 1, pixel_keys(SEED, 2, 0),
                                                              tile=3, symmetry=0))
-    assert not np.array_equal(ART(seed=SEED, pixel=2, dimension=1).random(16), e.reset().random(16))
+    assert not np.array_equal(ART(seed=SEED, pixel=2, dimension=1, sample_count=16).random(16), e.reset().random(16))
 
 
 def test_engine_sets_are_what_the_sampler_guarantees():
@@ -118,6 +118,6 @@ def test_engine_sets_are_what_the_sampler_guarantees():
             for a in (0, 1):
                 assert len(set(np.floor(x[:, a] * N).astype(int))) == N
         for N, (s, t) in ((9, (3, 3)), (12, (3, 4))):
-            x = ART(seed=seed).random(N)
+            x = ART(seed=seed, sample_count=N).random(N)
             assert len({(int(u * s), int(v * t)) for u, v in x}) == N
             assert all(len(set(np.floor(x[:, a] * N).astype(int))) == N for a in (0, 1))

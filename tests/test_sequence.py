@@ -170,7 +170,7 @@ def test_engine_arguments(table2):
         ART(table2, projections="net")
     with pytest.raises(ValueError, match=r"'sample_count' must be in \[1, 2147483648\]"):
         ART(table2, sample_count=0)
-    with pytest.raises(ValueError, match="'n' must be >= 0"):
+    with pytest.raises(ValueError, match=r"'n' must be in \[0, 16777216\]"):
         e.random(-1)
     with pytest.raises(ValueError, match="'n' must be an integer, got True"):
         e.random(True)
@@ -178,12 +178,19 @@ def test_engine_arguments(table2):
         e.fast_forward(2**40)
     with pytest.raises(ValueError, match=r"sample_count=16 samples; 1 were drawn, so at most 15 remain, not 16"):
         e.random(16)
-    f = ART(table2, seed=2)
-    with pytest.raises(ValueError, match=r"construct ART\(sample_count=...\)"):
-        f.fast_forward(1)
+    with pytest.raises(ValueError, match=r"'n' must be in \[0, 16777216\]"):
+        e.random(2**31)                      # refused before allocating 32 GiB
+    with pytest.raises(ValueError, match="progressive sequence .* projections='nets' makes a set of N samples"):
+        ART(table2, projections="nets")
+    with pytest.raises(ValueError, match="progressive sequence .* index_scramble='permute'"):
+        ART(table2, index_scramble="permute")
+    f = ART(table2, seed=2)                  # progressive: drawn in any number of calls
+    f.fast_forward(1)
     f.random(4)
-    assert f.sample_count == 4
-    with pytest.raises(ValueError, match="sample_count=4 samples"):
+    assert f.sample_count is None and f.num_generated == 5
+    f.fast_forward(ART.PROGRESSIVE_LIMIT - 6)
+    f.random(1)
+    with pytest.raises(ValueError, match="the progressive sequence has 16777216 samples"):
         f.random(1)
     with pytest.raises(art_core.TableError, match="neither a shipped table"):
         ART("nope")

@@ -1,4 +1,4 @@
-<!-- Validation half.  A large area light whose radiance is a checkerboard (assets/checker.pfm), over a slanted
+<!-- Validation half.  A large area light whose radiance is a checkerboard (0.125 and 1: a scale-free ratio of 8), over a slanted
      plate and a post: the light sample meets a discontinuous integrand on the light itself. -->
 <scene version="3.0.0">
     <default name="sampler" value="independent"/>
@@ -57,10 +57,12 @@
             <translate y="2.6"/>
         </transform>
         <emitter type="area">
-            <texture type="bitmap" name="radiance">
-                <string name="filename" value="assets/checker.pfm"/>
-                <string name="filter_type" value="nearest"/>
-                <boolean name="raw" value="true"/>
+            <texture type="checkerboard" name="radiance">
+                <rgb name="color0" value="0.125, 0.125, 0.125"/>
+                <rgb name="color1" value="1, 1, 1"/>
+                <transform name="to_uv">
+                    <scale x="4" y="3"/>
+                </transform>
             </texture>
         </emitter>
     </shape>

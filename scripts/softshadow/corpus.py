@@ -226,25 +226,58 @@ def render_cell(cfg: CorpusConfig, entry: Entry, sampler: str, count: int, ref, 
                 s["bias2"], s["bias2_stderr"], time.perf_counter() - t)
 
 
+def code_digest() -> str:
+    """A hash of the sampler's code (``art_core``, ``plugin``) and of the shipped tables: an
+    entry's cells are reused only while it is unchanged."""
+    import hashlib
+    h = hashlib.sha256()
+    for folder in ("art_core", "plugin"):
+        for f in sorted((ROOT / folder).rglob("*")):
+            if f.suffix in (".py", ".npz", ".json") and f.is_file():
+                h.update(f.relative_to(ROOT).as_posix().encode() + f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def _entry_cells(cfg: CorpusConfig, entry: Entry, key: dict, bar=None) -> list[Cell]:
+    """The entry's cells: from ``out/cells/`` when rendered with the same ``key``, else rendered
+    (and stored there, so that an interrupted study resumes where it stopped)."""
+    import mitsuba as mi
+    path = Path(cfg.out) / "cells" / f"{entry.scene.stem}_{entry.setting}.json"
+    jobs = len(cfg.all_samplers()) * len(cfg.counts)
+    if path.is_file():
+        stored = json.loads(path.read_text())
+        if stored.get("key") == key:
+            if bar:
+                bar.update(jobs)
+            return [Cell(**c) for c in stored["cells"]]
+    mi.set_variant(VARIANT[entry.setting])
+    register_ablations()
+    ref, noise = reference(cfg, entry)
+    cells = []
+    for sampler in cfg.all_samplers():
+        for count in cfg.counts:
+            cell = render_cell(cfg, entry, sampler, count, ref, noise)
+            if cell is not None:
+                cells.append(cell)
+            if bar:
+                bar.update(1)
+                bar.set_postfix_str(f"{entry.name} {sampler} {count}")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({"key": key, "cells": [dataclasses.asdict(c) for c in cells]}))
+    return cells
+
+
 def run(cfg: CorpusConfig, progress=None) -> list[Cell]:
     """Every cell of the configuration, entry by entry (``progress``: a tqdm-like wrapper)."""
-    import mitsuba as mi
     entries = cfg.entries()
-    jobs = [(e, s, c) for e in entries for s in cfg.all_samplers() for c in cfg.counts]
-    bar = progress(total=len(jobs), desc="corpus cells") if progress else None
+    bar = progress(total=len(entries) * len(cfg.all_samplers()) * len(cfg.counts), desc="corpus cells") \
+        if progress else None
+    key = dict(code=code_digest(), res=cfg.res, seeds=cfg.seeds, counts=list(cfg.counts),
+               samplers=list(cfg.all_samplers()), max_depth=cfg.max_depth, ref=[cfg.ref_spp, cfg.ref_passes])
     cells = []
     for entry in entries:
-        mi.set_variant(VARIANT[entry.setting])
-        register_ablations()
-        ref, noise = reference(cfg, entry)
-        for sampler in cfg.all_samplers():
-            for count in cfg.counts:
-                cell = render_cell(cfg, entry, sampler, count, ref, noise)
-                if cell is not None:
-                    cells.append(cell)
-                if bar:
-                    bar.update(1)
-                    bar.set_postfix_str(f"{entry.name} {sampler} {count}")
+        key["files"] = {k: v for k, v in scene_files(entry.scene).items()}
+        cells += _entry_cells(cfg, entry, key, bar)
     if bar:
         bar.close()
     return cells

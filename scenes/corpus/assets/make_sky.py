@@ -1,11 +1,7 @@
-"""Writes the corpus's two image assets (deterministic: the committed files are what this
-script writes, which ``tests/test_corpus.py`` checks):
-
-- ``sky.pfm``, the environment map of ``envmap_sun.xml``: a blue-to-white sky gradient
-  with a small bright sun (2.5 degrees in radius, 60 degrees above the horizon), 128 x 64
-  texels in latitude-longitude order;
-- ``checker.pfm``, the radiance of ``textured_light.xml``'s light: 8 x 6 squares of
-  radiance 2 and 16 (read with nearest filtering)."""
+"""Writes ``sky.pfm``, the environment map of ``envmap_sun.xml`` (deterministic: the committed
+file is what this script writes, which ``tests/test_corpus.py`` checks): a blue-to-white sky
+gradient with a small bright sun (2.5 degrees in radius, 60 degrees above the horizon),
+128 x 64 texels in latitude-longitude order."""
 from pathlib import Path
 
 import numpy as np
@@ -30,15 +26,6 @@ def sky() -> np.ndarray:
     return img.astype(np.float32)
 
 
-def checker() -> np.ndarray:
-    """(6, 8, 3) float32 radiance."""
-    y, x = np.mgrid[0:6, 0:8]
-    return np.repeat(np.where((x + y) % 2 == 0, 2.0, 16.0)[..., None], 3, -1).astype(np.float32)
-
-
-ASSETS = {"sky.pfm": sky, "checker.pfm": checker}
-
-
 def write_pfm(path: Path, img: np.ndarray) -> None:
     """Little-endian colour PFM (rows bottom to top)."""
     h, w, _ = img.shape
@@ -48,5 +35,4 @@ def write_pfm(path: Path, img: np.ndarray) -> None:
 
 
 if __name__ == "__main__":
-    for name, make in ASSETS.items():
-        write_pfm(Path(__file__).with_name(name), make())
+    write_pfm(Path(__file__).with_name("sky.pfm"), sky())
