@@ -674,7 +674,8 @@ class ART:
         Plan.make(self.table, 1, projections or "auto", randomize, index_scramble or "permute")  # names checked
         self.progressive = sample_count is None
         if self.progressive:
-            for name, value, only in (("projections", projections, "table"), ("index_scramble", index_scramble, "none")):
+            for name, value, only in (("projections", projections, "table"),
+                                      ("index_scramble", index_scramble, "none")):
                 if value not in (None, only):
                     raise ValueError(f"ART: the progressive sequence (no sample_count) is the table's own order, "
                                      f"{name}={only!r}; {name}={value!r} makes a set of N samples: give sample_count")

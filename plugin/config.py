@@ -104,9 +104,9 @@ class GroupConfig:
         w, h = int(width), int(height)
         other = films.get(w * h)
         if other is not None and other[:2] != (w, h):
-            raise ValueError(f"{self.plugin} sampler: sensors {other[2]} and {sensor} share one sampler but their films "
-                             f"are {other[0]} x {other[1]} and {w} x {h} pixels, which a wavefront cannot tell apart: "
-                             f"give each sensor its own sampler (e.g. a different 'seed')")
+            raise ValueError(f"{self.plugin} sampler: sensors {other[2]} and {sensor} share one sampler but their "
+                             f"films are {other[0]} x {other[1]} and {w} x {h} pixels, which a wavefront cannot tell "
+                             f"apart: give each sensor its own sampler (e.g. a different 'seed')")
         films[w * h] = (w, h, sensor)
 
     def film_for(self, pixels):
