@@ -208,6 +208,8 @@ def main(argv=None):
     ap.add_argument("--method", choices=("drjit", "numpy"), default="numpy")
     ap.add_argument("--out", default="results/adaptive")
     a = ap.parse_args(argv)
+    from argcheck import check, in_range, writable_folder
+    check(ap, in_range(a.n, 1, 1 << 22, "--n"), in_range(a.n7, 1, 1 << 22, "--n7"), writable_folder(a.out, "--out"))
     from tqdm.auto import tqdm
 
     from art_core.adaptive import adaptive_sample, adaptive_sample_np
@@ -231,4 +233,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(checkout.run(main))

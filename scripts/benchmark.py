@@ -182,6 +182,18 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.first_render:
         return first_render(args)
+    from argcheck import at_least, check, in_range, writable_file
+    check(ap, in_range(args.lanes, 10, 26, "--lanes", "log2 of the lanes: 2^26 lanes hold about 2 GiB per array"),
+          at_least(args.repeats, 1, "--repeats"), at_least(args.rounds, 1, "--rounds"), at_least(args.res, 8, "--res"),
+          not args.variant.startswith(("llvm_", "cuda_")) and
+          f"--variant must be an llvm_* or cuda_* variant (the samplers are vectorized), got {args.variant!r}",
+          not Path(args.scene).is_file() and f"--scene {args.scene!r} is not a file",
+          writable_file(args.out, "--out"))
+    import art_core as _art_core
+    try:
+        _art_core.load_table(args.table)
+    except (ValueError, OSError) as e:
+        ap.error(f"--table: {e}")
 
     import drjit as dr
     import mitsuba as mi
@@ -213,4 +225,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(checkout.run(main))

@@ -92,6 +92,10 @@ def main(argv=None) -> int:
                     help="with --nets: keep the prefix sizes the shipped file already holds with the recorded "
                          "configuration and search only the others (the same file as a full build)")
     args = ap.parse_args(argv)
+    from argcheck import check, writable_folder
+    check(ap, writable_folder(args.report, "--report"), None if args.check else writable_folder(args.out, "--out"),
+          args.iterations is not None and args.iterations < 1 and f"--iterations must be >= 1, got {args.iterations}",
+          args.seed is not None and not 0 <= args.seed < 2**32 and f"--seed must be in [0, 2^32), got {args.seed}")
     if args.reuse and (not args.nets or args.check):
         ap.error("--reuse goes with --nets and without --check (a check rebuilds every prefix)")
     if args.nets:
@@ -147,4 +151,6 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    import checkout
+
+    sys.exit(checkout.run(main))

@@ -43,4 +43,23 @@ def use(study=False):
             _load(name, folder)
 
 
+def run(main, argv=None) -> int:
+    """Run a script's ``main(argv)``: input it cannot use ends with one line on stderr,
+    ``<script>: error: <message>``, and exit status 2 -- no traceback (set ``ART_TRACEBACK=1``
+    to see one)."""
+    import os
+    try:
+        return main(argv) or 0
+    except (ValueError, TypeError, OSError, MemoryError, RuntimeError, ImportError) as e:
+        if os.environ.get("ART_TRACEBACK"):
+            raise
+        what = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        if isinstance(e, MemoryError):
+            what = f"out of memory ({what}): ask for fewer samples, sets or lanes"
+        elif isinstance(e, OSError) and e.filename:
+            what = f"{e.strerror}: {e.filename}"
+        print(f"{Path(sys.argv[0]).name}: error: {what}", file=sys.stderr)
+        return 2
+
+
 use()

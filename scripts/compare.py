@@ -74,6 +74,8 @@ def main(argv=None):
                                 tuple(n.strip() for n in a.figure_scenes.split(",") if n.strip()),
                                 screen_budgets=None if a.screen_budgets == "all" else
                                 tuple(study.parse_budgets(a.screen_budgets)))
+        if a.readme:
+            study.check_readme(a.readme)
         if a.scene == "all":
             rows, summary, files = study.run_all(cfg)
             md = Path(files["summary_md"]).read_text()
@@ -94,4 +96,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(checkout.run(main))

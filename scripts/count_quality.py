@@ -217,6 +217,16 @@ def main(argv=None):
     a = ap.parse_args(argv)
     samplers = tuple(s.strip() for s in a.samplers.split(",") if s.strip())
     out = Path(a.out)
+    from argcheck import at_least, check, writable_folder
+    unknown = [s for s in samplers if s not in SAMPLERS]
+    check(ap, not samplers and f"--samplers: none given; accepted: {', '.join(SAMPLERS)}",
+          unknown and f"--samplers: unknown {unknown}; accepted: {', '.join(SAMPLERS)}",
+          [n for n in a.N if not 1 <= n <= 4096] and f"--N: each count must be in [1, 4096], got {a.N}",
+          at_least(a.sets, 1, "--sets"), at_least(a.functions, 1, "--functions"), at_least(a.res, 8, "--res"),
+          at_least(a.seeds, 2, "--seeds"), at_least(a.ref_spp, 1, "--ref-spp"),
+          at_least(a.ref_renders, 2, "--ref-renders"),
+          next((f"--render: scene {f!r} is not a file" for f in a.render or () if not Path(f).is_file()), None),
+          writable_folder(out, "--out"))
     if a.render:
         out.mkdir(parents=True, exist_ok=True)
         rows = render_mse(a.render, a.N, samplers, a.res, a.seeds, a.ref_spp, a.ref_renders, out)
@@ -228,4 +238,6 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    import checkout
+
+    sys.exit(checkout.run(main))

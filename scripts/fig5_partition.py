@@ -11,6 +11,7 @@ minimum distance (1.0 = hexagonal packing).
 """
 import argparse
 import json
+import sys
 from pathlib import Path
 
 import checkout  # noqa: F401  (this checkout's art_core and mitsuba_art, not an installed copy)
@@ -23,6 +24,12 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=3)
     ap.add_argument("--out", default="results/fig5_partition.png")
     a = ap.parse_args(argv)
+    import math
+
+    from argcheck import check, in_range, writable_file
+    check(ap, in_range(a.p, 1, 64, "--p", "pixel samples"), in_range(a.k, 1, 1024, "--k", "light samples"),
+          math.isqrt(a.k) ** 2 != a.k and f"--k must be a square (the tiled window is i x i), got {a.k}",
+          writable_file(a.out, "--out"))
 
     import matplotlib
     matplotlib.use("Agg")
@@ -77,4 +84,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(checkout.run(main))

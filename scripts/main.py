@@ -5,4 +5,6 @@ import sys
 from compare import main
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    import checkout
+
+    sys.exit(checkout.run(main, sys.argv[1:]))

@@ -149,12 +149,17 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if args.windows < 32:
         ap.error("--windows must be >= 32")
-    if any(i < 1 for i in args.window):
-        ap.error("--window sizes must be >= 1")
+    if any(not 1 <= i <= 16 for i in args.window):
+        ap.error(f"--window sizes must be in [1, 16], got {args.window}")
+    from argcheck import at_least, check, writable_folder
+    check(ap, at_least(args.functions, 1, "--functions"), writable_folder(args.out, "--out"))
     name = args.table or next((t for t in tables() if t.startswith("art_mc4_")), None)
     if name is None:
         ap.error("no shipped art_mc4_* table; pass --table")
-    table, tiled = load_table(name), load_table(args.tiled)
+    try:
+        table, tiled = load_table(name), load_table(args.tiled)
+    except (ValueError, OSError) as e:
+        ap.error(str(e))
     if table.classes < 2:
         ap.error(f"table {table.name!r} has one class")
     if tiled.classes != 1:
@@ -176,4 +181,6 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    import checkout
+
+    sys.exit(checkout.run(main))

@@ -9,6 +9,7 @@ Also writes the point set as CSV and its statistics as JSON next to the PNG.
 """
 import argparse
 import json
+import sys
 from pathlib import Path
 
 import checkout  # noqa: F401  (this checkout's art_core and mitsuba_art, not an installed copy)
@@ -24,6 +25,9 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default="results/pointset.png")
     a = ap.parse_args(argv)
+    from argcheck import at_least, check, in_range, writable_file
+    check(ap, in_range(a.progressive, 0, 1 << 16, "--progressive"), at_least(a.sets, 1, "--sets"),
+          writable_file(a.out, "--out"))
 
     import art_core
     from art_core.analysis import normalized_min_distance
@@ -49,4 +53,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(checkout.run(main))

@@ -134,9 +134,14 @@ def main(argv=None):
     ap.add_argument("--film", action="store_true", help="the film's model (1 spp; three images of edges)")
     ap.add_argument("--out", default="results/screen_tile")
     args = ap.parse_args(argv)
-    spps = [int(s) for s in args.spp.split(",")]
-    if any(s not in (1, 4, 16) for s in spps):
-        raise SystemExit(f"--spp: each count must be 1, 4 or 16, got {args.spp}")
+    from argcheck import at_least, check, writable_folder
+    try:
+        spps = [int(s) for s in args.spp.split(",") if s.strip()]
+    except ValueError:
+        spps = []
+    check(ap, (not spps or any(s not in (1, 4, 16) for s in spps)) and
+          f"--spp: comma-separated counts, each 1, 4 or 16, got {args.spp!r}",
+          at_least(args.trials, 1, "--trials"), writable_folder(args.out, "--out"))
     from tqdm import tqdm
     tiles = [(tuple(map(int, p0)), tuple(map(int, p1))) for p0 in PERMS if p0[0] == 0 for p1 in PERMS if p1[0] == 0]
     models = ([({"spp": 1, "image": s}, lambda s=s: FilmModel(s)) for s in range(3)] if args.film else
@@ -170,4 +175,6 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    import checkout
+
+    sys.exit(checkout.run(main))

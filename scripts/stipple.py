@@ -84,6 +84,11 @@ def main(argv=None):
     ap.add_argument("--out", default="results/stipple")
     ap.add_argument("--name", default=None, help="output file stem (default: the image's stem)")
     a = ap.parse_args(argv)
+    from argcheck import check, writable_folder
+    check(ap, writable_folder(a.out, "--out"),
+          a.name is not None and (not a.name or "/" in a.name or a.name in (".", "..")) and
+          f"--name must be a file stem (no folder), got {a.name!r}",
+          a.image is not None and not Path(a.image).is_file() and f"image {a.image!r} is not a file")
 
     from tqdm.auto import tqdm
 
@@ -133,4 +138,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(checkout.run(main))

@@ -222,6 +222,10 @@ def markdown(name, table, rows, env, checks):
     return "\n".join(lines) + "\n"
 
 
+#: Longest sequence evaluated (``--tiles`` sets of N points and the integrands' N x functions arrays).
+MAX_N = 1 << 14
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--table", action="append",
@@ -233,9 +237,17 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=ROOT / "results" / "table_quality")
     ap.add_argument("--no-figures", action="store_true")
     args = ap.parse_args(argv)
-    if args.tiles < 32:
-        ap.error("--tiles must be >= 32")
+    from argcheck import at_least, check, writable_folder
+    bad_n = [n for n in args.N if n < 4 or n & (n - 1) or n > MAX_N]
+    check(ap, at_least(args.tiles, 32, "--tiles"), at_least(args.functions, 1, "--functions"),
+          bad_n and f"--N: each length must be a power of two in [4, {MAX_N}], got {bad_n}",
+          writable_folder(args.out, "--out"))
     names = args.table or tables()
+    for name in names:
+        try:
+            load_table(name)
+        except (ValueError, OSError) as e:
+            ap.error(f"--table {name!r}: {e}")
     args.out.mkdir(parents=True, exist_ok=True)
     all_rows, report, md = [], {}, []
     for name in names:
@@ -283,4 +295,6 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    import checkout
+
+    sys.exit(checkout.run(main))

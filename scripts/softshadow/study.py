@@ -160,13 +160,21 @@ def plan(cfg: StudyConfig):
     import mitsuba as mi
 
     import mitsuba_art  # noqa: F401  (registers art)
-    from art_core.table import load_table
+    from art_core.table import load_table, tables
     check_scene_file(cfg.scene)
     if cfg.variant.startswith("scalar_") or cfg.variant.split("_")[0] not in ("llvm", "cuda"):
         raise ValueError(f"variant {cfg.variant!r}: the study's samplers are vectorized; use an llvm_* or cuda_* "
                          f"variant (e.g. llvm_ad_rgb)")
     if cfg.variant not in mi.variants():
         raise ValueError(f"variant {cfg.variant!r} is not one of Mitsuba's variants {mi.variants()}")
+    if not (cfg.variant.endswith("_rgb") or cfg.variant.endswith("_spectral")):
+        ok = [v for v in mi.variants() if v.split("_")[0] != "scalar" and v.endswith(("_rgb", "_spectral"))]
+        raise ValueError(f"variant {cfg.variant!r}: the study compares RGB images (mono and polarized variants "
+                         f"are not supported); accepted: {', '.join(ok)}")
+    try:
+        mi.set_variant(cfg.variant)
+    except (ImportError, RuntimeError) as e:  # e.g. cuda_* without a GPU
+        raise ValueError(f"variant {cfg.variant!r} cannot run on this machine: {e}") from None
     if cfg.figures and cfg.figure_res < 16:
         raise ValueError(f"figure_res must be >= 16 (the Fig. 9 renders), got {cfg.figure_res}")
     for name in ("out", "cache"):
@@ -197,6 +205,12 @@ def plan(cfg: StudyConfig):
     if mi.variant() != cfg.variant:
         mi.set_variant(cfg.variant)
     table = load_table(cfg.table)
+    single = [x for x in cfg.samplers if x.startswith("art") and not x.startswith("art_multiclass")]
+    if table.classes > 1 and single:
+        raise ValueError(f"table {table.name!r} has {table.classes} classes: samplers {', '.join(single)} need a "
+                         f"single-class table; give --table one of "
+                         f"{', '.join(t for t in tables() if load_table(t).classes == 1)}, or compare art_multiclass "
+                         f"alone")
     cells = []
     for s in cfg.samplers:
         for b in cfg.budgets:
@@ -244,6 +258,10 @@ def _rendered_count(desc):
         mi.set_log_level(level)
 
 
+#: The parameters the study passes to every scene file (``$name`` in the file).
+STUDY_PARAMETERS = ("sampler", "spp", "light_samples", "res")
+
+
 def check_scene_file(path):
     """A study scene: an existing Mitsuba XML file whose sampler is ``$sampler``
     (``ValueError`` saying what is wrong)."""
@@ -263,6 +281,12 @@ def check_scene_file(path):
     if not any(s.get("type") == "$sampler" for s in root.iter("sampler")):
         raise ValueError(f"scene {str(scene)!r} has no <sampler type=\"$sampler\">: the study renders one scene "
                          f"file with every sampler it compares")
+    used = {v[1:] for e in root.iter() for v in e.attrib.values() if v.startswith("$")}
+    missing = [p for p in STUDY_PARAMETERS if p not in used]
+    if missing:
+        raise ValueError(f"scene {str(scene)!r} does not use the parameter(s) {', '.join('$' + p for p in missing)}: "
+                         f"the study passes {', '.join(STUDY_PARAMETERS)} (the sampler, its sample_count, the direct "
+                         f"integrator's emitter_samples and the film's width and height)")
 
 
 def check_writable(folder, name="out"):
@@ -276,6 +300,11 @@ def check_writable(folder, name="out"):
         raise ValueError(f"{name} folder {str(folder)!r} cannot be made: {str(p)!r} is a file")
     if not os.access(p, os.W_OK | os.X_OK):
         raise ValueError(f"{name} folder {str(folder)!r} is not writable ({str(p)!r} is read-only)")
+    import tempfile
+    try:  # what the permission bits do not tell (/proc, a read-only mount): a probe, removed at once
+        tempfile.TemporaryDirectory(dir=p).cleanup()
+    except OSError as e:
+        raise ValueError(f"{name} folder {str(folder)!r} cannot be made in {str(p)!r}: {e.strerror}") from None
 
 
 def _multiclass_fits(cfg, p):
@@ -465,10 +494,16 @@ def visibility(cfg: StudyConfig, progress=None):
     path = _cache_path(cfg, "visibility", meta)
     hit = _cached(path, meta)
     if hit is None:
-        _visibility_integrator()
-        scene = _load(cfg, "independent", cfg.visibility_spp, 16)
-        integ = mi.load_dict({"type": "art_visibility", "emitter_samples": 16})
-        img = np.array(mi.render(scene, integrator=integ, seed=7), dtype=np.float32)
+        # geometry alone: in a spectral variant the pass runs in its RGB twin
+        variant = mi.variant()
+        mi.set_variant(variant.replace("spectral", "rgb"))
+        try:
+            _visibility_integrator()
+            scene = _load(cfg, "independent", cfg.visibility_spp, 16)
+            integ = mi.load_dict({"type": "art_visibility", "emitter_samples": 16})
+            img = np.array(mi.render(scene, integrator=integ, seed=7), dtype=np.float32)
+        finally:
+            mi.set_variant(variant)
         write_exr(path, img, meta)
     else:
         img = hit[0]
@@ -1138,12 +1173,30 @@ def run_all(cfg: StudyConfig, scene_paths=None):
     return all_rows, summary, files
 
 
+README_MARKERS = ("<!-- study:begin -->", "<!-- study:end -->")
+
+
+def check_readme(readme, image_dir="docs") -> str:
+    """The text of ``readme`` if :func:`update_readme` can write it and its ``image_dir``
+    (``ValueError`` otherwise): checked before the study renders anything."""
+    readme = Path(readme)
+    if not readme.is_file():
+        raise ValueError(f"readme {str(readme)!r} is not a file: give an existing README with a "
+                         f"{README_MARKERS[0]} ... {README_MARKERS[1]} section")
+    text = readme.read_text()
+    if any(m not in text for m in README_MARKERS):
+        raise ValueError(f"readme {str(readme)!r} has no {README_MARKERS[0]} ... {README_MARKERS[1]} section")
+    check_writable(readme.parent / image_dir, "readme's docs")
+    return text
+
+
 def update_readme(readme, md, plot, image_dir="docs"):
     """Replace the README section between ``<!-- study:begin -->`` and ``<!-- study:end -->``
     with the study's summary and plot; the whole Markdown (every scene's table) goes to
     ``docs/study.md`` and the plot to ``docs/softshadow_mse.png``."""
     import shutil
     readme = Path(readme)
+    text = check_readme(readme, image_dir)
     docs = readme.parent / image_dir
     docs.mkdir(parents=True, exist_ok=True)
     img = docs / "softshadow_mse.png"
@@ -1151,10 +1204,7 @@ def update_readme(readme, md, plot, image_dir="docs"):
         shutil.copyfile(plot, img)
     (docs / "study.md").write_text("# Soft-shadow study: every scene\n\nGenerated by `python scripts/compare.py "
                                    "--readme README.md`.\n\n" + md)
-    text = readme.read_text()
-    begin, end = "<!-- study:begin -->", "<!-- study:end -->"
-    if begin not in text or end not in text:
-        raise ValueError(f"{readme} has no {begin} ... {end} section")
+    begin, end = README_MARKERS
     summary = md.split("\n### ", 1)[0].rstrip()
     block = (f"{begin}\n{summary}\n\nPer scene, with bias², variance and penumbra MSE: "
              f"[{image_dir}/study.md]({image_dir}/study.md).\n\n"
