@@ -252,3 +252,215 @@ def test_screen_samplers_render_the_perceptual_budgets_and_say_what_they_leave_o
     with pytest.raises(ValueError, match="figure_scenes"):
         study.run_all(study.StudyConfig(figure_scenes=("nope",), out=str(tmp_path / "o")))
     assert not (tmp_path / "o").exists()
+
+
+# ---- round 4: counts, sensors, films, freezing, the engine, the CLIs -------------------
+
+@pytest.mark.parametrize("plugin", ["art", "art_multiclass", "ld_grouped", "zsobol"])
+def test_set_sample_count_takes_ints_only(plugin):
+    """As Mitsuba's own samplers: a float or a string is a TypeError; 0 a ValueError naming
+    spp (no ZeroDivisionError from the multi-class table lookup); 8 works."""
+    desc = {"type": plugin, "sample_count": 4, **({"film_width": 8, "film_height": 8} if plugin == "zsobol" else {})}
+    s = mi.load_dict(desc)
+    for bad in (2.5, "8", True):
+        with pytest.raises(TypeError, match="'spp' must be an int"):
+            s.set_sample_count(bad)
+    with pytest.raises(ValueError, match="'spp' must be >= 1, got 0"):
+        s.set_sample_count(0)
+    s.set_sample_count(np.int64(2) if plugin == "art_multiclass" else 8)
+    assert s.sample_count() == (2 if plugin == "art_multiclass" else 8)
+
+
+def _two_sensor_scene(sampler, films, z0=4):
+    T = mi.ScalarTransform4f
+    sensors = {f"s{i}": {"type": "perspective", "to_world": T().look_at(origin=[0, 2, z0 + i], target=[0, 0, 0],
+                                                                       up=[0, 1, 0]),
+                         "sampler": dict(sampler), "film": {"type": "hdrfilm", "width": w, "height": h,
+                                                            "rfilter": {"type": "box"}}}
+               for i, (w, h) in enumerate(films)}
+    return mi.load_dict({"type": "scene", "integrator": {"type": "direct"}, "floor": {"type": "rectangle"},
+                         "sphere": {"type": "sphere", "radius": 0.3, "center": [0, 0.5, 0]},
+                         "light": {"type": "constant"}, **sensors})
+
+
+@pytest.mark.parametrize("plugin", ["art_screen", "zsobol"])
+def test_a_sampler_shared_between_sensors_renders_each(plugin):
+    """Mitsuba shares one sampler between sensors with equal sampler dicts: each sensor's
+    render numbers its own film's pixels, whichever sensor check_scene was given, and equals
+    the render of a scene with that sensor alone."""
+    sampler = {"type": plugin, "sample_count": 4}
+    sc = _two_sensor_scene(sampler, [(16, 16), (32, 16)])
+    assert sc.sensors()[0].sampler() is sc.sensors()[1].sampler()
+    alone = _two_sensor_scene(sampler, [(32, 16)], z0=5)   # sensor 1's camera and film, alone
+    mitsuba_art.check_scene(alone)
+    expect = np.array(mi.render(alone, seed=3))
+    for selected in (0, 1):
+        mitsuba_art.check_scene(sc, sensor=selected)
+        assert np.array(mi.render(sc, sensor=0, seed=3)).shape == (16, 16, 3)
+        np.testing.assert_array_equal(np.array(mi.render(sc, sensor=1, seed=3)), expect)
+
+
+def test_shared_sampler_between_films_a_wavefront_cannot_tell_apart():
+    sc = _two_sensor_scene({"type": "art_screen", "sample_count": 4}, [(16, 16), (32, 8)])
+    with pytest.raises(ValueError, match="sensors 0 and 1 share one sampler but their films are 16 x 16 and 32 x 8"):
+        mitsuba_art.check_scene(sc)
+
+
+@pytest.mark.parametrize("plugin", ["art_screen", "zsobol"])
+def test_explicit_film_size_must_be_the_sensors(plugin):
+    """8 x 32 on a 16 x 16 film has the right pixel count and the wrong pixel numbering: refused."""
+    sc = _two_sensor_scene({"type": plugin, "sample_count": 4, "film_width": 8, "film_height": 32}, [(16, 16)])
+    with pytest.raises(ValueError, match=r"film_width x film_height is 8 x 32, but sensor 0's film is 16 x 16"):
+        mitsuba_art.check_scene(sc)
+    ok = _two_sensor_scene({"type": plugin, "sample_count": 4, "film_width": 16, "film_height": 16}, [(16, 16)])
+    mitsuba_art.check_scene(ok)
+
+
+def test_check_scene_sensor_index_and_sensorless_scenes(tmp_path):
+    sc = _two_sensor_scene({"type": "art", "sample_count": 4}, [(8, 8), (8, 8)])
+    for bad in (2, 5, -1, 1.0, True):
+        with pytest.raises(ValueError, match=r"'sensor' must be an index in \[0, 1\]"):
+            mitsuba_art.check_scene(sc, sensor=bad)
+    mitsuba_art.check_scene(sc, sensor=1)
+    f = tmp_path / "nosensor.xml"
+    f.write_text('<scene version="3.0.0"><integrator type="direct"/><shape type="sphere"/></scene>')
+    with pytest.raises(ValueError, match="the scene has no sensor"):
+        mitsuba_art.load_file(f)
+
+
+@pytest.mark.parametrize("plugin", ["art_screen", "zsobol"])
+def test_samples_per_pass_mismatch_names_samples_per_pass(plugin):
+    """The film is right and the integrator's pass is not the sampler's: the message says
+    samples_per_pass, not the film size."""
+    s = mi.load_dict({"type": plugin, "sample_count": 8, "samples_per_pass": 4, "film_width": 4, "film_height": 4})
+    with pytest.raises(RuntimeError, match="renders 8 samples per pixel in a pass .* samples_per_pass is 4"):
+        s.seed(0, 4 * 4 * 8)
+
+
+def _frozen_and_plain(sc, seeds=(0, 1, 2)):
+    @dr.freeze
+    def frozen(scene, seed):
+        return mi.render(scene, seed=seed)
+    return ([np.array(frozen(sc, mi.UInt32(s))) for s in seeds], [np.array(mi.render(sc, seed=s)) for s in seeds])
+
+
+dr = pytest.importorskip("drjit")
+
+
+@pytest.mark.parametrize("plugin", ["zsobol", "ld_grouped"])
+def test_frozen_renders_equal_plain_renders(plugin):
+    sc = scene({"type": plugin, "sample_count": 4}, emitter_samples=1)
+    mitsuba_art.check_scene(sc)
+    frozen, plain = _frozen_and_plain(sc)
+    for a, b in zip(frozen, plain):
+        np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(frozen[0], frozen[1])
+
+
+@pytest.mark.parametrize("plugin", ["art", "art_tiled", "art_multiclass", "art_screen"])
+def test_frozen_renders_of_art_are_refused_by_name(plugin):
+    sc = scene({"type": plugin, "sample_count": 4}, emitter_samples=1)
+    mitsuba_art.check_scene(sc)
+
+    @dr.freeze
+    def frozen(scene, seed):
+        return mi.render(scene, seed=seed)
+    with pytest.raises(RuntimeError) as e:
+        frozen(sc, mi.UInt32(0))
+    chain, err = [], e.value
+    while err is not None:
+        chain.append(str(err))
+        err = err.__cause__
+    assert any("frozen functions (dr.freeze) are not supported" in m for m in chain), chain
+    mi.render(sc)  # a plain render still works afterwards
+
+
+def test_engine_draws_progressively_and_keeps_one_point_per_cell():
+    """Without sample_count the engine is the progressive sequence: any number of calls,
+    each 4^m prefix (2 x 2 table) and 16^m prefix (4 x 4) one point per cell, the same
+    points however the draws are split, every sample uniform over seeds."""
+    for name, r in (("art64_2x2", 2), ("art64_4x4", 4), ("art64_2x2_rooks", 2)):
+        for seed in range(3):
+            e = art_core.ART(name, seed=seed)
+            x = np.concatenate([e.random(3), e.random(13), e.random(240)])
+            np.testing.assert_array_equal(x, art_core.ART(name, seed=seed).random(256))
+            m = 1
+            while r ** (2 * m) <= 256:
+                n = r ** (2 * m)
+                cells = {(int(u * r ** m), int(v * r ** m)) for u, v in x[:n]}
+                assert len(cells) == n, (name, seed, n)
+                m += 1
+    first = np.array([art_core.ART(seed=s).random(6)[5] for s in range(3000)])
+    assert abs(first.mean() - 0.5) < 0.02 and abs((first ** 2).mean() - 1 / 3) < 0.02
+
+
+def test_engine_refuses_draws_too_large_for_memory():
+    with pytest.raises(ValueError, match=r"ART.random: 'n' must be in \[0, 16777216\]"):
+        art_core.ART(seed=1).random(2**31)
+    with pytest.raises(ValueError, match=r"'n' must be in \[0, 16777216\]"):
+        art_core.ART(seed=1, sample_count=2**31).random(2**31)
+
+
+SCRIPTS = ROOT / "scripts"
+
+
+def _cli(script, *args):
+    import subprocess
+    import sys
+    r = subprocess.run([sys.executable, str(SCRIPTS / script), *args], capture_output=True, text=True, timeout=300,
+                       cwd=ROOT)
+    return r.returncode, r.stderr
+
+
+@pytest.mark.parametrize("script,args,message", [
+    ("table_quality.py", ["--table", "nope"], "neither a shipped table"),
+    ("table_quality.py", ["--N", "0"], "--N: each length must be a power of two"),
+    ("table_quality.py", ["--N", "1048576"], "--N: each length must be a power of two in \\[4, 16384\\]"),
+    ("table_quality.py", ["--out", "/proc/art"], "--out '/proc/art' cannot be made"),
+    ("benchmark.py", ["--lanes", "40"], "--lanes must be in \\[10, 26\\]"),
+    ("benchmark.py", ["--repeats", "0"], "--repeats must be >= 1"),
+    ("benchmark.py", ["--variant", "scalar_rgb"], "--variant must be an llvm_\\* or cuda_\\* variant"),
+    ("count_quality.py", ["--samplers", ","], "--samplers: none given"),
+    ("count_quality.py", ["--samplers", "bogus"], "--samplers: unknown \\['bogus'\\]"),
+    ("count_quality.py", ["--sets", "0"], "--sets must be >= 1"),
+    ("count_quality.py", ["--render", "/nonexistent.xml"], "--render: scene '/nonexistent.xml' is not a file"),
+    ("fig5_partition.py", ["--k", "3"], "--k must be a square"),
+    ("fig5_partition.py", ["--p", "0"], "--p must be in \\[1, 64\\]"),
+    ("screen_tile.py", ["--spp", ""], "--spp: comma-separated counts"),
+    ("screen_tile.py", ["--trials", "0"], "--trials must be >= 1"),
+    ("build_tables.py", ["--report", "/proc/art"], "--report '/proc/art' cannot be made"),
+    ("stipple.py", ["--out", "/proc/art"], "--out '/proc/art' cannot be made"),
+    ("stipple.py", ["--name", "a/b"], "--name must be a file stem"),
+    ("plot_pointset.py", ["--progressive", "-4"], "--progressive must be in"),
+    ("multiclass_quality.py", ["--window", "0"], "--window sizes must be in \\[1, 16\\]"),
+    ("compare.py", ["--variant", "llvm_ad_mono"], "the study compares RGB images"),
+    ("compare.py", ["--variant", "llvm_ad_spectral_polarized"], "mono and polarized variants are not supported"),
+    ("compare.py", ["--table", "art_mc4_n15"], "need a single-class table"),
+    ("compare.py", ["--cache", "/proc/art"], "cache folder '/proc/art' cannot be made"),
+    ("compare.py", ["--readme", "/nonexistent/README.md"], "is not a file"),
+    ("generalize.py", ["--counts", "0"], "counts must be integers in 1..1024"),
+    ("generalize.py", ["--scenes", "nope"], "no corpus entry"),
+])
+def test_cli_bad_input_gets_one_line_and_no_traceback(script, args, message):
+    import re
+    rc, err = _cli(script, *args)
+    assert rc == 2, err
+    assert "Traceback" not in err, err
+    assert re.search(message, err.strip().splitlines()[-1]), err
+
+
+def test_compare_readme_without_markers_writes_nothing(tmp_path):
+    """Checked before the study: the README and the docs beside it stay as they were."""
+    readme = tmp_path / "README.md"
+    readme.write_text("no markers here\n")
+    rc, err = _cli("compare.py", "--readme", str(readme), "--out", str(tmp_path / "out"))
+    assert rc == 2 and "has no <!-- study:begin -->" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["README.md"]
+
+
+def test_scene_without_the_study_parameters_is_named(tmp_path):
+    text = (ROOT / "scenes" / "slanted.xml").read_text().replace("$res", "32").replace("$light_samples", "4")
+    f = tmp_path / "fixed.xml"
+    f.write_text(text)
+    with pytest.raises(ValueError, match=r"does not use the parameter\(s\) \$light_samples, \$res"):
+        study.check_scene_file(f)
