@@ -42,7 +42,6 @@ from .scramble import (
     mul_hi_np,
     owen_digits_np,
     owen_index_np,
-    owen_np,
     permute_kensler_np,
     reverse_bits_np,
 )
@@ -62,7 +61,7 @@ from .validate import integer
 __all__ = ["Plan", "ART", "RANDOMIZE", "INDEX_SCRAMBLES", "AUTO_PROJECTIONS", "STRATA_LIMIT", "seed_hash",
            "pixel_seed", "pixel_seed_np", "pixel_keys", "resolve_projections", "strata_for", "odd_prime",
            "index_np", "scrambled_index_np", "progressive_np", "multijittered_np", "delivered_np", "split_strata",
-           "offset_order_np", "split_offset_np", "draw_1d_np"]
+           "offset_order_np", "split_offset_np", "draw_1d_np", "fold_stratified"]
 
 #: How an ART sample is made uniform over the sampler's randomization.
 RANDOMIZE = ("owen", "digits", "none")
@@ -556,16 +555,47 @@ def delivered_np(plan: Plan, keys, j, dim: int = 0, film_keys=None, tile=None, s
     return x
 
 
+def fold_stratified(a, m: int, key, shift_key):
+    """The 32-bit digits of a 1D draw of index ``a`` of ``N = 2^m`` (NumPy uint32 or Dr.Jit
+    UInt32): ``u = (q + f) / 4`` with ``f = (s + jitter) / N``, stratum ``s = a xor r`` and
+    quarter ``q = brev2(s mod 4) xor k``; the jitter is a hash of ``key`` and ``a``, and
+    ``r`` (``m`` digits) and ``k`` (two) come from ``shift_key``.
+
+    Both ``u`` and ``frac(4 u) = f`` put one sample in each of the N strata, and every
+    offset inside them is drawn apart: Mitsuba's spectral variants trace a sample's four
+    wavelengths at ``u + i/4``, so the pixel's 4N wavelengths are stratified too, where a
+    shifted lattice ``δ + i/N`` repeats them (at N = 4, one set for every sample) and a
+    nested scramble of ``u`` alone leaves ``frac(4 u)`` unstratified.  Uniform whatever
+    ``a``: the uniform shift ``r`` and the jitter make ``f`` uniform, and the uniform ``k``
+    makes ``q`` uniform and independent of it.
+
+    >>> a = np.arange(4, dtype=np.uint32)
+    >>> u = fold_stratified(a, 2, np.uint32(7), np.uint32(0)) / 2**32
+    >>> sorted((u * 4).astype(int).tolist()), sorted((u * 16 % 4).astype(int).tolist())
+    ([0, 1, 2, 3], [0, 1, 2, 3])
+    """
+    if isinstance(a, np.ndarray):
+        UInt, mixer, brev = np.uint32, mix_np, lambda v: reverse_bits_np(v, 32).astype(np.uint32)
+    else:
+        import drjit as dr
+        UInt, mixer, brev = type(a), mix, dr.brev
+    with np.errstate(over="ignore"):
+        jitter = mixer(mixer(key ^ UInt(JITTER)) + a)
+        stratum = a ^ (mixer(shift_key ^ UInt(OFFSET_X)) >> UInt(32 - m)) if m else a
+    f = (stratum << UInt(32 - m)) | (jitter >> UInt(m)) if m else jitter
+    q = (brev(stratum) >> UInt(30)) ^ (shift_key >> UInt(30))
+    return (q << UInt(30)) | (f >> UInt(2))
+
+
 def draw_1d_np(plan: Plan, seed: int, pixel: int, dim: int, j) -> np.ndarray:
     """Pixel samples ``j`` of the ``art`` sampler's 1D draw (``next_1d``) in dimension
     ``dim`` of ``pixel`` under sampler seed ``seed``: float32, bit for bit (per-pixel
     order, no ``screen_space``).
 
-    Power-of-two counts: the base-2 radical inverse of the scrambled index with nested
-    uniform (Owen) scrambling -- each 1/N stratum holds one sample, and each stratum's
-    offset is drawn apart (a digital shift would repeat one offset δ + i/N).  Other
-    counts: stratum pi(j) of N (for an orthogonal plan, dimensions 1 ..
-    ``paired_dimensions`` read their array cell's strata), jittered.
+    Power-of-two counts: :func:`fold_stratified` of the scrambled index -- ``u`` and
+    ``frac(4 u)`` both stratified, each offset drawn apart (a digital shift would repeat
+    one offset δ + i/N).  Other counts: stratum pi(j) of N (for an orthogonal plan,
+    dimensions 1 .. ``paired_dimensions`` read their array cell's strata), jittered.
 
     >>> import art_core
     >>> plan = Plan.make(art_core.load_table(), 4)
@@ -573,7 +603,7 @@ def draw_1d_np(plan: Plan, seed: int, pixel: int, dim: int, j) -> np.ndarray:
     >>> sorted((u * 4).astype(int).tolist()), len(set((u * 4) % 1))   # stratified, offsets apart
     ([0, 1, 2, 3], 4)
     """
-    h0, h1, h2, _ = (np.uint32(np.asarray(h).reshape(())) for h in pixel_keys(seed, pixel, dim ^ SALT_1D))
+    h0, h1, h2, h3 = (np.uint32(np.asarray(h).reshape(())) for h in pixel_keys(seed, pixel, dim ^ SALT_1D))
     j, N = np.asarray(j, dtype=np.uint32), plan.count
     if plan.strata:
         c = index_np(j, N, h1, h2).astype(np.int64)
@@ -583,7 +613,7 @@ def draw_1d_np(plan: Plan, seed: int, pixel: int, dim: int, j) -> np.ndarray:
             c = (oc % s) * s + oc // s
         return _in_cell_np(c, _jitter_np(h0, c), N)
     i = scrambled_index_np(j, N, plan.index_scramble, h1, h2)
-    return _to_float(owen_np(reverse_bits_np(i, 32), h0))
+    return _to_float(fold_stratified(i, (N - 1).bit_length(), h0, h3))
 
 
 # ---------------------------------------------------------------------------------

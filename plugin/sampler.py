@@ -34,7 +34,7 @@ from art_core.samples import OWEN_Y as _OWEN_Y
 from art_core.samples import SALT_1D as _SALT_1D
 from art_core.samples import SPLIT as _SPLIT
 from art_core.samples import STRATA_Y as _STRATA_Y
-from art_core.samples import gf_mul_np, net_inverse_np, offset_order_np, pixel_seed, seed_hash
+from art_core.samples import fold_stratified, gf_mul_np, net_inverse_np, offset_order_np, pixel_seed, seed_hash
 from art_core.scramble import kensler_pow2 as _permute_pow2
 from art_core.scramble import mix as _mix
 from art_core.screen import device_screen, screen_tiles, screen_uniform_bits
@@ -578,9 +578,9 @@ class ARTSampler(GroupedSampler):
     which cell) and the same argument holds within the cell, its tile drawn
     as the periodic environment holds them (window sequences: the level
     counted over the windows, :func:`art_core.sequence.window_uniform_bits`).  1D
-    requests (``next_1d``) get a base-2 radical inverse of π(*j*) with
-    nested uniform (Owen) scrambling: uniform, stratified for every
-    power-of-two block, and each stratum's offset drawn apart (*N* not a power of two: stratum π(*j*) of *N*,
+    requests (``next_1d``) of a power-of-two count take stratum π(*j*) of
+    both *u* and frac(4*u*) (:func:`art_core.samples.fold_stratified`):
+    uniform, the offsets inside the strata drawn apart (*N* not a power of two: stratum π(*j*) of *N*,
     jittered).  Multi-jittered sets (*N* not a power of two): the cell π(*j*)
     is uniform, uniform rotations of the sub-strata and a jitter make the
     position within it uniform.
@@ -780,7 +780,7 @@ class ARTSampler(GroupedSampler):
 
     def next_1d(self, active=True):
         dim = self._next_dimension("1d")
-        h0, h1, h2, _ = self._keys(dim, _SALT_1D)
+        h0, h1, h2, h3 = self._keys(dim, _SALT_1D)
         if self.cfg.strata:  # N not a power of two: stratum pi(j) of N, jittered
             N, c = self.cfg.sample_count, self._index(h1, h2)
             if self.cfg.orthogonal:  # the cell of an array column pair, read as the N strata
@@ -789,13 +789,10 @@ class ARTSampler(GroupedSampler):
                 c = dr.select((dim == 0) | (dim > self.cfg.paired_dimensions), c, (oc % s) * s + oc // s)
             return _in_cell(mi.Float(c), self._jitter(h0, c), N)
         j = self._scrambled_index(h1, h2)
-        if self.cfg.screen_space != "none":  # the pixel's chunk of one van der Corput sequence per block
-            j = self._chunk(h0) * self.cfg.sample_count + j
-        # van der Corput with nested uniform (Owen) scrambling: stratified at every power of
-        # two, and each stratum's offset drawn apart (a digital shift would give every
-        # sample of the pixel the same offset, which periodic consumers such as the
-        # spectral variants' u + i/4 collapse)
-        return ld.to_unit(ld.owen(dr.brev(j), h0), mi.Float)
+        if self.cfg.screen_space != "none":  # the pixel's chunk of one Owen-scrambled van der Corput
+            j = self._chunk(h0) * self.cfg.sample_count + j  # sequence per block
+            return ld.to_unit(ld.owen(dr.brev(j), h0), mi.Float)
+        return ld.to_unit(fold_stratified(j, (self.cfg.sample_count - 1).bit_length(), h0, h3), mi.Float)
 
     def next_2d(self, active=True):
         dim = self._next_dimension("2d")

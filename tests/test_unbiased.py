@@ -88,6 +88,24 @@ def test_1d_samples_are_uniform():
     moments_ok(t.next_1d().numpy().reshape(-1, 4)[:, 1], 1 << 13)
 
 
+@pytest.mark.parametrize("N", [1, 2, 4, 16, 64])
+@pytest.mark.parametrize("desc", [{"type": "art"}, {"type": "art", "index_scramble": "none"},
+                                  {"type": "art_tiled", "light_samples": 1}])
+def test_1d_draws_are_uniform_for_every_sample_and_fold(desc, N):
+    """Every pixel sample j's 1D draw, and its fold frac(4 u) (what the spectral variants
+    trace), is uniform over pixels: a chi-square of 32 bins per j."""
+    pixels = 1 << 12
+    s = mi.load_dict(dict(desc, sample_count=N))
+    s.seed(9, N * pixels)
+    s.next_2d()
+    u = s.next_1d().numpy().reshape(pixels, N)
+    for j in sorted({0, N // 2, N - 1}):
+        for v in (u[:, j], np.mod(4 * u[:, j], 1.0)):
+            stat, dof = chi2(np.bincount((v * 32).astype(int), minlength=32))
+            assert stat < chi2_limit(dof), (j, stat)
+        moments_ok(u[:, j], pixels)
+
+
 @pytest.mark.parametrize("p", [3, 9, 25, 49, 100])
 def test_1d_samples_are_uniform_and_stratified_at_other_counts(p):
     """Counts that are not powers of two: a 1D draw of pixel sample j is stratum pi(j) of N,

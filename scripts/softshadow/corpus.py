@@ -172,7 +172,7 @@ def load(entry: Entry, sampler: str, spp: int, res: int):
 def integrator(entry: Entry, scene, max_depth: int):
     """``path`` for a path entry whose file has another integrator; else None (the file's)."""
     import mitsuba as mi
-    if entry.setting == "path" and type(scene.integrator()).__name__ != "PathIntegrator":
+    if entry.setting == "path" and scene.integrator().class_name() != "PathIntegrator":
         return mi.load_dict({"type": "path", "max_depth": max_depth})
     return None
 
