@@ -12,10 +12,24 @@ from __future__ import annotations
 
 import numpy as np
 
-from art_core.scramble import laine_karras, owen, owen_digits, owen_digits_np, owen_np
+from art_core.samples import SALT_1D, pixel_keys, pixel_seed_np
+from art_core.scramble import (
+    hash4_np,
+    kensler_pow2_np,
+    laine_karras,
+    mul_hi_np,
+    owen,
+    owen_digits,
+    owen_digits_np,
+    owen_np,
+    permute_kensler_np,
+)
 from art_core.sequence import SOBOL2, sobol_np
 
-__all__ = ["sobol_bits_np", "owen_np", "owen_digits_np", "sobol_bits", "owen", "owen_digits", "laine_karras", "to_unit"]
+#: Hash input of the per-pixel keys of the light group's sequence.
+GROUP_KEY = 0x6E0C1A55
+
+__all__ = ["grouped_np", "to_unit_np", "GROUP_KEY", "sobol_bits_np", "owen_np", "owen_digits_np", "sobol_bits", "owen", "owen_digits", "laine_karras", "to_unit"]
 
 _V1 = SOBOL2  # second Sobol dimension (first: the identity, bits reversed)
 
@@ -40,3 +54,56 @@ def sobol_bits(index, dim: int, nbits: int = 32):
 def to_unit(bits, Float):
     """32-bit fixed point -> float32 in [0, 1) (the top 24 bits, exactly)."""
     return Float(bits >> 8) * (2.0**-24)
+
+
+def to_unit_np(bits) -> np.ndarray:
+    """:func:`to_unit` in NumPy: the top 24 of 32 digits as float32 (never 1.0)."""
+    return (np.asarray(bits, dtype=np.uint64) >> np.uint64(8)).astype(np.float32) * np.float32(2.0**-24)
+
+
+def _index_np(j, n: int, key, rot) -> np.ndarray:
+    """The samplers' ``_index`` of ``ld_grouped``: Kensler's hash (powers of two without cycle
+    walking), then a rotation by ``rot``."""
+    j = np.asarray(j, dtype=np.uint32)
+    if n & (n - 1) == 0:
+        return ((kensler_pow2_np(j, n, key).astype(np.uint64) + rot) & np.uint64(n - 1)).astype(np.uint32)
+    return ((permute_kensler_np(j, n, key).astype(np.uint64) + mul_hi_np(rot, n)) % np.uint64(n)).astype(np.uint32)
+
+
+def grouped_np(seed: int, pixel: int, count: int, light_samples: int, light_dimension: int, draws,
+               scramble: str = "owen") -> list:
+    """What ``ld_grouped`` delivers to ``pixel`` (sampler seed ``seed``, ``count`` samples per
+    pixel) for each draw of ``draws`` ('1d' or '2d', in the order the integrator makes them):
+    a list of ``(count,)`` or ``(count, 2)`` float32 arrays, bit for bit.
+
+    2D draws ``light_dimension .. light_dimension + k - 1`` are the light group: pixel sample
+    ``j``'s point ``j k + q`` of the pixel's scrambled (0, 2)-sequence; every other dimension
+    is its own scrambled sequence, pixel sample ``j`` taking point ``pi(j)``.
+
+    >>> x = grouped_np(1, 0, 4, 4, 1, ["2d", "2d"])[1]          # light sample 0 of 4 spp x 4
+    >>> x.shape, len(set((x[:, 0] * 4).astype(int)))
+    ((4, 2), 4)
+    """
+    k, j = max(1, light_samples), np.arange(count, dtype=np.uint32)
+    g0, g1 = (np.uint32(h.reshape(())) for h in hash4_np(pixel_seed_np(seed, pixel), GROUP_KEY)[:2])
+
+    def point(n, sx, sy):
+        bx, by = sobol_np(n, 0), sobol_np(n, 1)
+        if scramble == "owen":
+            return np.stack([to_unit_np(owen_np(bx, sx)), to_unit_np(owen_np(by, sy))], -1)
+        return np.stack([to_unit_np(bx ^ np.uint64(sx)), to_unit_np(by ^ np.uint64(sy))], -1)
+
+    out = []
+    for dim, kind in enumerate(draws):
+        if kind == "1d":
+            h0, h1, h2, _ = (np.uint32(h.reshape(())) for h in pixel_keys(seed, pixel, dim ^ SALT_1D))
+            b = sobol_np(_index_np(j, count, h1, h2), 0)
+            out.append(to_unit_np(owen_np(b, h0) if scramble == "owen" else b ^ np.uint64(h0)))
+            continue
+        q = dim - light_dimension
+        if light_samples and 0 <= q < light_samples:
+            out.append(point(j.astype(np.uint64) * np.uint64(k) + np.uint64(q), g0, g1))
+        else:
+            h0, h1, h2, h3 = (np.uint32(h.reshape(())) for h in pixel_keys(seed, pixel, dim))
+            out.append(point(_index_np(j, count, h1, h2), h0, h3))
+    return out

@@ -65,7 +65,8 @@ SHARED_PERMUTATIONS = (zsobol.pack_permutation((0, 1, 2, 3)), zsobol.pack_permut
 FILM_PERMUTATIONS = (zsobol.pack_permutation((0, 1, 3, 2)), zsobol.pack_permutation((0, 3, 1, 2)))
 
 #: Hash inputs that separate the per-pixel group keys from the per-dimension ones.
-_WINDOW_KEY, _GROUP_KEY, _SCREEN_KEY, _FILM_ORDER_KEY = 0x7A11ED5, 0x6E0C1A55, 0x5C4EE17, 0x3C6EF372
+_WINDOW_KEY, _SCREEN_KEY, _FILM_ORDER_KEY = 0x7A11ED5, 0x5C4EE17, 0x3C6EF372
+_GROUP_KEY = ld.GROUP_KEY
 
 
 _DEVICE_ARRAYS = {}  # (variant, what, ...) -> UInt32 array

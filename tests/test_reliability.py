@@ -464,3 +464,28 @@ def test_scene_without_the_study_parameters_is_named(tmp_path):
     f.write_text(text)
     with pytest.raises(ValueError, match=r"does not use the parameter\(s\) \$light_samples, \$res"):
         study.check_scene_file(f)
+
+
+def test_includes_resolve_from_the_including_files_folder_at_every_depth(tmp_path):
+    """top.xml -> sub/a.xml -> b.xml (beside a.xml) -> deeper/c.xml -> tex.png (beside c.xml):
+    every file is found where Mitsuba finds it, and an edit at any depth changes the key."""
+    (tmp_path / "sub" / "deeper").mkdir(parents=True)
+    (tmp_path / "sub" / "deeper" / "tex.png").write_bytes(b"png v1")
+    (tmp_path / "sub" / "deeper" / "c.xml").write_text(
+        '<scene version="3.0.0"><texture type="bitmap"><string name="filename" value="tex.png"/></texture></scene>')
+    (tmp_path / "sub" / "b.xml").write_text('<scene version="3.0.0"><include filename="deeper/c.xml"/></scene>')
+    (tmp_path / "sub" / "a.xml").write_text('<scene version="3.0.0"><include filename="b.xml"/></scene>')
+    top = tmp_path / "top.xml"
+    top.write_text('<scene version="3.0.0"><include filename="sub/a.xml"/></scene>')
+    files = study.scene_files(top)
+    want = [top, tmp_path / "sub" / "a.xml", tmp_path / "sub" / "b.xml", tmp_path / "sub" / "deeper" / "c.xml",
+            tmp_path / "sub" / "deeper" / "tex.png"]
+    assert set(files) == {str(p.resolve()) for p in want}
+    assert "missing" not in files.values()
+    cfg = study.StudyConfig(scene=str(top))
+    key = study._scene_meta(cfg)["scene_sha256"]
+    for f in want[1:]:
+        f.write_bytes(f.read_bytes() + b" ")
+        new = study._scene_meta(cfg)["scene_sha256"]
+        assert new != key, f
+        key = new
