@@ -94,7 +94,7 @@ def test_the_emitter_lattice_stays_inside_the_light_group(desc, N):
     """With several emitters the light group's x offsets form a lattice; the dimension after
     the group and the film are the same as with one emitter, digit for digit."""
     k = 4 if desc["type"] == "art_tiled" else 1
-    draws = ["2d"] * (1 + k) + ["1d", "2d"]     # direct's BSDF sample after the group
+    draws = ["2d"] * (1 + k) + ["2d", "1d", "2d"]   # direct's BSDF sample (2D, then 1D) after the group
     base = _capture(dict(desc, light_samples=k), N, draws, 8, 3)
     lattice = _capture(dict(desc, light_samples=k, emitter_count=3), N, draws, 8, 3)
     np.testing.assert_array_equal(base[0], lattice[0])
