@@ -557,9 +557,11 @@ def delivered_np(plan: Plan, keys, j, dim: int = 0, film_keys=None, tile=None, s
 
 def fold_stratified(a, m: int, key, shift_key):
     """The 32-bit digits of a 1D draw of index ``a`` of ``N = 2^m`` (NumPy uint32 or Dr.Jit
-    UInt32): ``u = (q + f) / 4`` with ``f = (s + jitter) / N``, stratum ``s = a xor r`` and
-    quarter ``q = brev2(s mod 4) xor k``; the jitter is a hash of ``key`` and ``a``, and
-    ``r`` (``m`` digits) and ``k`` (two) come from ``shift_key``.
+    UInt32): ``u = (q + f) / 4`` with ``f``'s leading ``m`` digits a bijection of the
+    stratum ``s = a xor r`` (its bits above the lowest two in van der Corput order, then
+    those two), a jitter below them, and quarter ``q = brev2(s mod 4) xor k``; the jitter
+    is a hash of ``key`` and ``a``, and ``r`` (``m`` digits) and ``k`` (two) come from
+    ``shift_key``.
 
     Both ``u`` and ``frac(4 u) = f`` put one sample in each of the N strata, and every
     offset inside them is drawn apart: Mitsuba's spectral variants trace a sample's four
@@ -582,7 +584,11 @@ def fold_stratified(a, m: int, key, shift_key):
     with np.errstate(over="ignore"):
         jitter = mixer(mixer(key ^ UInt(JITTER)) + a)
         stratum = a ^ (mixer(shift_key ^ UInt(OFFSET_X)) >> UInt(32 - m)) if m else a
-    f = (stratum << UInt(32 - m)) | (jitter >> UInt(m)) if m else jitter
+    # f's digits: the stratum's bits above its lowest two in van der Corput order, then those
+    # two (which the quarter's digits repeat, reversed): u's leading digits are then the
+    # index's from the lowest, so every power-of-two prefix of the table's order
+    # (index_scramble='none') is stratified too
+    f = (brev(stratum >> UInt(2)) | ((stratum & UInt(3)) << UInt(32 - m)) | (jitter >> UInt(m))) if m else jitter
     q = (brev(stratum) >> UInt(30)) ^ (shift_key >> UInt(30))
     return (q << UInt(30)) | (f >> UInt(2))
 
@@ -725,7 +731,7 @@ class ART:
             self.tile = self._tile = integer("tile", tile, 0, self.table.size - 1, who="ART")
         if symmetry is not None:
             self.symmetry = self._symmetry = integer("symmetry", symmetry, 0, 7, who="ART")
-        count = self.PROGRESSIVE_LIMIT if self.progressive else sample_count
+        count = self.PROGRESSIVE_LIMIT if sample_count is None else sample_count
         self.plan = Plan.make(self._dim_table, count, **self._options)
         self.num_generated = 0
 

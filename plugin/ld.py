@@ -29,7 +29,8 @@ from art_core.sequence import SOBOL2, sobol_np
 #: Hash input of the per-pixel keys of the light group's sequence.
 GROUP_KEY = 0x6E0C1A55
 
-__all__ = ["grouped_np", "to_unit_np", "GROUP_KEY", "sobol_bits_np", "owen_np", "owen_digits_np", "sobol_bits", "owen", "owen_digits", "laine_karras", "to_unit"]
+__all__ = ["grouped_np", "to_unit_np", "GROUP_KEY", "sobol_bits_np", "owen_np", "owen_digits_np", "sobol_bits",
+           "owen", "owen_digits", "laine_karras", "to_unit"]
 
 _V1 = SOBOL2  # second Sobol dimension (first: the identity, bits reversed)
 
@@ -80,9 +81,10 @@ def grouped_np(seed: int, pixel: int, count: int, light_samples: int, light_dime
     ``j``'s point ``j k + q`` of the pixel's scrambled (0, 2)-sequence; every other dimension
     is its own scrambled sequence, pixel sample ``j`` taking point ``pi(j)``.
 
-    >>> x = grouped_np(1, 0, 4, 4, 1, ["2d", "2d"])[1]          # light sample 0 of 4 spp x 4
-    >>> x.shape, len(set((x[:, 0] * 4).astype(int)))
-    ((4, 2), 4)
+    >>> light = grouped_np(1, 0, 4, 4, 1, ["2d"] * 5)[1:]      # film, then 4 light samples of 4 spp
+    >>> x = np.concatenate(light)                               # the pixel's 16: a (0, 4, 2)-net
+    >>> len(set((x[:, 0] * 16).astype(int))), len(set((x[:, 1] * 16).astype(int)))
+    (16, 16)
     """
     k, j = max(1, light_samples), np.arange(count, dtype=np.uint32)
     g0, g1 = (np.uint32(h.reshape(())) for h in hash4_np(pixel_seed_np(seed, pixel), GROUP_KEY)[:2])

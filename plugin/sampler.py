@@ -161,7 +161,7 @@ class GroupedSampler:
                             f"{type(spp).__name__} {spp!r}")
         spp = int(spp)
         if spp < 1:
-            raise ValueError(f"{self.cfg.plugin} sampler: set_sample_count(): 'spp' must be >= 1, got {spp}")
+            raise ValueError(f"{self.cfg.plugin} sampler: set_sample_count(): 'sample_count' must be >= 1, got {spp}")
         if self.cfg.samples_per_pass_auto:
             self.cfg.samples_per_pass = max(1, spp)  # mi.render(scene, spp=N): one pass of N
         self.cfg.check_sample_count(spp)

@@ -7,7 +7,6 @@ mi = pytest.importorskip("mitsuba")
 from helpers import chi2, chi2_limit  # noqa: E402
 
 import art_core  # noqa: E402
-import mitsuba_art  # noqa: E402
 from mitsuba_art import ld  # noqa: E402
 from mitsuba_art.capture import light_samples  # noqa: E402
 

@@ -265,7 +265,7 @@ def test_set_sample_count_takes_ints_only(plugin):
     for bad in (2.5, "8", True):
         with pytest.raises(TypeError, match="'spp' must be an int"):
             s.set_sample_count(bad)
-    with pytest.raises(ValueError, match="'spp' must be >= 1, got 0"):
+    with pytest.raises(ValueError, match="'sample_count' must be >= 1, got 0"):
         s.set_sample_count(0)
     s.set_sample_count(np.int64(2) if plugin == "art_multiclass" else 8)
     assert s.sample_count() == (2 if plugin == "art_multiclass" else 8)
