@@ -482,12 +482,12 @@ class ARTSampler(GroupedSampler):
        - |string|
        - ``owen`` (default): a random digital shift (XOR) of the binary
          digits below the level at which the sample is already uniform, except
-         that the digits from the third below that level down to the 1D strata
-         of the *N* samples (log2 *N* digits; none for *N* <= 64, nor in the
-         window sequences of power-of-two sample counts) take a
+         that every digit from the third below that level down takes a
          nested uniform (Owen) scramble instead, each flip keyed by the digits
          above it (Burley's hash); key and seed shared by a whole sequence or
-         light group.  Every sample is uniformly distributed (unbiased
+         light group (below the 1D strata this draws each point's finer digits
+         apart, so that no consumer that rescales, frac(2^k x) or frac(n x),
+         sees two samples of a set alike).  Every sample is uniformly distributed (unbiased
          estimates; the hashes modelled as independent uniform draws, as for
          the shift keys); every stratum at or above the
          uniform level keeps its one point per sub-tile; nets, 1D strata and

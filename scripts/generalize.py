@@ -4,6 +4,7 @@
     python scripts/generalize.py                          # both halves, direct / path / spectral
     python scripts/generalize.py --halves validation --ablations
     python scripts/generalize.py --scenes thin_rods,cornell_glass --counts 4,16 --seeds 8
+    python scripts/generalize.py --full                   # with the ablations, 24 seeds
 
 The corpus and its two halves are fixed in ``scenes/corpus.json`` (``docs/corpus.md``).  Each
 entry (a scene in one setting: ``direct`` with one emitter sample per pixel sample, ``path``,
@@ -43,19 +44,30 @@ def main(argv=None):
     ap.add_argument("--ref-passes", type=int, default=d["ref_passes"].default)
     ap.add_argument("--out", default=d["out"].default)
     ap.add_argument("--cache", default=d["cache"].default)
+    ap.add_argument("--full", action="store_true", help="the full study: --ablations and 24 seeds")
+    ap.add_argument("--readme", default=None, help="also put the validation half's headline into this README "
+                                                   "(between <!-- corpus:begin --> and <!-- corpus:end -->)")
     a = ap.parse_args(argv)
+    if a.full:
+        a.ablations, a.seeds = True, max(a.seeds, 24)
     try:
         cfg = corpus.CorpusConfig(halves=_list(a.halves), settings=_list(a.settings), counts=_list(a.counts, int),
                                   samplers=_list(a.samplers), ablations=a.ablations, scenes=_list(a.scenes),
                                   res=a.res, seeds=a.seeds, max_depth=a.max_depth, ref_spp=a.ref_spp,
                                   ref_passes=a.ref_passes, out=a.out, cache=a.cache)
         cfg.entries()
+        if a.readme:
+            from softshadow.study import check_readme
+            check_readme(a.readme, markers=corpus.README_MARKERS)
     except ValueError as e:
         ap.error(str(e))
     from tqdm import tqdm
     cells = corpus.run(cfg, progress=tqdm)
     path = corpus.write(cfg, cells)
     print(path.read_text())
+    if a.readme:
+        corpus.update_readme(a.readme, cells, path)
+        print(f"updated {a.readme}")
     return 0
 
 
