@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Soft-shadow variance comparison: ART against Mitsuba's samplers (the main command).
 
-    python scripts/compare.py                         # default study: every scene, 128², 16 seeds,
+    python scripts/compare.py                         # default study: every scene, 128², 8 seeds,
                                                       # and box_room under path (64², 8 seeds)
     python scripts/compare.py --scene scenes/slanted.xml --samplers art,art_tiled,ldsampler \\
         --budgets 4x1,4x4,4x16 --res 64 --seeds 2 --out results/quick

@@ -424,7 +424,40 @@ def write(cfg: CorpusConfig, cells: list[Cell]) -> Path:
     (out / "summary.json").write_text(json.dumps({"config": config, "summary": summary(ratios(cells))}, indent=1))
     md = markdown(cells)
     (out / "summary.md").write_text(md)
+    plot_ratios(ratios(cells), out / "summary.png")
     return out / "summary.md"
+
+
+def plot_ratios(rs: list[Ratio], path: Path) -> Path:
+    """One panel per half: each entry's ratio to the best built-in against the count (log
+    scales), coloured by setting; the geometric mean over the half in black."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    colours = {"direct": "#1f77b4", "path": "#d62728", "spectral": "#2ca02c"}
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    for ax, half in zip(axes, ("validation", "tuning")):
+        h = [r for r in rs if r.half == half]
+        for scene, setting in sorted({(r.scene, r.setting) for r in h}):
+            pts = sorted((r.count, r.ratio) for r in h if (r.scene, r.setting) == (scene, setting))
+            ax.plot(*zip(*pts), "-o", ms=3, lw=1, alpha=0.6, color=colours[setting])
+        counts = sorted({r.count for r in h})
+        ax.plot(counts, [geomean(r.ratio for r in h if r.count == c) for c in counts], "-k", lw=2.5,
+                label="geometric mean")
+        for setting, c in colours.items():
+            ax.plot([], [], color=c, label=setting)
+        ax.axhline(1.0, color="0.4", lw=0.8, ls="--")
+        ax.set_xscale("log", base=2)
+        ax.set_yscale("log")
+        ax.set_title(f"{half} half: art ÷ best built-in at the same count", fontsize=9)
+        ax.set_xlabel("pixel samples (p × 1)")
+        ax.grid(True, which="both", alpha=0.25)
+    axes[0].set_ylabel("MSE ratio")
+    axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
 
 
 README_MARKERS = ("<!-- corpus:begin -->", "<!-- corpus:end -->")
@@ -437,6 +470,8 @@ def update_readme(readme, cells: list[Cell], summary_md: Path, image_dir: str = 
     text = check_readme(readme, image_dir, README_MARKERS)
     docs = readme.parent / image_dir
     (docs / "corpus_results.md").write_text(summary_md.read_text())
+    import shutil
+    shutil.copyfile(summary_md.with_name("summary.png"), docs / "corpus_ratios.png")
     rs = ratios(cells)
     s = summary(rs).get("validation")
     if s is None:
@@ -447,6 +482,7 @@ def update_readme(readme, cells: list[Cell], summary_md: Path, image_dir: str = 
                                                                     s["by_setting"].items())
              + f"); {len(s['losses'])} cells lose beyond two standard errors.\n\n"
              + ratio_table(rs, "validation")
+             + f"\n\n![art over the best built-in, per scene and count]({image_dir}/corpus_ratios.png)"
              + f"\n\nBoth halves, the losses and the ablation: [{image_dir}/corpus_results.md]"
                f"({image_dir}/corpus_results.md); what they mean: [{image_dir}/corpus.md]({image_dir}/corpus.md).")
     readme.write_text(replace_section(text, block, README_MARKERS))

@@ -768,30 +768,47 @@ def _total(b):
     return p * k
 
 
+#: One colour and marker per sampler (figures a reader can decode: no two share both).
+SAMPLER_STYLES = {
+    "art": ("#d62728", "o"), "art_tiled": ("#ff7f0e", "s"), "art_multiclass": ("#8c564b", "D"),
+    "art_screen": ("#e377c2", "^"), "art_tiled_screen": ("#bcbd22", "v"), "art_multiclass_screen": ("#9467bd", "<"),
+    "ld_grouped": ("#1f77b4", "P"), "ld_grouped_xor": ("#17becf", "X"), "zsobol": ("#2ca02c", "*"),
+    "independent": ("#7f7f7f", "."), "stratified": ("#393b79", "h"), "multijitter": ("#637939", "p"),
+    "orthogonal": ("#843c39", "d"), "ldsampler": ("#000000", ">"),
+}
+
+
+def sampler_style(name):
+    """``(colour, marker)`` of a sampler in every figure."""
+    return SAMPLER_STYLES.get(name, ("#aaaaaa", "x"))
+
+
 def plot_mse(rows, path, title):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(6.4, 4.6))
     samplers = list(dict.fromkeys(r["sampler"] for r in rows))
-    cmap = plt.get_cmap("tab10")
+    samplers.sort(key=lambda s: not s.startswith("art"))   # the ART modes first, drawn on top
     for i, s in enumerate(samplers):
-        for series, style, label in ((lambda r: r["p"] == _p0(rows), "-o", f"{s} (p×k)"),
-                                     (lambda r: r["k"] == 1, "--s", None)):
+        colour, marker = sampler_style(s)
+        for series, style, label in ((lambda r: r["p"] == _p0(rows), "-" + marker, f"{s} (p×k)"),
+                                     (lambda r: r["k"] == 1, "--" + marker, None)):
             pts = sorted((r["shadow_samples"], r["mse"], r["mse_stderr"]) for r in rows
                          if r["sampler"] == s and series(r))
             if len(pts) < 1:
                 continue
             x, y, e = map(np.array, zip(*pts))
-            ax.errorbar(x, y, yerr=np.nan_to_num(e), fmt=style, ms=3.5, lw=1.2, color=cmap(i % 10),
-                        label=label, alpha=0.9 if style == "-o" else 0.55, capsize=2)
+            ax.errorbar(x, y, yerr=np.nan_to_num(e), fmt=style, ms=3.5, lw=1.2, color=colour,
+                        label=label, alpha=0.9 if style[1] != "-" else 0.55, capsize=2,
+                        zorder=3 if s.startswith("art") else 2)
             # where bias dominates: bias² above half the MSE, drawn as a ring
             biased = [(r["shadow_samples"], r["mse"]) for r in rows if r["sampler"] == s and series(r)
                       and r["bias2"] > 0.5 * r["mse"] and r["bias2"] > 3 * r["bias2_stderr"]]
             if biased:
                 bx, by = zip(*biased)
                 ax.scatter(bx, by, s=80, facecolors="none", edgecolors="k", lw=1.0, zorder=5,
-                           label="bias² > MSE/2" if i == 0 and style == "-o" else None)
+                           label="bias² > MSE/2" if i == 0 and style[1] != "-" else None)
     ax.set_xscale("log", base=2)
     ax.set_yscale("log")
     ax.set_xlabel("shadow samples per pixel (p · k)")
