@@ -210,14 +210,14 @@ def render_cell(cfg: CorpusConfig, entry: Entry, sampler: str, count: int, ref, 
     import time
 
     import mitsuba as mi
-    level = mi.Thread.thread().logger().log_level()
-    mi.Thread.thread().logger().set_log_level(mi.LogLevel.Error)   # the built-ins' rounding warnings
+    level = mi.log_level()
+    mi.set_log_level(mi.LogLevel.Error)   # the built-ins' rounding warnings (the cell is left out)
     try:
         if rendered_count(entry, sampler, count, cfg.res) != count:
             return None
         scene = load(entry, sampler, count, cfg.res)
     finally:
-        mi.Thread.thread().logger().set_log_level(level)
+        mi.set_log_level(level)
     integ = integrator(entry, scene, cfg.max_depth)
     t = time.perf_counter()
     imgs = [render(scene, seed, integ)[0] for seed in range(cfg.seeds)]
@@ -438,6 +438,9 @@ def plot_ratios(rs: list[Ratio], path: Path) -> Path:
     fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
     for ax, half in zip(axes, ("validation", "tuning")):
         h = [r for r in rs if r.half == half]
+        if not h:
+            ax.set_visible(False)
+            continue
         for scene, setting in sorted({(r.scene, r.setting) for r in h}):
             pts = sorted((r.count, r.ratio) for r in h if (r.scene, r.setting) == (scene, setting))
             ax.plot(*zip(*pts), "-o", ms=3, lw=1, alpha=0.6, color=colours[setting])
@@ -453,7 +456,7 @@ def plot_ratios(rs: list[Ratio], path: Path) -> Path:
         ax.set_xlabel("pixel samples (p × 1)")
         ax.grid(True, which="both", alpha=0.25)
     axes[0].set_ylabel("MSE ratio")
-    axes[0].legend(fontsize=7)
+    next(a for a in axes if a.get_visible()).legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
