@@ -601,7 +601,9 @@ def draw_1d_np(plan: Plan, seed: int, pixel: int, dim: int, j) -> np.ndarray:
     Power-of-two counts: :func:`fold_stratified` of the scrambled index -- ``u`` and
     ``frac(4 u)`` both stratified, each offset drawn apart (a digital shift would repeat
     one offset δ + i/N).  Other counts: stratum pi(j) of N (for an orthogonal plan,
-    dimensions 1 .. ``paired_dimensions`` read their array cell's strata), jittered.
+    dimensions 1 .. ``paired_dimensions`` read their array cell's strata), jittered; for
+    odd N inside one random quarter of the strata (``4 c mod N`` is then a permutation, so
+    ``frac(4 u)`` is stratified too).
 
     >>> import art_core
     >>> plan = Plan.make(art_core.load_table(), 4)
@@ -617,7 +619,10 @@ def draw_1d_np(plan: Plan, seed: int, pixel: int, dim: int, j) -> np.ndarray:
             s = plan.strata[0]
             oc = _orthogonal_cell_np(plan, dim, h2, pixel_keys(seed, pixel, 0))[j.astype(np.int64)]
             c = (oc % s) * s + oc // s
-        return _in_cell_np(c, _jitter_np(h0, c), N)
+        jitter = _jitter_np(h0, c)
+        if N % 2:  # odd N: the offsets in one random quarter of the strata, so frac(4u) is stratified too
+            jitter = (np.float32(h3 >> np.uint32(30)) + jitter) * np.float32(0.25)
+        return _in_cell_np(c, jitter, N)
     i = scrambled_index_np(j, N, plan.index_scramble, h1, h2)
     return _to_float(fold_stratified(i, (N - 1).bit_length(), h0, h3))
 

@@ -581,7 +581,9 @@ class ARTSampler(GroupedSampler):
     counted over the windows, :func:`art_core.sequence.window_uniform_bits`).  1D
     requests (``next_1d``) of a power-of-two count take stratum π(*j*) of
     both *u* and frac(4*u*) (:func:`art_core.samples.fold_stratified`):
-    uniform, the offsets inside the strata drawn apart (*N* not a power of two: stratum π(*j*) of *N*,
+    uniform, the offsets inside the strata drawn apart (odd counts: stratum
+    π(*j*) of *N*, jittered inside one random quarter of it, so frac(4*u*) is
+    stratified too) (*N* not a power of two: stratum π(*j*) of *N*,
     jittered).  Multi-jittered sets (*N* not a power of two): the cell π(*j*)
     is uniform, uniform rotations of the sub-strata and a jitter make the
     position within it uniform.
@@ -788,7 +790,10 @@ class ARTSampler(GroupedSampler):
                 s = self.cfg.strata[0]
                 oc = self._orthogonal_cell(dim, h2, s)
                 c = dr.select((dim == 0) | (dim > self.cfg.paired_dimensions), c, (oc % s) * s + oc // s)
-            return _in_cell(mi.Float(c), self._jitter(h0, c), N)
+            jitter = self._jitter(h0, c)
+            if N % 2:  # odd N: every offset in one random quarter, so frac(4u) fills the N strata too
+                jitter = (mi.Float(h3 >> 30) + jitter) * 0.25
+            return _in_cell(mi.Float(c), jitter, N)
         j = self._scrambled_index(h1, h2)
         if self.cfg.screen_space != "none":  # the pixel's chunk of one Owen-scrambled van der Corput
             j = self._chunk(h0) * self.cfg.sample_count + j  # sequence per block

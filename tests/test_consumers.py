@@ -156,10 +156,10 @@ def test_1d_offsets_are_distinct_and_uniform(N):
         assert chi2(counts)[0] < chi2_limit(15), (j, counts)
 
 
-@pytest.mark.parametrize("N", [2, 4, 16, 64])
+@pytest.mark.parametrize("N", [2, 4, 16, 64, 9, 25, 49])
 def test_1d_draws_stratify_u_and_its_fold(N):
-    """Power-of-two counts: a pixel's N draws put one sample in each 1/N stratum of u and of
-    frac(4 u), so the spectral variants' 4N wavelengths u + i/4 are stratified too."""
+    """Power-of-two and odd counts: a pixel's N draws put one sample in each 1/N stratum of u
+    and of frac(4 u), so the spectral variants' 4N wavelengths u + i/4 are stratified too."""
     u = _draws({"type": "art"}, N, ["2d", "1d"])[2]
     assert all(len(set((r * N).astype(int))) == N for r in u)
     assert all(len(set((_frac(4 * r) * N).astype(int))) == N for r in u)

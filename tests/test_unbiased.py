@@ -88,7 +88,7 @@ def test_1d_samples_are_uniform():
     moments_ok(t.next_1d().numpy().reshape(-1, 4)[:, 1], 1 << 13)
 
 
-@pytest.mark.parametrize("N", [1, 2, 4, 16, 64])
+@pytest.mark.parametrize("N", [1, 2, 4, 16, 64, 9, 25, 12])
 @pytest.mark.parametrize("desc", [{"type": "art"}, {"type": "art", "index_scramble": "none"},
                                   {"type": "art_tiled", "light_samples": 1}])
 def test_1d_draws_are_uniform_for_every_sample_and_fold(desc, N):
