@@ -479,8 +479,8 @@ def update_readme(readme, cells: list[Cell], summary_md: Path, image_dir: str = 
     s = summary(rs).get("validation")
     if s is None:
         raise ValueError("the README's headline is the validation half's: run the study with it")
-    block = (f"On the **validation half** of the scene corpus (`scenes/corpus.json`; no design choice looked at "
-             f"it), `art`'s MSE ÷ the best Mitsuba built-in rendering the same count has a geometric mean of "
+    block = (f"On the **validation half** of the scene corpus (`scenes/corpus.json`, held out of the design "
+             f"loop), `art`'s MSE ÷ the best Mitsuba built-in rendering the same count has a geometric mean of "
              f"**{s['geomean']:.3f}** over {s['cells']} cells (" + ", ".join(f"{k} {v:.3f}" for k, v in
                                                                     s["by_setting"].items())
              + f"); {len(s['losses'])} cells lose beyond two standard errors.\n\n"
