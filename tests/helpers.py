@@ -81,3 +81,24 @@ def check_film_errors(mi, plugin):
     with pytest.raises(RuntimeError, match="is not film_width x film_height"):
         s.seed(0, 60)
     s.seed(0, 1)
+
+
+def image_means(mi, scene, seeds, integrator=None):
+    """The mean of the rendered image for each seed (one float64 per render)."""
+    return np.array([np.asarray(mi.render(scene, seed=s, integrator=integrator), dtype=np.float64).mean()
+                     for s in seeds])
+
+
+def check_unbiased(mi, make_scene, desc, seeds=range(8), ref_seeds=range(100, 116), integrator=None):
+    """The image mean of ``make_scene(desc)`` over ``seeds`` agrees with that of the same scene
+    under ``independent`` (every pixel sample uniform and independent) within four standard
+    errors, and no two seeds give the same image: what "unbiased" and "equals no other seed's"
+    promise, on the whole image."""
+    scene = make_scene(desc)
+    got = image_means(mi, scene, seeds, integrator)
+    ref = image_means(mi, make_scene({"type": "independent", "sample_count": desc["sample_count"]}), ref_seeds,
+                      integrator)
+    se = np.sqrt(got.var(ddof=1) / len(got) + ref.var(ddof=1) / len(ref))
+    assert abs(got.mean() - ref.mean()) < 4 * se + 1e-7, (desc, got.mean(), ref.mean(), se)
+    assert len(set(got.round(12))) == len(got), "two seeds rendered the same image"
+    return got, ref

@@ -52,6 +52,12 @@ def _consumers(N):
     return out
 
 
+def _concentric_radius(x, y):
+    """The radius of Shirley and Chiu's concentric map of the square onto the disk, which
+    Mitsuba's thin lens uses for its aperture sample: max(|2x - 1|, |2y - 1|)."""
+    return np.maximum(np.abs(2 * x - 1), np.abs(2 * y - 1))
+
+
 def _distinct_share(values):
     """The share of pixels (rows) whose values are all distinct."""
     return float(np.mean([len(np.unique(r)) == len(r) for r in values]))
@@ -106,6 +112,11 @@ def test_no_consumer_sees_a_pixel_collapse(desc, N):
             share = _distinct_share(f(values))
             if share < 0.95:
                 bad[(name, what)] = share
+    if not only_1d:  # the thin lens: a 2D draw mapped to the aperture disk, then its radius
+        for name, (x, y) in (("film", draws[:2]), ("light", draws[2:4])):
+            share = _distinct_share(np.round(_concentric_radius(x, y), 6))
+            if share < 0.95:
+                bad[(name, "aperture radius")] = share
     assert not bad, bad
 
 

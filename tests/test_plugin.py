@@ -403,9 +403,9 @@ def test_spectral_variant(tpath):
     try:
         s = load(table=tpath, mode="tiled", light_samples=4)
         assert s.cfg.light_dimension == 2  # wavelength 1D before the emitter samples
-        img = mi.render(shadow_scene({"type": "art", "sample_count": 4, "table": tpath,
-                                      "mode": "tiled", "light_samples": 4}), seed=0).numpy()
-        assert np.all(np.isfinite(img)) and img.mean() > 0
+        from helpers import check_unbiased
+        check_unbiased(mi, shadow_scene, {"type": "art", "sample_count": 4, "table": tpath, "mode": "tiled",
+                                          "light_samples": 4})
     finally:
         mi.set_variant("llvm_ad_rgb")
 

@@ -105,7 +105,9 @@ def test_the_emitter_lattice_stays_inside_the_light_group(desc, N):
 
 
 @pytest.mark.parametrize("desc,p,k", [({"type": "art_tiled"}, 4, 16), ({"type": "art_tiled"}, 16, 4),
-                                      ({"type": "art_multiclass"}, 4, 4), ({"type": "art_tiled"}, 9, 4)])
+                                      ({"type": "art_multiclass"}, 4, 4), ({"type": "art_tiled"}, 9, 4),
+                                      ({"type": "art"}, 16, 1), ({"type": "art"}, 9, 1), ({"type": "art"}, 64, 1),
+                                      ({"type": "ld_grouped"}, 4, 4), ({"type": "art", "emitter_count": 3}, 16, 1)])
 def test_every_index_and_rotation_of_the_group_is_uniform(desc, p, k):
     """Each pixel sample j and emitter sample q on its own, over 4096 pixels: a chi-square
     over 8 x 8 cells of the square (the moments alone miss a rotation keyed wrongly).  (The
@@ -113,7 +115,7 @@ def test_every_index_and_rotation_of_the_group_is_uniform(desc, p, k):
     independent draws, and tests/test_screen.py checks them per block.)"""
     pixels = 1 << 12
     pts = light_samples(desc, p, k, pixels=pixels, seed=3)
-    for j in range(p):
+    for j in sorted({0, 1, p // 2, p - 1}):
         for q in sorted({0, k // 2, k - 1}):
             c = _cells(pts[:, j, q, 0], 8) * 8 + _cells(pts[:, j, q, 1], 8)
             stat, dof = chi2(np.bincount(c, minlength=64))

@@ -55,11 +55,17 @@ GROUPED = [{"type": "art_tiled"}, {"type": "art_multiclass"}, {"type": "ld_group
 @pytest.mark.parametrize("desc", GROUPED, ids=lambda d: d["type"])
 @pytest.mark.parametrize("bsdf_samples", [1, 2])
 def test_direct_with_bsdf_samples_renders_in_grouped_modes(desc, bsdf_samples):
-    """Mitsuba's default `direct` (MIS with BSDF samples after the emitter samples)."""
+    """Mitsuba's default `direct` (MIS with BSDF samples after the emitter samples): the
+    grouped modes resolve the group and render an unbiased image (against `independent`)."""
+    from helpers import check_unbiased
     sc = scene(dict(desc, sample_count=4), bsdf_samples=bsdf_samples)
     assert mitsuba_art.check_scene(sc).cfg.light_samples == 4
-    img = mi.render(sc).numpy()
-    assert np.isfinite(img).all() and img.mean() > 0
+
+    def make(d):
+        s = scene(d, bsdf_samples=bsdf_samples)
+        mitsuba_art.check_scene(s)
+        return s
+    check_unbiased(mi, make, dict(desc, sample_count=4))
 
 
 @pytest.mark.parametrize("desc", GROUPED, ids=lambda d: d["type"])
@@ -489,3 +495,32 @@ def test_includes_resolve_from_the_including_files_folder_at_every_depth(tmp_pat
         new = study._scene_meta(cfg)["scene_sha256"]
         assert new != key, f
         key = new
+
+
+def test_the_study_renders_in_a_spectral_variant(tmp_path):
+    """``--variant llvm_ad_spectral`` passed validation and then crashed in the visibility
+    pass (an RGB integrator in a spectral variant): the pass now runs in the RGB twin."""
+    cfg = study.StudyConfig(scene=str(ROOT / "scenes" / "slanted.xml"), samplers=("art", "independent"),
+                            budgets=tuple(study.parse_budgets("4x1")), res=8, seeds=2, ref_spp=16, ref_passes=2,
+                            variant="llvm_ad_spectral", figures=False, out=str(tmp_path / "out"),
+                            cache=str(tmp_path / "cache"), progress=False)
+    try:
+        rows, files = study.run(cfg)
+    finally:
+        mi.set_variant("llvm_ad_rgb")
+    assert {r["sampler"] for r in rows} == {"art", "independent"}
+    assert all(np.isfinite(r["mse"]) and r["mse"] > 0 for r in rows)
+
+
+def test_the_unbiasedness_check_sees_a_biased_sampler():
+    """`helpers.check_unbiased` fails on the table's raw points (randomize='none': one
+    finite set, the same for every seed), so the render tests that use it can fail."""
+    from helpers import check_unbiased
+
+    def make(d):
+        s = scene(d, emitter_samples=1)
+        mitsuba_art.check_scene(s)
+        return s
+    with pytest.raises(AssertionError):
+        check_unbiased(mi, make, {"type": "art", "sample_count": 4, "randomize": "none", "index_scramble": "none",
+                                  "projections": "table"})

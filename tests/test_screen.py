@@ -187,22 +187,21 @@ def test_renders_with_the_scenes_film_and_is_unbiased(plugin):
 
 def test_passes_path_and_spectral():
     """Passes (the sample index runs on), ``path`` (draws inside a recorded loop) and a
-    spectral variant render, and the passes' image equals no other seed's."""
-    sc = _scene({"type": "art_screen", "sample_count": 16, "samples_per_pass": 4},
-                integrator={"type": "direct", "emitter_samples": 1, "bsdf_samples": 0, "samples_per_pass": 4})
-    mitsuba_art.check_scene(sc)
-    a = mi.render(sc, seed=0).numpy()
-    assert np.isfinite(a).all() and a.mean() > 0
-    sc = _scene({"type": "art_screen", "sample_count": 16}, integrator={"type": "path", "max_depth": 4})
-    mitsuba_art.check_scene(sc)
-    b = mi.render(sc, seed=0).numpy()
-    assert np.isfinite(b).all() and b.mean() > 0
+    spectral variant render unbiased images (against ``independent``), each seed's its own."""
+    from helpers import check_unbiased
+
+    def make(integrator):
+        def scene(desc):
+            sc = _scene(desc, integrator=integrator)
+            mitsuba_art.check_scene(sc)
+            return sc
+        return scene
+    passes = {"type": "direct", "emitter_samples": 1, "bsdf_samples": 0, "samples_per_pass": 4}
+    check_unbiased(mi, make(passes), {"type": "art_screen", "sample_count": 16, "samples_per_pass": 4})
+    check_unbiased(mi, make({"type": "path", "max_depth": 4}), {"type": "art_screen", "sample_count": 16})
     mi.set_variant("llvm_ad_spectral")
     try:
-        sc = _scene({"type": "art_screen", "sample_count": 4})
-        mitsuba_art.check_scene(sc)
-        c = mi.render(sc, seed=0).numpy()
-        assert np.isfinite(c).all() and c.mean() > 0
+        check_unbiased(mi, make(None), {"type": "art_screen", "sample_count": 4})
     finally:
         mi.set_variant("llvm_ad_rgb")
 
