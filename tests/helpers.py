@@ -83,22 +83,24 @@ def check_film_errors(mi, plugin):
     s.seed(0, 1)
 
 
-def image_means(mi, scene, seeds, integrator=None):
-    """The mean of the rendered image for each seed (one float64 per render)."""
-    return np.array([np.asarray(mi.render(scene, seed=s, integrator=integrator), dtype=np.float64).mean()
-                     for s in seeds])
+def renders(mi, scene, seeds, integrator=None):
+    """``(len(seeds), H, W, C)`` float64: one render per seed."""
+    return np.array([np.asarray(mi.render(scene, seed=s, integrator=integrator), dtype=np.float64) for s in seeds])
 
 
-def check_unbiased(mi, make_scene, desc, seeds=range(8), ref_seeds=range(100, 116), integrator=None):
-    """The image mean of ``make_scene(desc)`` over ``seeds`` agrees with that of the same scene
-    under ``independent`` (every pixel sample uniform and independent) within four standard
-    errors, and no two seeds give the same image: what "unbiased" and "equals no other seed's"
-    promise, on the whole image."""
-    scene = make_scene(desc)
-    got = image_means(mi, scene, seeds, integrator)
-    ref = image_means(mi, make_scene({"type": "independent", "sample_count": desc["sample_count"]}), ref_seeds,
-                      integrator)
-    se = np.sqrt(got.var(ddof=1) / len(got) + ref.var(ddof=1) / len(ref))
-    assert abs(got.mean() - ref.mean()) < 4 * se + 1e-7, (desc, got.mean(), ref.mean(), se)
-    assert len(set(got.round(12))) == len(got), "two seeds rendered the same image"
-    return got, ref
+def check_unbiased(mi, make_scene, desc, seeds=range(16), ref_seeds=range(100, 132), integrator=None, limit=1.6):
+    """Per pixel, the mean of ``make_scene(desc)``'s renders over ``seeds`` agrees with that
+    of the same scene under ``independent``: the mean over pixels of the squared difference
+    over its variance stays below ``limit`` (about 1.1 expected for an unbiased sampler with
+    these seed counts; a bias as large as one render's noise doubles it), and no two seeds
+    give the same image: what "unbiased" and "equals no other seed's" promise."""
+    got = renders(mi, make_scene(desc), seeds, integrator)
+    ref = renders(mi, make_scene({"type": "independent", "sample_count": desc["sample_count"]}), ref_seeds,
+                  integrator)
+    var = got.var(0, ddof=1) / len(got) + ref.var(0, ddof=1) / len(ref)
+    lit = var > 0
+    z2 = ((got.mean(0) - ref.mean(0)) ** 2)[lit] / var[lit]
+    assert lit.any() and z2.mean() < limit, (desc, float(z2.mean()))
+    flat = got.reshape(len(got), -1)
+    assert len({r.tobytes() for r in flat}) == len(flat), "two seeds rendered the same image"
+    return float(z2.mean())

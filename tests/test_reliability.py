@@ -513,14 +513,20 @@ def test_the_study_renders_in_a_spectral_variant(tmp_path):
 
 
 def test_the_unbiasedness_check_sees_a_biased_sampler():
-    """`helpers.check_unbiased` fails on the table's raw points (randomize='none': one
-    finite set, the same for every seed), so the render tests that use it can fail."""
+    """`helpers.check_unbiased` passes on art and fails when the renders it checks are 5 %
+    too bright (the size of a bias an estimator must not have), so the render tests that
+    use it can fail."""
     from helpers import check_unbiased
 
-    def make(d):
+    def make(d, gain=1.0):
         s = scene(d, emitter_samples=1)
         mitsuba_art.check_scene(s)
+        if gain != 1.0:
+            params = mi.traverse(s)
+            key = next(k for k in params.keys() if k.endswith("emitter.radiance.value"))
+            params[key] = params[key] * gain
+            params.update()
         return s
+    check_unbiased(mi, make, {"type": "art", "sample_count": 4})
     with pytest.raises(AssertionError):
-        check_unbiased(mi, make, {"type": "art", "sample_count": 4, "randomize": "none", "index_scramble": "none",
-                                  "projections": "table"})
+        check_unbiased(mi, lambda d: make(d, 1.05 if d["type"] == "art" else 1.0), {"type": "art", "sample_count": 4})
