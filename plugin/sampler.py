@@ -50,7 +50,7 @@ from art_core.sequence import (
     window_uniform_bits,
 )
 
-from . import ld, zsobol
+from . import ld, reference, zsobol
 from .config import LDConfig, SamplerConfig, ZSobolConfig
 
 #: ``screen_space``: the permutations of the two lowest Morton digits, the same under every
@@ -65,7 +65,8 @@ SHARED_PERMUTATIONS = (zsobol.pack_permutation((0, 1, 2, 3)), zsobol.pack_permut
 FILM_PERMUTATIONS = (zsobol.pack_permutation((0, 1, 3, 2)), zsobol.pack_permutation((0, 3, 1, 2)))
 
 #: Hash inputs that separate the per-pixel group keys from the per-dimension ones.
-_WINDOW_KEY, _SCREEN_KEY, _FILM_ORDER_KEY = 0x7A11ED5, 0x5C4EE17, 0x3C6EF372
+_SCREEN_KEY = 0x5C4EE17
+_WINDOW_KEY, _FILM_ORDER_KEY = reference.WINDOW_KEY, reference.FILM_ORDER_KEY
 _GROUP_KEY = ld.GROUP_KEY
 
 

@@ -163,3 +163,24 @@ def test_window_entries_come_from_the_tiles_of_their_cells(table2):
         cell = (F[..., 1] >> np.uint32(31)).astype(np.int64) * i + (F[..., 0] >> np.uint32(31))
         F = np.take_along_axis(F, np.argsort(cell, axis=-1)[..., None], axis=1)
         np.testing.assert_array_equal(W[v, u], F, err_msg=f"window at ({u}, {v})")
+
+
+@pytest.mark.parametrize("p,k,options", [(4, 4, {}), (4, 16, {}), (16, 4, {}), (1, 16, {}), (2, 4, {}),
+                                          (16, 16, {}), (4, 4, {"index_scramble": "xor"}),
+                                          (4, 4, {"index_scramble": "none"}), (16, 4, {"randomize": "digits"}),
+                                          (8, 4, {"randomize": "none"}),
+                                          (4, 4, {"type": "art_multiclass"}), (8, 4, {"type": "art_multiclass"}),
+                                          (16, 4, {"type": "art_multiclass"}), (2, 16, {"type": "art_multiclass"})])
+def test_grouped_light_group_equals_its_reference(p, k, options):
+    """``art_tiled``'s and ``art_multiclass``'s light samples are
+    :func:`mitsuba_art.reference.tiled_group_np`'s, float32 for float32: windows, cell shifts,
+    chunks (the film cell's hashed Morton code at 16 spp), the symmetry, shift and nested
+    scramble."""
+    from mitsuba_art.reference import tiled_group_np
+    pixels, seed = 6, 21
+    desc = {"type": "art_tiled", "light_samples": k, **options}
+    s = mi.load_dict(dict(desc, sample_count=p))
+    got = light_samples(desc, p, k, pixels=pixels, seed=seed)           # (pixels, p, k, 2)
+    for px in range(pixels):
+        np.testing.assert_array_equal(got[px].astype(np.float32), tiled_group_np(s.cfg, seed, px),
+                                      err_msg=f"pixel {px}")
