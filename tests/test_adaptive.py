@@ -313,9 +313,17 @@ def test_callable_nan_at_samples_is_caught(llvm, table2):
         adaptive_sample(d, 2000, table=table2)
 
 
-def test_benchmark_smoke(llvm, table2):
-    fig = benchmark_adaptive(table2, n=1 << 12, repeats=1, image_size=64, peak_n=0)
-    assert fig["adaptive_Msps"] > 0 and fig["adaptive_image_Msps"] > 0
+def test_benchmark_measures_what_it_names(llvm, table2):
+    """The benchmark's figure: both densities sampled to about the requested count (an
+    adaptive set's size is its density's mass, within a few percent), through several
+    levels, with finite positive rates; the memory estimate where asked for."""
+    n = 1 << 12
+    fig = benchmark_adaptive(table2, n=n, repeats=1, image_size=64, peak_n=1 << 12)
+    assert fig["adaptive_n"] == n and fig["adaptive_table"] == table2.name
+    for key in ("adaptive", "adaptive_image"):
+        assert 0.8 * n <= fig[f"{key}_count"] <= 1.2 * n, (key, fig[f"{key}_count"])
+        assert fig[f"{key}_levels"] >= 1 and 0 < fig[f"{key}_Msps"] < 1e5
+    assert fig["adaptive_peak_MB_1e7"] > 0 and fig["adaptive_bytes_per_sample"] > 8
 
 
 def test_drjit_outputs_grow_and_cap(llvm, table2):

@@ -35,6 +35,7 @@ LAYERS = [
     # the plugin: its parameters below its samplers
     ["mitsuba_art.ld"],
     ["mitsuba_art.zsobol"],
+    ["mitsuba_art.reference"],
     ["mitsuba_art.config"],
     ["mitsuba_art.sampler"],
     ["mitsuba_art"],

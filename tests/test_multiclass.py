@@ -139,23 +139,31 @@ def test_study_lookup_finds_the_c4_table():
 def test_the_mode_takes_its_table_and_renders_at_every_shipped_class_count(c):
     """``art_multiclass`` with ``sample_count`` = c loads (Mitsuba's construction with that
     count: ``sample_count()`` unchanged), takes the c-class table, and renders a scene
-    with finite, positive pixels; another count names the shipped class counts."""
+    unbiased (against ``independent``), each seed its own image; another count names the
+    shipped class counts."""
     mi = pytest.importorskip("mitsuba")
     mi.set_variant("llvm_ad_rgb")
     import mitsuba_art
     s = mi.load_dict({"type": "art_multiclass", "sample_count": c, "light_samples": 4})
     assert s.sample_count() == c and s.cfg.table.classes == c
     T = mi.ScalarTransform4f
-    scene = mi.load_dict({"type": "scene", "integrator": {"type": "direct", "emitter_samples": 4, "bsdf_samples": 0},
+    scene_desc = {"type": "scene", "integrator": {"type": "direct", "emitter_samples": 4, "bsdf_samples": 0},
                           "sensor": {"type": "perspective", "fov": 50,
                                      "film": {"type": "hdrfilm", "width": 8, "height": 6, "rfilter": {"type": "box"}},
                                      "sampler": {"type": "art_multiclass", "sample_count": c},
                                      "to_world": T().look_at(origin=[0, 3, 3], target=[0, 0, 0], up=[0, 1, 0])},
                           "floor": {"type": "rectangle", "to_world": T().scale(3).rotate([1, 0, 0], -90)},
                           "light": {"type": "rectangle", "to_world": T().translate([0, 2.5, 0]).rotate([1, 0, 0], 90),
-                                    "emitter": {"type": "area", "radiance": {"type": "rgb", "value": 8.0}}}})
+                                    "emitter": {"type": "area", "radiance": {"type": "rgb", "value": 8.0}}}}
+    scene = mi.load_dict(scene_desc)
     mitsuba_art.check_scene(scene)
-    img = mi.render(scene, seed=1).numpy()
-    assert np.isfinite(img).all() and img.mean() > 0
+
+    def make(desc):
+        d = {k: v for k, v in dict(scene_desc, sensor=dict(scene_desc["sensor"], sampler=desc)).items()}
+        sc = mi.load_dict(d)
+        mitsuba_art.check_scene(sc)
+        return sc
+    from helpers import check_unbiased
+    check_unbiased(mi, make, {"type": "art_multiclass", "sample_count": c})
     with pytest.raises(RuntimeError, match="multi-class table has 32 classes"):
         mi.load_dict({"type": "art_multiclass", "sample_count": 32, "light_samples": 4})

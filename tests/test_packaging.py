@@ -41,15 +41,12 @@ def test_the_study_extra_keeps_its_dependencies():
 
 
 def test_the_built_wheel_holds_no_study_module(tmp_path):
-    """``pip wheel .`` (hatchling from the registry or pip's cache); skipped where it cannot be built."""
-    try:
-        out = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-input", "-q", "-w",
-                              str(tmp_path), str(ROOT)], capture_output=True, text=True, timeout=120)
-    except subprocess.TimeoutExpired:
-        pytest.skip("building the wheel took over 120 s (no registry to fetch hatchling from?)")
+    """``pip wheel .`` (hatchling from the registry or pip's cache, as ``pip install .`` before
+    the suite needed): a wheel that cannot be built fails the test."""
+    out = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-input", "-q", "-w",
+                          str(tmp_path), str(ROOT)], capture_output=True, text=True, timeout=600)
     wheels = list(tmp_path.glob("*.whl"))
-    if out.returncode or not wheels:
-        pytest.skip(f"the wheel cannot be built here (pip needs hatchling): {out.stderr.strip()[-300:]}")
+    assert out.returncode == 0 and wheels, f"the wheel could not be built: {out.stderr.strip()[-500:]}"
     names = zipfile.ZipFile(wheels[0]).namelist()
     modules = {n for n in names if n.endswith(".py")}
     assert "mitsuba_art/sampler.py" in modules and "art_core/sequence.py" in modules
