@@ -184,6 +184,7 @@ class SamplerConfig(GroupConfig):
         # the dimensions after the film's: the table's light flips where shipped (not with
         # screen_space, whose block sequences are the film's too)
         self.light_table = light_table(self.progressive_table) if screen_space == "none" else self.progressive_table
+        self.ablate: frozenset = frozenset()
         self.check_sample_count(self.sample_count)
 
     def set_light_samples(self, k):
@@ -297,12 +298,31 @@ class SamplerConfig(GroupConfig):
         if mode == "multiclass" and "table" not in props:
             known["table"] = None  # the multi-class table matching sample_count
         values = cls.parse(props, known)
+        ablate = props.get("_ablate", "") if "_ablate" in props else ""
         if mode and values["mode"] != mode:
             raise ValueError(f"art sampler: plugin 'art_{mode}' has mode '{mode}', got mode={values['mode']!r}")
         if screen_space and values["screen_space"] != screen_space:
             raise ValueError(f"art sampler: the '_screen' plugins have screen_space '{screen_space}', got "
                              f"screen_space={values['screen_space']!r}")
-        return cls(spectral=spectral, **values)
+        cfg = cls(spectral=spectral, **values)
+        cfg.set_ablate(ablate)
+        return cfg
+
+    def set_ablate(self, names: str) -> None:
+        """Research switch (the ``_ablate`` property, comma-separated): turn mechanisms off
+        to measure what they bring (``scripts/generalize.py --ablations``); not for renders."""
+        self.ablate = frozenset(n.strip() for n in str(names).split(",") if n.strip())
+        bad = sorted(self.ablate - set(ABLATABLE))
+        if bad:
+            raise ValueError(f"art sampler: unknown '_ablate' {bad}; accepted values: {', '.join(ABLATABLE)}")
+        if "light_flips" in self.ablate:  # the dimensions after the film's read the film's flips
+            self.light_table = self.progressive_table
+
+
+#: Mechanisms ``_ablate`` can switch off: the light dimensions' own spaced flips, the
+#: per-(pixel, dimension) permutation of the orthogonal array's column values, and the
+#: multi-jittered strata's offsets in radical-inverse order (plain jitter instead).
+ABLATABLE = ("light_flips", "oa_permutation", "stratum_offsets")
 
 
 class LDConfig(GroupConfig):

@@ -982,8 +982,10 @@ class ARTSampler(GroupedSampler):
         u, v = _mix(h2 ^ _OA_X) >> (32 - m), _mix(h3 ^ _OA_Y) >> (32 - m)
         # the column values permuted per (pixel, dimension), then XOR-shifted (as above)
         # (s a power of two: Kensler's hash is a bijection of the m bits, no cycle walking)
-        fx = _permute_pow2(a ^ (products & 0xFFFF), s, _mix(h2 ^ _OA_PERM_X)) ^ u
-        fy = _permute_pow2(a ^ (products >> 16), s, _mix(h3 ^ _OA_PERM_Y)) ^ v
+        fx, fy = a ^ (products & 0xFFFF), a ^ (products >> 16)
+        if "oa_permutation" not in self.cfg.ablate:
+            fx, fy = _permute_pow2(fx, s, _mix(h2 ^ _OA_PERM_X)), _permute_pow2(fy, s, _mix(h3 ^ _OA_PERM_Y))
+        fx, fy = fx ^ u, fy ^ v
         # undo this dimension's symmetry (mirror, then swap) to the tile's own cell
         sym = h1 & 7
         gx = fx ^ dr.select((sym & 1) != 0, mi.UInt32(s - 1), mi.UInt32(0))
@@ -1025,7 +1027,7 @@ class ARTSampler(GroupedSampler):
         gx = dr.select((sym & 1) != 0, N - 1 - gx, gx)
         gy = dr.select((sym & 2) != 0, N - 1 - gy, gy)
         mask = self._in_light_group(dim) if cfg.split_strata else False
-        if cfg.randomize != "none":
+        if cfg.randomize != "none" and "stratum_offsets" not in cfg.ablate:
             # the offsets inside the 1D strata: sub-stratum sigma(g) + r of N (the strata's
             # radical-inverse order, uniformly rotated per axis), as a net's ranked offsets
             sigma = _offset_order(N)
@@ -1060,8 +1062,11 @@ class ARTSampler(GroupedSampler):
         u, v = dr.mul_hi(_mix(key ^ _OA_X), mi.UInt32(s)), dr.mul_hi(_mix(key ^ _OA_Y), mi.UInt32(s))
         # the column values permuted per (pixel, dimension), then shifted: a linear array
         # lines film and light strata up along lines, as a penumbra's edge does
-        cx = _add_mod(mi.permute_kensler((a + lam * b) % s, s, _mix(key ^ _OA_PERM_X)), u, s)
-        cy = _add_mod(mi.permute_kensler((a + (lam + 1) * b) % s, s, _mix(key ^ _OA_PERM_Y)), v, s)
+        cx, cy = (a + lam * b) % s, (a + (lam + 1) * b) % s
+        if "oa_permutation" not in self.cfg.ablate:
+            cx = mi.permute_kensler(cx, s, _mix(key ^ _OA_PERM_X))
+            cy = mi.permute_kensler(cy, s, _mix(key ^ _OA_PERM_Y))
+        cx, cy = _add_mod(cx, u, s), _add_mod(cy, v, s)
         return cy * s + cx
 
     def _strata_randomization(self, h0, h3, c, s, t):

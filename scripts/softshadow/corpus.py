@@ -39,6 +39,10 @@ ABLATIONS = {
     "art_index_none": {"index_scramble": "none"},           # the table's own order
     "art_projections_rooks": {"projections": "rooks"},      # N-rooks sets instead of nets
     "art_projections_table": {"projections": "table"},      # the table's own points
+    # the research switch ``_ablate`` (mitsuba_art.config.ABLATABLE): mechanisms without a parameter
+    "art_no_light_flips": {"_ablate": "light_flips"},        # later dimensions read the film's flips
+    "art_no_oa_permutation": {"_ablate": "oa_permutation"},  # the orthogonal array's columns unpermuted
+    "art_no_stratum_offsets": {"_ablate": "stratum_offsets"},  # multi-jittered offsets plainly jittered
 }
 VARIANT = {"direct": "llvm_ad_rgb", "path": "llvm_ad_rgb", "spectral": "llvm_ad_spectral"}
 REFERENCE_SEED = 1 << 20
