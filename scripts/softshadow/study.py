@@ -773,7 +773,7 @@ SAMPLER_STYLES = {
     "art": ("#d62728", "o"), "art_tiled": ("#ff7f0e", "s"), "art_multiclass": ("#8c564b", "D"),
     "art_screen": ("#e377c2", "^"), "art_tiled_screen": ("#bcbd22", "v"), "art_multiclass_screen": ("#9467bd", "<"),
     "ld_grouped": ("#1f77b4", "P"), "ld_grouped_xor": ("#17becf", "X"), "zsobol": ("#2ca02c", "*"),
-    "independent": ("#7f7f7f", "."), "stratified": ("#393b79", "h"), "multijitter": ("#637939", "p"),
+    "independent": ("#7f7f7f", "8"), "stratified": ("#393b79", "h"), "multijitter": ("#637939", "p"),
     "orthogonal": ("#843c39", "d"), "ldsampler": ("#000000", ">"),
 }
 
