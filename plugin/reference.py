@@ -1,4 +1,5 @@
-"""NumPy reference of the grouped modes' light group (``art_tiled``, ``art_multiclass``), bit for bit.
+"""NumPy references, bit for bit: the grouped modes' light group (``art_tiled``,
+``art_multiclass``) and the screen-space order's pixel sets (``art_screen``).
 
 Where the window and the pixel-sample count are powers of two and the window's sets fit
 the precomputed sequences (:func:`art_core.sequence.window_stride`), pixel sample ``j``'s
@@ -28,15 +29,27 @@ from art_core.samples import (
     scrambled_index_np,
 )
 from art_core.scramble import hash4_np, mix_np, owen_digits_np
+from art_core.screen import screen_prefix_np, screen_tiles, screen_uniform_bits
 from art_core.sequence import apply_symmetry_digits_np, window_sequences_np, window_stride, window_uniform_bits
 
 from . import zsobol
 from .ld import GROUP_KEY
 
-__all__ = ["tiled_group_np", "WINDOW_KEY", "FILM_ORDER_KEY"]
+__all__ = ["tiled_group_np", "screen_np", "WINDOW_KEY", "FILM_ORDER_KEY", "SCREEN_KEY", "SHARED_PERMUTATIONS",
+           "FILM_PERMUTATIONS"]
 
-#: Hash inputs of the window's keys and of the film-cell order (as the sampler's).
-WINDOW_KEY, FILM_ORDER_KEY = 0x7A11ED5, 0x3C6EF372
+#: Hash inputs of the window's keys, the film-cell order and the screen chunks (the sampler's).
+WINDOW_KEY, FILM_ORDER_KEY, SCREEN_KEY = 0x7A11ED5, 0x3C6EF372, 0x5C4EE17
+#: ``screen_space``: the permutations of the two lowest Morton digits, the same under every
+#: parent (then XORed with a digit hashed per block and dimension): pixel (x, y) of a 4 x 4
+#: tile takes chunk residue ``x0 + 2 y0 + 4 y1 + 8 x1`` (bits of x, y mod 4), the best of
+#: the 24 x 24 pairs by a search (docs/sampler.md, "Screen space").
+SHARED_PERMUTATIONS = (zsobol.pack_permutation((0, 1, 2, 3)), zsobol.pack_permutation((0, 2, 1, 3)))
+#: The film's tile at one sample per pixel (every digit hashed at more): residue
+#: ``(x0 ^ y0) + 2 y0 + 4 (x1 ^ y1) + 8 x1``, the jitters' halves of x a checkerboard.  Of
+#: the film model's best tiles the one that gained in the renders on every scene; the
+#: light dimensions' tile in the film costs up to 1.3x (docs/sampler.md, "Screen space").
+FILM_PERMUTATIONS = (zsobol.pack_permutation((0, 1, 3, 2)), zsobol.pack_permutation((0, 3, 1, 2)))
 
 
 def _film_cell(cfg, seed: int, pixel: int, j, n: int):
@@ -77,8 +90,7 @@ def tiled_group_np(cfg, seed: int, pixel: int) -> np.ndarray:
         a, c, m = _film_cell(cfg, seed, pixel, j, n)
         chunk = zsobol.index_np(a, c, 0, m, 0, mix_np(g0 ^ np.uint32(FILM_ORDER_KEY))).astype(np.int64)
     else:  # the pixel sample's scrambled index
-        chunk = (index_np(j, N, g0, g1) if cfg.index_scramble == "permute" else
-                 scrambled_index_np(j, N, cfg.index_scramble, g0, g1)).astype(np.int64)
+        chunk = scrambled_index_np(j, N, cfg.index_scramble, g0, g1).astype(np.int64)
     W = window_sequences_np(cfg.table, n, i, stride, classes).reshape(-1, 2)
     out = np.empty((N, k, 2), dtype=np.float32)
     first = b + gbits + SHARED_SHIFT_DIGITS
@@ -92,3 +104,44 @@ def tiled_group_np(cfg, seed: int, pixel: int) -> np.ndarray:
             Y = owen_digits_np(Y, first, 32, mix_np(g1 ^ np.uint32(OWEN_Y))).astype(np.uint32)
         out[:, q, 0], out[:, q, 1] = _to_float(X), _to_float(Y)
     return out
+
+
+def screen_np(cfg, seed: int, x: int, y: int, dim: int) -> np.ndarray:
+    """The ``(sample_count, 2)`` float32 samples of pixel ``(x, y)`` in progressive dimension
+    ``dim`` of an ``art_screen`` sampler's resolved config ``cfg`` under sampler seed
+    ``seed``: the pixel's chunk (its Morton code in its block, every base-4 digit permuted by
+    a hash of those above, the two lowest by the shared tiles) of its block's sequence,
+    entry ``pi(j)``, then the symmetry, shift and nested scramble.  Dimensions the
+    orthogonal-array pairing reads (1 .. ``paired_dimensions`` at 4^m >= 16 spp) are not
+    covered (``ValueError``)."""
+    N, K, w = cfg.sample_count, cfg.screen_levels, cfg.film_width
+    paired = cfg.net_orthogonal and 1 <= dim <= cfg.paired_dimensions
+    if cfg.screen_space == "none" or cfg.mode != "progressive" or paired:
+        raise ValueError("screen_np covers art_screen's progressive dimensions outside the orthogonal-array pairing")
+    n, mask = 1 << max(0, N - 1).bit_length(), (1 << K) - 1
+    block = (y >> K) * ((w + mask) >> K) + (x >> K)
+    keys = hash4_np(pixel_seed_np(seed, block), dim)
+    h0, h1, h2, h3 = (np.uint32(np.asarray(h).reshape(())) for h in keys)
+    tile = (FILM_PERMUTATIONS if N == 1 else ()) if dim == 0 else SHARED_PERMUTATIONS
+    chunk = int(zsobol.index_np(x & mask, y & mask, 0, K, 0, mix_np(h0 ^ np.uint32(SCREEN_KEY)), tile))
+    code = np.uint32(int(zsobol.morton_np(x & mask, y & mask)))
+    with np.errstate(over="ignore"):
+        key = mix_np((h1 >> np.uint32(3)) ^ (code * np.uint32(0x9E3779B9)))
+        rot = mix_np(h2 ^ (code * np.uint32(0x85EBCA6B)))
+    j = np.arange(N, dtype=np.uint32)
+    idx = scrambled_index_np(j, N, cfg.index_scramble, key, rot)
+    table = cfg.progressive_table
+    bits = screen_uniform_bits(table, n)
+    F = screen_prefix_np(table, n)[int(h0) % len(screen_tiles(table)), chunk * n + idx.astype(np.int64)]
+    X, Y = F[:, 0], F[:, 1]
+    if cfg.randomize != "none" and bits <= 16:  # the 16 leading digits the retrieval delivers
+        X, Y = X & np.uint32(0xFFFF0000), Y & np.uint32(0xFFFF0000)
+    X, Y = apply_symmetry_digits_np(X, Y, int(h1) & 7)
+    if cfg.randomize != "none":
+        m = np.uint32(0xFFFFFFFF >> bits) if bits < 32 else np.uint32(0)
+        X, Y = X ^ ((h2 ^ h0) & m), Y ^ (h3 & m)
+    first = bits + SHARED_SHIFT_DIGITS
+    if cfg.randomize == "owen" and first < 32:
+        X = owen_digits_np(X, first, 32, mix_np(h0 ^ np.uint32(OWEN_X))).astype(np.uint32)
+        Y = owen_digits_np(Y, first, 32, mix_np(h3 ^ np.uint32(OWEN_Y))).astype(np.uint32)
+    return np.stack([_to_float(X), _to_float(Y)], -1)

@@ -84,18 +84,25 @@ def dimension_key_np(seed_hash, dim):
     return mix_np((np.uint64(seed_hash) ^ mix_np(np.uint64(dim) * np.uint64(_DIM_SALT) & _M32)) & _M32)
 
 
-def index_np(x, y, j, levels, m, key):
-    """The permuted sequence index of sample ``j`` of pixel ``(x, y)`` (uint64)."""
+def index_np(x, y, j, levels, m, key, shared=()):
+    """The permuted sequence index of sample ``j`` of pixel ``(x, y)`` (uint64);
+    ``shared`` as for :func:`index_code`."""
     code = (morton_np(x, y) << np.uint64(m)) | np.asarray(j, dtype=np.uint64)
     total, low = 2 * levels + m, m & 1
     key = np.uint64(key)
     out = np.zeros_like(code)
     perms = np.array(PERMUTATIONS, dtype=np.uint64)
-    for shift in range(low, total, 2):
-        higher = code >> np.uint64(shift + 2)
-        h = mix_np(higher ^ mix_np((key + np.uint64(shift * _LEVEL_SALT)) & _M32))
-        p = perms[((h >> np.uint64(8)) * np.uint64(24)) >> np.uint64(24)]
+    for level, shift in enumerate(range(low, total, 2)):
         d = (code >> np.uint64(shift)) & np.uint64(3)
+        salted = mix_np((key + np.uint64(shift * _LEVEL_SALT)) & _M32)
+        if level < len(shared):
+            digit = (np.uint64(shared[level]) >> (np.uint64(2) * d)) & np.uint64(3)
+            digit ^= mix_np(salted) >> np.uint64(30)
+            out |= digit << np.uint64(shift)
+            continue
+        higher = code >> np.uint64(shift + 2)
+        h = mix_np(higher ^ salted)
+        p = perms[((h >> np.uint64(8)) * np.uint64(24)) >> np.uint64(24)]
         out |= ((p >> (np.uint64(2) * d)) & np.uint64(3)) << np.uint64(shift)
     if low:
         out |= (code & np.uint64(1)) ^ (mix_np((code >> np.uint64(1)) ^ key) & np.uint64(1))

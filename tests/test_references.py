@@ -184,3 +184,22 @@ def test_grouped_light_group_equals_its_reference(p, k, options):
     for px in range(pixels):
         np.testing.assert_array_equal(got[px].astype(np.float32), tiled_group_np(s.cfg, seed, px),
                                       err_msg=f"pixel {px}")
+
+
+@pytest.mark.parametrize("N,options", [(1, {}), (2, {}), (4, {}), (8, {}), (16, {}), (32, {}), (64, {}),
+                                       (4, {"index_scramble": "xor"}), (4, {"randomize": "digits"}),
+                                       (8, {"index_scramble": "none"})])
+def test_screen_space_samples_equal_their_reference(N, options):
+    """``art_screen``'s progressive dimensions outside the orthogonal-array pairing (the film
+    at every count, and every dimension where there is no pairing) are
+    :func:`mitsuba_art.reference.screen_np`'s, float32 for float32, pixel by pixel of a
+    16 x 8 film."""
+    from mitsuba_art.reference import screen_np
+    w, h, seed = 16, 8, 9
+    s = mi.load_dict({"type": "art_screen", "sample_count": N, "film_width": w, "film_height": h, **options})
+    dims = [d for d in range(3) if not (s.cfg.net_orthogonal and 1 <= d <= s.cfg.paired_dimensions)]
+    got = _capture({"type": "art_screen", "film_width": w, "film_height": h, **options}, N, ["2d"] * 3, w * h, seed)
+    for px in range(w * h):
+        for d in dims:
+            np.testing.assert_array_equal(got[d][px], screen_np(s.cfg, seed, px % w, px // w, d),
+                                          err_msg=f"pixel {px}, dimension {d}")
