@@ -23,7 +23,6 @@ from art_core.samples import (
     Plan,
     _fixed,
     _to_float,
-    index_np,
     pixel_keys,
     pixel_seed_np,
     scrambled_index_np,
