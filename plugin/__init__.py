@@ -17,6 +17,7 @@ supported (the sampler is vectorized): loading it there raises a clear error.
 
 from __future__ import annotations
 
+import numbers
 import os
 from typing import TYPE_CHECKING, Any
 
@@ -161,16 +162,16 @@ def check_scene(scene, sensor: int = 0):
     sensors = scene.sensors()
     if not sensors:
         raise ValueError("check_scene: the scene has no sensor: add a <sensor> (with the sampler) to render it")
-    if isinstance(sensor, bool) or not isinstance(sensor, int) or not 0 <= sensor < len(sensors):
+    if isinstance(sensor, bool) or not isinstance(sensor, numbers.Integral) or not 0 <= sensor < len(sensors):
         raise ValueError(f"check_scene: 'sensor' must be an index in [0, {len(sensors) - 1}] (the scene has "
                          f"{len(sensors)} sensor(s)), got {sensor!r}")
-    camera = sensors[sensor]
+    camera = sensors[int(sensor)]
     s = camera.sampler()
     cfg = getattr(s, "cfg", None)
     if not isinstance(cfg, GroupConfig):
         return None
     if isinstance(cfg, ZSobolConfig) or (isinstance(cfg, SamplerConfig) and cfg.screen_space != "none"):
-        _check_films(cfg, sensors, s, sensor)
+        _check_films(cfg, sensors, s, int(sensor))
     if isinstance(cfg, SamplerConfig) and cfg.emitter_count == 0:
         cfg.emitter_count = emitter_count(scene)
     integ = scene.integrator()
