@@ -54,3 +54,16 @@ def test_the_built_wheel_holds_no_study_module(tmp_path):
     assert [n for n in modules if Path(n).stem in STUDY or n.split("/")[0] in ("scripts", "tests")] == []
     assert {n.split("/")[0] for n in names} == {"art_core", "mitsuba_art", "_art_llvm_startup.py",
                                                 "_art_llvm_startup.pth", "art_sampler-0.1.0.dist-info"}
+
+
+def test_the_version_has_one_source():
+    """``pyproject.toml`` reads the version from ``art_core/_version.py`` (hatch), which the
+    tables' provenance records: nowhere else holds a version number."""
+    tomllib = pytest.importorskip("tomllib")
+    meta = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    assert "version" not in meta["project"] and "version" in meta["project"]["dynamic"]
+    assert meta["tool"]["hatch"]["version"]["path"] == "art_core/_version.py"
+    from importlib.metadata import version
+
+    import art_core
+    assert version("art-sampler") == art_core.__version__
