@@ -71,11 +71,12 @@ def tiled_group_np(cfg, seed: int, pixel: int) -> np.ndarray:
     N, k, i = cfg.sample_count, cfg.light_samples, cfg.window
     n, classes = 1 << max(0, N - 1).bit_length(), cfg.mode == "multiclass"
     stride = window_stride(cfg.table, n, i) if cfg.projections == "nets" else None
-    if (cfg.mode == "progressive" or cfg.screen_space != "none" or not stride or i * i != k
-            or (classes and n != cfg.table.classes)):
-        raise ValueError("tiled_group_np covers the window sequences of modes 'tiled' and 'multiclass' (powers "
-                         "of two, net projections, p k <= 256; multiclass: p = the table's classes), without "
-                         "screen_space")
+    if cfg.mode == "progressive" or cfg.screen_space != "none" or i * i != k or classes and (
+            not stride or n != cfg.table.classes):
+        raise ValueError("tiled_group_np covers modes 'tiled' and 'multiclass' (multiclass: the window sequences, "
+                         "p = the table's classes), without screen_space")
+    if not stride:
+        return _tile_windows_np(cfg, seed, pixel, n)
     w0, w1, g0, g1 = (np.uint32(np.asarray(h).reshape(())) for h in hash4_np(pixel_seed_np(seed, pixel), WINDOW_KEY))
     P = -(-cfg.table.period // stride)
     ox, oy = int(w0 >> np.uint32(8)) % P * 8 + int(w0 & np.uint32(7)), int(w1 >> np.uint32(8)) % P
@@ -144,3 +145,50 @@ def screen_np(cfg, seed: int, x: int, y: int, dim: int) -> np.ndarray:
         X = owen_digits_np(X, first, 32, mix_np(h0 ^ np.uint32(OWEN_X))).astype(np.uint32)
         Y = owen_digits_np(Y, first, 32, mix_np(h3 ^ np.uint32(OWEN_Y))).astype(np.uint32)
     return np.stack([_to_float(X), _to_float(Y)], -1)
+
+
+def _tile_windows_np(cfg, seed: int, pixel: int, n: int) -> np.ndarray:
+    """Mode ``tiled`` where no window sequence is precomputed: the window is cut from the
+    periodic environment, and cell ``(wx, wy)``'s tile gives its sample ``pi(j)``; for
+    ``i = 2^b`` the cell's digits lead the point's, else ``(cell + point) / i`` in float32."""
+    import dataclasses
+
+    from art_core.samples import _in_cell_np
+    from art_core.sequence import uniform_bits
+    N, k, i, table = cfg.sample_count, cfg.light_samples, cfg.window, cfg.table
+    w0, w1, g0, g1 = (np.uint32(np.asarray(h).reshape(())) for h in hash4_np(pixel_seed_np(seed, pixel), WINDOW_KEY))
+    P = table.period
+    ox, oy = int(w0 >> np.uint32(8)) % P * 8 + int(w0 & np.uint32(7)), int(w1 >> np.uint32(8)) % P
+    sx, sy = int(w0 >> np.uint32(3)) % i, int(w1 >> np.uint32(3)) % i
+    index_range = {"permute": N, "xor": n, "none": 0}[cfg.index_scramble]
+    gbits = uniform_bits(table, index_range, environment=True, projections=cfg.projections, count=n)
+    mask = np.uint32(0xFFFFFFFF >> gbits) if cfg.randomize != "none" and gbits < 32 else np.uint32(0)
+    gx, gy = mix_np(g0 ^ np.uint32(GROUP_KEY)) & mask, mix_np(g1 ^ np.uint32(GROUP_KEY)) & mask
+    plan = dataclasses.replace(Plan.make(table, N, cfg.projections, cfg.randomize, cfg.index_scramble),
+                               digits=16 if cfg.randomize != "none" and gbits <= 16 else 32)
+    idx = scrambled_index_np(np.arange(N, dtype=np.uint32), N, cfg.index_scramble, g0, g1).astype(np.int64)
+    b, sym, owen = i.bit_length() - 1, ox & 7, cfg.randomize == "owen"
+    out = np.empty((N, k, 2), dtype=np.float32)
+    for q in range(k):
+        wx, wy = (q % i + sx) % i, (q // i + sy) % i
+        tile = int(table.periodic_ids[(oy + wy) % P]) * table.m + int(table.periodic_ids[((ox >> 3) + wx) % P])
+        X, Y = _fixed(plan, tile, idx)
+        if i == 1 << b:  # the cell's digits lead, all exact
+            if b:
+                X = (np.uint32(wx) << np.uint32(32 - b)) | (X >> np.uint32(b))
+                Y = (np.uint32(wy) << np.uint32(32 - b)) | (Y >> np.uint32(b))
+            first, kx, ky = b + gbits + SHARED_SHIFT_DIGITS, gx >> np.uint32(b), gy >> np.uint32(b)
+        else:
+            first, kx, ky = gbits + SHARED_SHIFT_DIGITS, gx, gy
+        X, Y = apply_symmetry_digits_np(X, Y, sym)
+        X, Y = X ^ kx, Y ^ ky
+        if owen and first < 32:
+            X = owen_digits_np(X, first, 32, mix_np(g0 ^ np.uint32(OWEN_X))).astype(np.uint32)
+            Y = owen_digits_np(Y, first, 32, mix_np(g1 ^ np.uint32(OWEN_Y))).astype(np.uint32)
+        x, y = _to_float(X), _to_float(Y)
+        if i != 1 << b:  # (cell + local) / i, kept inside the cell
+            cx, cy = (wy, wx) if sym & 4 else (wx, wy)       # the window's symmetry on its cells
+            cx, cy = (i - 1 - cx if sym & 1 else cx), (i - 1 - cy if sym & 2 else cy)
+            x, y = _in_cell_np(np.full(N, cx, np.float32), x, i), _in_cell_np(np.full(N, cy, np.float32), y, i)
+        out[:, q, 0], out[:, q, 1] = x, y
+    return out

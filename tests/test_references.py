@@ -170,7 +170,11 @@ def test_window_entries_come_from_the_tiles_of_their_cells(table2):
                                           (4, 4, {"index_scramble": "none"}), (16, 4, {"randomize": "digits"}),
                                           (8, 4, {"randomize": "none"}),
                                           (4, 4, {"type": "art_multiclass"}), (8, 4, {"type": "art_multiclass"}),
-                                          (16, 4, {"type": "art_multiclass"}), (2, 16, {"type": "art_multiclass"})])
+                                          (16, 4, {"type": "art_multiclass"}), (2, 16, {"type": "art_multiclass"}),
+                                          # the window-tile path: counts that are not powers of two, windows of
+                                          # 3 x 3, groups too large for the precomputed sequences
+                                          (9, 4, {}), (3, 16, {}), (12, 4, {}), (4, 9, {}), (25, 9, {}),
+                                          (64, 16, {}), (9, 4, {"randomize": "digits"})])
 def test_grouped_light_group_equals_its_reference(p, k, options):
     """``art_tiled``'s and ``art_multiclass``'s light samples are
     :func:`mitsuba_art.reference.tiled_group_np`'s, float32 for float32: windows, cell shifts,
