@@ -81,6 +81,7 @@ class GroupConfig:
         # 0 = one pass of sample_count (Mitsuba's default), following set_sample_count
         self.samples_per_pass_auto = integer("samples_per_pass", samples_per_pass, 0, who=who) == 0
         self.samples_per_pass = samples_per_pass or self.sample_count
+        self.films: dict = {}  # pixel count -> (width, height, sensor), registered by check_scene
         self.set_light_samples(integer("light_samples", light_samples, 0, 1 << 16, who=who))
 
     def set_light_samples(self, k):
@@ -100,7 +101,7 @@ class GroupConfig:
         (Mitsuba shares one sampler between sensors with equal sampler parameters) takes,
         at each ``seed``, the film whose pixel count the wavefront has.  Two films of equal
         pixel count and different shapes cannot be told apart: ``ValueError``."""
-        films = self.__dict__.setdefault("films", {})
+        films = self.films
         w, h = int(width), int(height)
         other = films.get(w * h)
         if other is not None and other[:2] != (w, h):
@@ -111,7 +112,7 @@ class GroupConfig:
 
     def film_for(self, pixels):
         """The registered film of ``pixels`` pixels, as ``(width, height)``, or None."""
-        f = self.__dict__.get("films", {}).get(pixels)
+        f = self.films.get(pixels)
         return None if f is None else f[:2]
 
     def copy(self):
@@ -298,7 +299,7 @@ class SamplerConfig(GroupConfig):
         if mode == "multiclass" and "table" not in props:
             known["table"] = None  # the multi-class table matching sample_count
         values = cls.parse(props, known)
-        ablate = props.get("_ablate", "") if "_ablate" in props else ""
+        ablate = props.get("_ablate", "")
         if mode and values["mode"] != mode:
             raise ValueError(f"art sampler: plugin 'art_{mode}' has mode '{mode}', got mode={values['mode']!r}")
         if screen_space and values["screen_space"] != screen_space:

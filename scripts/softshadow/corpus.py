@@ -151,11 +151,11 @@ def _declared(scene: Path) -> set:
 
 def register_ablations() -> None:
     """The :data:`ABLATIONS` as plugins of the current variant."""
-    import drjit as dr
     import mitsuba as mi
 
-    from mitsuba_art.sampler import make_classes
-    art = make_classes(mi, dr)["art"]
+    import mitsuba_art
+    mitsuba_art.register()
+    art = type(mi.load_dict({"type": "art"}))  # the class the plugin registered for this variant
     for name, options in ABLATIONS.items():
         def make(props, options=options):
             for k, v in options.items():
