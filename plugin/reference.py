@@ -1,5 +1,7 @@
 """NumPy references, bit for bit: the grouped modes' light group (``art_tiled``,
-``art_multiclass``) and the screen-space order's pixel sets (``art_screen``).
+``art_multiclass`` and their ``_screen`` forms) and the screen-space order's pixel sets
+(``art_screen``'s dimensions, the orthogonal-array pairing included; the grouped screen
+modes' film).
 
 Where the window and the pixel-sample count are powers of two and the window's sets fit
 the precomputed sequences (:func:`art_core.sequence.window_stride`), pixel sample ``j``'s
@@ -18,23 +20,31 @@ import numpy as np
 
 from art_core.flips import SHARED_SHIFT_DIGITS
 from art_core.samples import (
+    OA_PAIR,
+    OA_PERM_X,
+    OA_PERM_Y,
+    OA_X,
+    OA_Y,
     OWEN_X,
     OWEN_Y,
     Plan,
     _fixed,
     _to_float,
+    gf_mul_np,
     pixel_keys,
     pixel_seed_np,
     scrambled_index_np,
+    seed_hash,
 )
-from art_core.scramble import hash4_np, mix_np, owen_digits_np
-from art_core.screen import screen_prefix_np, screen_tiles, screen_uniform_bits
+from art_core.scramble import hash4_np, kensler_pow2_np, mix_np, mul_hi_np, owen_digits_np
+from art_core.screen import screen_cells_np, screen_prefix_np, screen_tiles, screen_uniform_bits
 from art_core.sequence import apply_symmetry_digits_np, window_sequences_np, window_stride, window_uniform_bits
 
 from . import zsobol
 from .ld import GROUP_KEY
 
-__all__ = ["tiled_group_np", "screen_np", "WINDOW_KEY", "FILM_ORDER_KEY", "SCREEN_KEY", "SHARED_PERMUTATIONS",
+__all__ = ["tiled_group_np", "group_levels", "screen_np", "WINDOW_KEY", "FILM_ORDER_KEY", "SCREEN_KEY",
+           "SHARED_PERMUTATIONS",
            "FILM_PERMUTATIONS"]
 
 #: Hash inputs of the window's keys, the film-cell order and the screen chunks (the sampler's).
@@ -63,40 +73,79 @@ def _film_cell(cfg, seed: int, pixel: int, j, n: int):
     return X >> np.uint32(32 - m), Y >> np.uint32(32 - m), m
 
 
+def group_levels(cfg) -> int:
+    """``screen_space`` in the grouped modes: the Morton levels ``K_g`` of the blocks of
+    pixels that share one window sequence, each pixel a chunk of it (the sampler's
+    ``_group_levels``); 0 where each pixel has its own window."""
+    if cfg.screen_space == "none" or cfg.mode == "progressive" or cfg.projections != "nets":
+        return 0
+    table, i = cfg.table, cfg.window
+    if cfg.mode == "multiclass":  # a table of 4 p classes: each pixel of 2 x 2 takes p of them
+        K = int(table.classes == 4 * cfg.sample_count)
+        return K if K and window_stride(table, table.classes, i) else 0
+    n, K = 1 << max(0, cfg.sample_count - 1).bit_length(), 0
+    while window_stride(table, n << 2 * (K + 1), i):
+        K += 1
+    return K if window_stride(table, n << 2 * K, i) else 0
+
+
 def tiled_group_np(cfg, seed: int, pixel: int) -> np.ndarray:
     """The ``(sample_count, k, 2)`` float32 light samples of ``pixel`` under sampler seed
     ``seed`` for an ``art_tiled`` or ``art_multiclass`` sampler's resolved config ``cfg``
-    (``sampler.cfg``) on the window-sequence path (``ValueError`` elsewhere; in mode
-    ``multiclass`` the window's blocks are the tiles' classes)."""
+    (``sampler.cfg``), with or without ``screen_space`` (then ``pixel`` numbers the
+    ``cfg.film_width``-wide film row by row): the window sequences (in mode ``multiclass``
+    the window's blocks are the tiles' classes; with ``screen_space`` a block of pixels
+    shares one, each pixel a chunk) or, where none is precomputed, the window cut from the
+    periodic environment."""
     N, k, i = cfg.sample_count, cfg.light_samples, cfg.window
-    n, classes = 1 << max(0, N - 1).bit_length(), cfg.mode == "multiclass"
-    stride = window_stride(cfg.table, n, i) if cfg.projections == "nets" else None
-    if cfg.mode == "progressive" or cfg.screen_space != "none" or i * i != k or classes and (
-            not stride or n != cfg.table.classes):
-        raise ValueError("tiled_group_np covers modes 'tiled' and 'multiclass' (multiclass: the window sequences, "
-                         "p = the table's classes), without screen_space")
+    n, classes, screen = 1 << max(0, N - 1).bit_length(), cfg.mode == "multiclass", cfg.screen_space != "none"
+    Kg = group_levels(cfg)
+    ng = n << 2 * Kg                      # samples per window cell of the sequence the group reads
+    # the window sequences, where precomputed (multiclass: a sequence of the table's classes)
+    fits = cfg.projections == "nets" and not (classes and ng != cfg.table.classes)
+    stride = window_stride(cfg.table, ng, i) if fits else None
+    if cfg.mode == "progressive" or i * i != k:
+        raise ValueError("tiled_group_np covers modes 'tiled' and 'multiclass' (a window of k = i x i cells)")
+    w = max(cfg.film_width, 1)
+    code = np.uint32(int(zsobol.morton_np(pixel % w & ((1 << Kg) - 1), pixel // w & ((1 << Kg) - 1))))
     if not stride:
         return _tile_windows_np(cfg, seed, pixel, n)
-    w0, w1, g0, g1 = (np.uint32(np.asarray(h).reshape(())) for h in hash4_np(pixel_seed_np(seed, pixel), WINDOW_KEY))
+    if Kg:  # one seed per block of 2^Kg x 2^Kg pixels
+        block = (pixel // w >> Kg) * ((w + (1 << Kg) - 1) >> Kg) + (pixel % w >> Kg)
+        with np.errstate(over="ignore"):
+            h = seed_hash(np.asarray([seed & 0xFFFFFFFF], dtype=np.uint32)) ^ np.uint32(GROUP_KEY)
+        pseed = mix_np(np.uint32(block) ^ h)
+    else:
+        pseed = pixel_seed_np(seed, pixel)
+    w0, w1, g0, g1 = (np.uint32(np.asarray(h).reshape(())) for h in hash4_np(pseed, WINDOW_KEY))
     P = -(-cfg.table.period // stride)
     ox, oy = int(w0 >> np.uint32(8)) % P * 8 + int(w0 & np.uint32(7)), int(w1 >> np.uint32(8)) % P
     sx, sy = int(w0 >> np.uint32(3)) % i, int(w1 >> np.uint32(3)) % i
     b, j = i.bit_length() - 1, np.arange(N, dtype=np.uint32)
     index_range = {"permute": N, "xor": n, "none": 0}[cfg.index_scramble]
-    gbits = window_uniform_bits(cfg.table, n, i, index_range, stride, classes) - b if index_range else 0
+    if index_range and Kg:  # the pixel's chunk is uniform too: every entry
+        index_range = ng
+    gbits = window_uniform_bits(cfg.table, ng, i, index_range, stride, classes) - b if index_range else 0
     mask = np.uint32(0xFFFFFFFF >> gbits) if cfg.randomize != "none" and gbits < 32 else np.uint32(0)
     gx, gy = mix_np(g0 ^ np.uint32(GROUP_KEY)) & mask, mix_np(g1 ^ np.uint32(GROUP_KEY)) & mask
-    if cfg.net_orthogonal:  # the hashed Morton code of the film's cell
+    if cfg.net_orthogonal and not screen:  # the hashed Morton code of the film's cell
         a, c, m = _film_cell(cfg, seed, pixel, j, n)
         chunk = zsobol.index_np(a, c, 0, m, 0, mix_np(g0 ^ np.uint32(FILM_ORDER_KEY))).astype(np.int64)
+    elif screen:  # the pixel sample's index, its keys mixed with the pixel's code, in the pixel's chunk
+        chunk = scrambled_index_np(j, N, cfg.index_scramble, _code_mixed(g0, code, 0x9E3779B9),
+                                   _code_mixed(g1, code, 0x85EBCA6B)).astype(np.int64)
+        if Kg:
+            mine = int(zsobol.index_np(pixel % w & ((1 << Kg) - 1), pixel // w & ((1 << Kg) - 1), 0, Kg, 0,
+                                       mix_np(g0 ^ np.uint32(SCREEN_KEY)), SHARED_PERMUTATIONS))
+            chunk = mine * n + chunk
     else:  # the pixel sample's scrambled index
         chunk = scrambled_index_np(j, N, cfg.index_scramble, g0, g1).astype(np.int64)
-    W = window_sequences_np(cfg.table, n, i, stride, classes).reshape(-1, 2)
+    W = window_sequences_np(cfg.table, ng, i, stride, classes).reshape(-1, 2)
     out = np.empty((N, k, 2), dtype=np.float32)
     first = b + gbits + SHARED_SHIFT_DIGITS
     for q in range(k):
         wx, wy = (q % i + sx) % i, (q // i + sy) % i
-        e = (((oy * P + (ox >> 3)) * n + chunk) * i + wy) * i + wx
+        e = (((oy * P + (ox >> 3)) * ng + chunk) * i + wy) * i + wx
         X, Y = apply_symmetry_digits_np(W[e, 0], W[e, 1], ox & 7)
         X, Y = X ^ (gx >> np.uint32(b)), Y ^ (gy >> np.uint32(b))
         if cfg.randomize == "owen" and first < 32:
@@ -106,33 +155,90 @@ def tiled_group_np(cfg, seed: int, pixel: int) -> np.ndarray:
     return out
 
 
-def screen_np(cfg, seed: int, x: int, y: int, dim: int) -> np.ndarray:
-    """The ``(sample_count, 2)`` float32 samples of pixel ``(x, y)`` in progressive dimension
-    ``dim`` of an ``art_screen`` sampler's resolved config ``cfg`` under sampler seed
-    ``seed``: the pixel's chunk (its Morton code in its block, every base-4 digit permuted by
-    a hash of those above, the two lowest by the shared tiles) of its block's sequence,
-    entry ``pi(j)``, then the symmetry, shift and nested scramble.  Dimensions the
-    orthogonal-array pairing reads (1 .. ``paired_dimensions`` at 4^m >= 16 spp) are not
-    covered (``ValueError``)."""
-    N, K, w = cfg.sample_count, cfg.screen_levels, cfg.film_width
-    paired = cfg.net_orthogonal and 1 <= dim <= cfg.paired_dimensions
-    if cfg.screen_space == "none" or cfg.mode != "progressive" or paired:
-        raise ValueError("screen_np covers art_screen's progressive dimensions outside the orthogonal-array pairing")
-    n, mask = 1 << max(0, N - 1).bit_length(), (1 << K) - 1
+def _screen_entry(cfg, seed: int, x: int, y: int, dim: int, film: bool):
+    """Pixel ``(x, y)``'s keys ``(h0, h1, h2, h3)`` (its block's, for ``dim``), its chunk
+    of the block's sequence and its Morton code in the block."""
+    K, w = cfg.screen_levels, cfg.film_width
+    mask = (1 << K) - 1
     block = (y >> K) * ((w + mask) >> K) + (x >> K)
     keys = hash4_np(pixel_seed_np(seed, block), dim)
     h0, h1, h2, h3 = (np.uint32(np.asarray(h).reshape(())) for h in keys)
-    tile = (FILM_PERMUTATIONS if N == 1 else ()) if dim == 0 else SHARED_PERMUTATIONS
+    tile = (FILM_PERMUTATIONS if cfg.sample_count == 1 else ()) if film else SHARED_PERMUTATIONS
     chunk = int(zsobol.index_np(x & mask, y & mask, 0, K, 0, mix_np(h0 ^ np.uint32(SCREEN_KEY)), tile))
     code = np.uint32(int(zsobol.morton_np(x & mask, y & mask)))
+    return (h0, h1, h2, h3), chunk, code
+
+
+def _code_mixed(key, code, constant: int):
+    """A key mixed with the pixel's Morton code (every pixel of a block its own order)."""
     with np.errstate(over="ignore"):
-        key = mix_np((h1 >> np.uint32(3)) ^ (code * np.uint32(0x9E3779B9)))
-        rot = mix_np(h2 ^ (code * np.uint32(0x85EBCA6B)))
-    j = np.arange(N, dtype=np.uint32)
-    idx = scrambled_index_np(j, N, cfg.index_scramble, key, rot)
+        return mix_np(key ^ (code * np.uint32(constant)))
+
+
+def _screen_film_cells(cfg, seed: int, x: int, y: int, n: int):
+    """The film's (dimension 0's) ``2^m x 2^m`` cells ``(a, b)`` of the pixel's samples
+    (after the symmetry) and the pairing's start key ``f0``."""
+    (f0, f1, f2, _), chunk, code = _screen_entry(cfg, seed, x, y, 0, film=True)
+    j = np.arange(cfg.sample_count, dtype=np.uint32)
+    idx = scrambled_index_np(j, cfg.sample_count, cfg.index_scramble, _code_mixed(f1 >> np.uint32(3), code, 0x9E3779B9),
+                             _code_mixed(f2, code, 0x85EBCA6B))
+    table = cfg.progressive_table
+    F = screen_prefix_np(table, n)[int(f0) % len(screen_tiles(table)), chunk * n + idx.astype(np.int64)]
+    X, Y = apply_symmetry_digits_np(F[:, 0], F[:, 1], int(f1) & 7)
+    m = (n.bit_length() - 1) // 2
+    return X >> np.uint32(32 - m), Y >> np.uint32(32 - m), f0
+
+
+def _screen_paired_cells(cfg, seed: int, x: int, y: int, dim: int, keys, code, n: int) -> np.ndarray:
+    """Dimension ``dim``'s own cells ``cy s + cx`` in the pixel's chunk: two columns of the
+    orthogonal array over GF(2^m) at the film's cells, the permutations and shifts keyed per
+    pixel of the block (its Morton ``code``), then the dimension's symmetry undone."""
+    _, h1, h2, h3 = keys
+    m = (n.bit_length() - 1) // 2
+    s = 1 << m
+    a, b, f0 = _screen_film_cells(cfg, seed, x, y, n)
+    t = (dim - 1 + int(mul_hi_np(mix_np(f0 ^ np.uint32(OA_PAIR)), s - 1))) % (s - 1)
+    l1, l2 = 1 + (2 * t) % (s - 1), 1 + (2 * t + 1) % (s - 1)
+    mul = gf_mul_np(m)
+    h2, h3 = _code_mixed(h2, code, 0x9E3779B9), _code_mixed(h3, code, 0x85EBCA6B)
+    u, v = int(mix_np(h2 ^ np.uint32(OA_X))) >> (32 - m), int(mix_np(h3 ^ np.uint32(OA_Y))) >> (32 - m)
+    fx, fy = a ^ mul[l1, b].astype(np.uint32), a ^ mul[l2, b].astype(np.uint32)
+    if "oa_permutation" not in cfg.ablate:
+        fx = kensler_pow2_np(fx, s, mix_np(h2 ^ np.uint32(OA_PERM_X))).astype(np.uint32)
+        fy = kensler_pow2_np(fy, s, mix_np(h3 ^ np.uint32(OA_PERM_Y))).astype(np.uint32)
+    fx, fy = fx ^ np.uint32(u), fy ^ np.uint32(v)
+    sym = int(h1) & 7
+    gx, gy = fx ^ np.uint32(s - 1 if sym & 1 else 0), fy ^ np.uint32(s - 1 if sym & 2 else 0)
+    cx, cy = (gy, gx) if sym & 4 else (gx, gy)
+    return (cy.astype(np.int64) * s + cx).astype(np.int64)
+
+
+def screen_np(cfg, seed: int, x: int, y: int, dim: int) -> np.ndarray:
+    """The ``(sample_count, 2)`` float32 samples of pixel ``(x, y)`` in progressive dimension
+    ``dim`` of a screen-space sampler's resolved config ``cfg`` under sampler seed ``seed``:
+    the pixel's chunk (its Morton code in its block, every base-4 digit permuted by a hash
+    of those above, the two lowest by the shared tiles) of its block's sequence, entry
+    ``pi(j)`` -- or, in dimensions 1 .. ``paired_dimensions`` at 4^m >= 16 spp, the entry of
+    the chunk's cell that pairs it with the film's as an orthogonal array -- then the
+    symmetry, shift and nested scramble.  In the grouped modes (``art_tiled_screen``,
+    ``art_multiclass_screen``) the film (``dim = 0``)."""
+    N = cfg.sample_count
+    if cfg.screen_space == "none" or (cfg.mode != "progressive" and dim != 0):
+        raise ValueError("screen_np covers the screen-space samplers' progressive dimensions (the grouped modes': "
+                         "the film, dim = 0)")
+    n = 1 << max(0, N - 1).bit_length()
+    keys, chunk, code = _screen_entry(cfg, seed, x, y, dim, film=dim == 0)
+    h0, h1, h2, h3 = keys
     table = cfg.progressive_table
     bits = screen_uniform_bits(table, n)
-    F = screen_prefix_np(table, n)[int(h0) % len(screen_tiles(table)), chunk * n + idx.astype(np.int64)]
+    tile = int(h0) % len(screen_tiles(table))
+    if cfg.net_orthogonal and 1 <= dim <= cfg.paired_dimensions:
+        F = screen_cells_np(table, n)[tile, chunk * n + _screen_paired_cells(cfg, seed, x, y, dim, keys, code, n)]
+    else:
+        j = np.arange(N, dtype=np.uint32)
+        idx = scrambled_index_np(j, N, cfg.index_scramble, _code_mixed(h1 >> np.uint32(3), code, 0x9E3779B9),
+                                 _code_mixed(h2, code, 0x85EBCA6B))
+        F = screen_prefix_np(table, n)[tile, chunk * n + idx.astype(np.int64)]
     X, Y = F[:, 0], F[:, 1]
     if cfg.randomize != "none" and bits <= 16:  # the 16 leading digits the retrieval delivers
         X, Y = X & np.uint32(0xFFFF0000), Y & np.uint32(0xFFFF0000)
@@ -148,31 +254,41 @@ def screen_np(cfg, seed: int, x: int, y: int, dim: int) -> np.ndarray:
 
 
 def _tile_windows_np(cfg, seed: int, pixel: int, n: int) -> np.ndarray:
-    """Mode ``tiled`` where no window sequence is precomputed: the window is cut from the
-    periodic environment, and cell ``(wx, wy)``'s tile gives its sample ``pi(j)``; for
+    """Where no window sequence is precomputed: the window is cut from the periodic
+    environment, and cell ``(wx, wy)``'s tile gives its sample ``pi(j)`` (multiclass: its
+    class ``j``'s point); for
     ``i = 2^b`` the cell's digits lead the point's, else ``(cell + point) / i`` in float32."""
     import dataclasses
 
     from art_core.samples import _in_cell_np
-    from art_core.sequence import uniform_bits
+    from art_core.sequence import class_points_np, uniform_bits
     N, k, i, table = cfg.sample_count, cfg.light_samples, cfg.window, cfg.table
     w0, w1, g0, g1 = (np.uint32(np.asarray(h).reshape(())) for h in hash4_np(pixel_seed_np(seed, pixel), WINDOW_KEY))
     P = table.period
     ox, oy = int(w0 >> np.uint32(8)) % P * 8 + int(w0 & np.uint32(7)), int(w1 >> np.uint32(8)) % P
     sx, sy = int(w0 >> np.uint32(3)) % i, int(w1 >> np.uint32(3)) % i
     index_range = {"permute": N, "xor": n, "none": 0}[cfg.index_scramble]
-    gbits = uniform_bits(table, index_range, environment=True, projections=cfg.projections, count=n)
+    classes = cfg.mode == "multiclass"
+    gbits = uniform_bits(table, index_range, environment=True, per_class=classes, projections=cfg.projections,
+                         count=n)
     mask = np.uint32(0xFFFFFFFF >> gbits) if cfg.randomize != "none" and gbits < 32 else np.uint32(0)
     gx, gy = mix_np(g0 ^ np.uint32(GROUP_KEY)) & mask, mix_np(g1 ^ np.uint32(GROUP_KEY)) & mask
     plan = dataclasses.replace(Plan.make(table, N, cfg.projections, cfg.randomize, cfg.index_scramble),
                                digits=16 if cfg.randomize != "none" and gbits <= 16 else 32)
-    idx = scrambled_index_np(np.arange(N, dtype=np.uint32), N, cfg.index_scramble, g0, g1).astype(np.int64)
+    key, rot = g0, g1
+    if cfg.screen_space != "none":  # the keys mixed with the pixel's code in its block (of one pixel here)
+        key, rot = _code_mixed(g0, np.uint32(0), 0x9E3779B9), _code_mixed(g1, np.uint32(0), 0x85EBCA6B)
+    idx = scrambled_index_np(np.arange(N, dtype=np.uint32), N, cfg.index_scramble, key, rot).astype(np.int64)
     b, sym, owen = i.bit_length() - 1, ox & 7, cfg.randomize == "owen"
     out = np.empty((N, k, 2), dtype=np.float32)
     for q in range(k):
         wx, wy = (q % i + sx) % i, (q // i + sy) % i
         tile = int(table.periodic_ids[(oy + wy) % P]) * table.m + int(table.periodic_ids[((ox >> 3) + wx) % P])
-        X, Y = _fixed(plan, tile, idx)
+        if classes:  # pixel sample j: class j of the cell's tile
+            C = class_points_np(table, cfg.projections)[tile, np.minimum(np.arange(N), table.classes - 1)]
+            X, Y = C[:, 0], C[:, 1]
+        else:
+            X, Y = _fixed(plan, tile, idx)
         if i == 1 << b:  # the cell's digits lead, all exact
             if b:
                 X = (np.uint32(wx) << np.uint32(32 - b)) | (X >> np.uint32(b))

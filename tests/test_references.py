@@ -174,7 +174,9 @@ def test_window_entries_come_from_the_tiles_of_their_cells(table2):
                                           # the window-tile path: counts that are not powers of two, windows of
                                           # 3 x 3, groups too large for the precomputed sequences
                                           (9, 4, {}), (3, 16, {}), (12, 4, {}), (4, 9, {}), (25, 9, {}),
-                                          (64, 16, {}), (9, 4, {"randomize": "digits"})])
+                                          (64, 16, {}), (9, 4, {"randomize": "digits"}),
+                                          (4, 9, {"type": "art_multiclass"}), (8, 9, {"type": "art_multiclass"}),
+                                          (4, 4, {"type": "art_multiclass", "projections": "table"})])
 def test_grouped_light_group_equals_its_reference(p, k, options):
     """``art_tiled``'s and ``art_multiclass``'s light samples are
     :func:`mitsuba_art.reference.tiled_group_np`'s, float32 for float32: windows, cell shifts,
@@ -190,19 +192,45 @@ def test_grouped_light_group_equals_its_reference(p, k, options):
                                       err_msg=f"pixel {px}")
 
 
+@pytest.mark.parametrize("p,k,options", [(4, 4, {}), (16, 4, {}), (1, 16, {}), (64, 16, {}), (2, 4, {}),
+                                          (4, 4, {"index_scramble": "xor"}), (4, 4, {"randomize": "digits"}),
+                                          (4, 4, {"type": "art_multiclass_screen"}),
+                                          (2, 4, {"type": "art_multiclass_screen"}),
+                                          (16, 4, {"type": "art_multiclass_screen"})])
+def test_grouped_screen_light_group_equals_its_reference(p, k, options):
+    """``art_tiled_screen``'s and ``art_multiclass_screen``'s light samples are
+    :func:`mitsuba_art.reference.tiled_group_np`'s, float32 for float32, pixel by pixel of a
+    8 x 4 film: blocks of pixels sharing one window sequence (each pixel its chunk), or
+    each pixel its own window."""
+    from mitsuba_art.reference import group_levels, tiled_group_np
+    w, h, seed = 8, 4, 17
+    desc = {"type": "art_tiled_screen", "light_samples": k, "film_width": w, "film_height": h, **options}
+    s = mi.load_dict(dict(desc, sample_count=p))
+    got = light_samples(desc, p, k, pixels=w * h, seed=seed)
+    for px in range(w * h):
+        np.testing.assert_array_equal(got[px].astype(np.float32), tiled_group_np(s.cfg, seed, px),
+                                      err_msg=f"pixel {px} (K_g = {group_levels(s.cfg)})")
+
+
 @pytest.mark.parametrize("N,options", [(1, {}), (2, {}), (4, {}), (8, {}), (16, {}), (32, {}), (64, {}),
                                        (4, {"index_scramble": "xor"}), (4, {"randomize": "digits"}),
-                                       (8, {"index_scramble": "none"})])
+                                       (8, {"index_scramble": "none"}), (16, {"randomize": "digits"}),
+                                       (16, {"_ablate": "oa_permutation"}), (256, {}),
+                                       (4, {"type": "art_tiled_screen", "light_samples": 4}),
+                                       (16, {"type": "art_multiclass_screen", "light_samples": 4})])
 def test_screen_space_samples_equal_their_reference(N, options):
-    """``art_screen``'s progressive dimensions outside the orthogonal-array pairing (the film
-    at every count, and every dimension where there is no pairing) are
+    """The screen-space samplers' progressive dimensions -- the film, the dimensions paired
+    with it as an orthogonal array at 4^m >= 16 spp, and those after -- are
     :func:`mitsuba_art.reference.screen_np`'s, float32 for float32, pixel by pixel of a
-    16 x 8 film."""
+    16 x 8 film (the grouped modes: their film)."""
     from mitsuba_art.reference import screen_np
     w, h, seed = 16, 8, 9
-    s = mi.load_dict({"type": "art_screen", "sample_count": N, "film_width": w, "film_height": h, **options})
-    dims = [d for d in range(3) if not (s.cfg.net_orthogonal and 1 <= d <= s.cfg.paired_dimensions)]
-    got = _capture({"type": "art_screen", "film_width": w, "film_height": h, **options}, N, ["2d"] * 3, w * h, seed)
+    desc = {"type": "art_screen", "film_width": w, "film_height": h, **options}
+    s = mi.load_dict(dict(desc, sample_count=N))
+    dims = range(3) if s.cfg.mode == "progressive" else range(1)
+    if s.cfg.net_orthogonal:
+        assert s.cfg.paired_dimensions >= 1, "the test must reach the paired dimensions"
+    got = _capture(desc, N, ["2d"] * 3, w * h, seed)
     for px in range(w * h):
         for d in dims:
             np.testing.assert_array_equal(got[d][px], screen_np(s.cfg, seed, px % w, px // w, d),
