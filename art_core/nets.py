@@ -13,7 +13,7 @@ averaged over digital shifts of the digits below ``b`` (what the sampler applies
 where :data:`MOMENT` weighs it, a penalty on the set's bilinear moment
 ``mean (x - 1/2)(y - 1/2)``: a net integrates x and y alone to within its strata, but not
 ``x y``, which a smooth integrand (the irradiance of a large light) sees.  The shipped
-flips weigh it nowhere (see ``docs/tables.md``: it helps light dimensions and costs the
+flips weigh it nowhere (see ``docs/reference/tables.md``: it helps light dimensions and costs the
 film's).
 
 Only even ``m`` (:data:`SPACED_M`): there a single net puts ``2^(m-2b)`` points in every
@@ -53,7 +53,7 @@ __all__ = ["NetFlips", "SPACED_M", "SHARED_SHIFT_DIGITS", "SHIPPED_NETS", "LIGHT
 #: The shipped flips: ``table`` (its own) or ``table.variant`` (:data:`~art_core.flips.VARIANTS`)
 #: -> recorded build parameters.  The ``light`` variants, for the dimensions after the
 #: film's, weigh the bilinear moment at N = 4 and 16 (the other sizes keep the table's
-#: own flips: at 64 the weight helped one scene and cost two; see ``docs/tables.md``).
+#: own flips: at 64 the weight helped one scene and cost two; see ``docs/reference/tables.md``).
 LIGHT_MOMENT = {2: 2.0, 4: 2.0}
 SHIPPED_NETS = {"art64_4x4_rooks": {"seed": 20261215, "sweeps": 2}, "art64_4x4": {"seed": 20261216, "sweeps": 2},
                 "art64_2x2": {"seed": 20261217, "sweeps": 2}, "art64_2x2_rooks": {"seed": 20261218, "sweeps": 2},
@@ -68,7 +68,7 @@ R0 = {2: 0.9, 4: 0.9, 6: 0.9, 8: 0.9, 10: 0.7}
 #: Weight per ``m`` of the set's bilinear moment in the energy, ``MOMENT[m] N^2 sum_k c_k^2``
 #: with ``c_k = mean (x - 1/2)(y - 1/2)`` under shift key ``k``: the error of the set on
 #: ``f = x y``, which a smooth integrand's cross term sees (0: spacing alone, the shipped
-#: build; 2 at m = 4 was measured, see ``docs/tables.md``).
+#: build; 2 at m = 4 was measured, see ``docs/reference/tables.md``).
 MOMENT = {2: 0.0, 4: 0.0, 6: 0.0, 8: 0.0, 10: 0.0}
 
 

@@ -52,12 +52,12 @@ WINDOW_KEY, FILM_ORDER_KEY, SCREEN_KEY = 0x7A11ED5, 0x3C6EF372, 0x5C4EE17
 #: ``screen_space``: the permutations of the two lowest Morton digits, the same under every
 #: parent (then XORed with a digit hashed per block and dimension): pixel (x, y) of a 4 x 4
 #: tile takes chunk residue ``x0 + 2 y0 + 4 y1 + 8 x1`` (bits of x, y mod 4), the best of
-#: the 24 x 24 pairs by a search (docs/sampler.md, "Screen space").
+#: the 24 x 24 pairs by a search (docs/research/sampler.md, "Screen space").
 SHARED_PERMUTATIONS = (zsobol.pack_permutation((0, 1, 2, 3)), zsobol.pack_permutation((0, 2, 1, 3)))
 #: The film's tile at one sample per pixel (every digit hashed at more): residue
 #: ``(x0 ^ y0) + 2 y0 + 4 (x1 ^ y1) + 8 x1``, the jitters' halves of x a checkerboard.  Of
 #: the film model's best tiles the one that gained in the renders on every scene; the
-#: light dimensions' tile in the film costs up to 1.3x (docs/sampler.md, "Screen space").
+#: light dimensions' tile in the film costs up to 1.3x (docs/research/sampler.md, "Screen space").
 FILM_PERMUTATIONS = (zsobol.pack_permutation((0, 1, 3, 2)), zsobol.pack_permutation((0, 3, 1, 2)))
 
 

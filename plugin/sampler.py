@@ -52,6 +52,7 @@ from art_core.sequence import (
 
 from . import ld, reference, zsobol
 from .config import LDConfig, SamplerConfig, ZSobolConfig
+from .parameters import rst_table
 
 SHARED_PERMUTATIONS, FILM_PERMUTATIONS = reference.SHARED_PERMUTATIONS, reference.FILM_PERMUTATIONS
 
@@ -412,172 +413,10 @@ class ARTSampler(GroupedSampler):
     ``art_tiled`` and ``art_multiclass`` preset ``mode``, so that one scene file
     with ``<sampler type="$sampler">`` serves Mitsuba's samplers and every ART mode.
 
-    .. pluginparameters::
+    {parameters}
 
-     * - sample_count
-       - |int|
-       - Pixel samples per pixel (default: 4).
-     * - seed
-       - |int|
-       - Seed offset (default: 0).  The same seed gives bit-identical images.
-     * - table
-       - |string|
-       - A shipped table name (``art_core.tables()``, the default first) or the
-         path of an ART table file.  Mode ``multiclass`` without one takes the
-         shipped multi-class table whose class count is ``sample_count``.
-     * - mode
-       - |string|
-       - ``progressive`` (default): every (pixel, dimension) is its own ART
-         sequence -- a random tile and symmetry from a hash of the seed.
-         ``tiled`` (paper §5.1, Fig. 5d): the ``light_samples`` = *k* = *i*²
-         emitter samples of pixel sample *j* come from an *i* × *i* window of
-         the ART lattice (random per pixel), sample *j* of each cell: each
-         pixel sample gets one point per cell and the pixel's *p·k* shadow
-         samples are one set.  With the net projections, for a power-of-two
-         window and pixel-sample prefix where at least 256 windows fit in
-         2^16 precomputed points (:func:`art_core.sequence.window_stride`; *p·k*
-         <= 256 with the shipped tables: 4 x 4 ... 16 x 16, 4 x 64, 64 x 4), every window is
-         one scrambled (0, 2)-sequence
-         (:func:`art_core.sequence.window_sequences_np`): each pixel sample's *k*
-         points a net, all *p·k* a net; else each tile's own net.  ``multiclass`` (Fig. 5e): as
-         ``tiled`` with a multi-class table (shipped: 2, 4, 8, 16 and 64 classes),
-         pixel sample *j* taking class pi(*j*) of every window tile, where the
-         window's class points are made one scrambled (0, 2)-sequence the same way
-         (one block per class; *c·k* <= 256): each pixel sample's *k* points a
-         net, all *c·k* a net, each class's blue noise kept as far as the
-         projection's flips allow.  Its other dimensions use the default
-         single-class table.
-     * - light_samples
-       - |int|
-       - *k*, the ``emitter_samples`` of the ``direct`` integrator; a square in
-         the tiled modes.  0 = auto (default): taken from the integrator by
-         ``mitsuba_art.load_file``/``check_scene`` (in mode ``progressive`` 1
-         under other integrators or unresolved; there the group's dimensions
-         all take orthogonal-array cells over the film's).
-     * - light_dimension
-       - |int|
-       - Index of the first dimension of the light group, 1..4 (default: 1 in
-         RGB variants, 2 in spectral ones, for a pinhole sensor; a thin-lens
-         sensor adds one).  Dimensions outside the group are progressive.
-     * - index_scramble
-       - |string|
-       - How pixel sample *j* picks its sample in a sequence: ``permute``
-         (default) a hashed random permutation of 0..``sample_count``-1 per
-         (pixel, dimension) -- a nested uniform scramble of the index digits
-         for powers of two, Kensler's otherwise --, so that dimensions pair up independently while
-         each keeps its whole ART set; ``xor`` a random digital shift of *j*;
-         ``none`` *j* itself.  The light group shares one permutation, so every
-         pixel sample takes the same sample of every window tile (of the
-         window's sequence, where one is read: the same block in every cell).
-     * - randomize
-       - |string|
-       - ``owen`` (default): a random digital shift (XOR) of the binary
-         digits below the level at which the sample is already uniform, except
-         that every digit from the third below that level down takes a
-         nested uniform (Owen) scramble instead, each flip keyed by the digits
-         above it (Burley's hash); key and seed shared by a whole sequence or
-         light group (below the 1D strata this draws each point's finer digits
-         apart, so that no consumer that rescales, frac(2^k x) or frac(n x),
-         sees two samples of a set alike).  Every sample is uniformly distributed (unbiased
-         estimates; the hashes modelled as independent uniform draws, as for
-         the shift keys); every stratum at or above the
-         uniform level keeps its one point per sub-tile; nets, 1D strata and
-         the offsets within them survive; smooth functions converge at the
-         scrambled-net rate (measured in ``docs/tables.md``).  ``digits``: the shift
-         alone (identical where no digit is scrambled; wider spacing, slower
-         convergence on smooth functions).  ``none``: the table's points as they are
-         (a finite set: biased; for point-set studies).
-     * - projections
-       - |string|
-       - ``nets``: the *N* = 2^m first samples of every tile (*N* the power
-         of two >= ``sample_count``) are made a (0, m, 2)-net -- y's leading *m*
-         digits from its rank, x's those of a net with that y (bit-reversed y,
-         Owen-scrambled with every flip chosen to keep most of the points' own x
-         digits), then the next *m* digits of each axis from the rank of the
-         rest (:func:`art_core.sequence.stratify_projections`); for N = 4, 16,
-         64, 256, 1024 and a table shipped with spaced flips (the default) the flips
-         of the digits the randomization keeps are chosen for spacing instead
-         (:mod:`art_core.nets`: still a net, the same 1D strata and offsets).
-         ``rooks``: only the per-axis ranks (N-rooks).  ``table``: the table's
-         points.  Every sub-tile keeps its share of points.  In mode ``tiled`` ``nets`` reads the
-         window sequences where they fit (see ``mode``), in mode
-         ``multiclass`` the class sequences; where they do not, each tile's class
-         points are projected like a prefix (*N* the class count).  A ``sample_count`` that is not a power of two
-         (with ``permute``) gives the progressive dimensions correlated
-         multi-jittered sets whose sub-strata permutations come from an ART
-         window instead (see ``_multijittered``).  ``auto`` (default):
-         ``nets`` while the precomputed sets fit (``sample_count`` <= 1024 for
-         the shipped tables when randomized), ``table`` beyond.
-     * - screen_space
-       - |string|
-       - ``none`` (default): every pixel its own randomization.  ``morton``
-         (plugins ``art_screen``, ``art_tiled_screen``, ``art_multiclass_screen``):
-         the pixels of a 2^K x 2^K block take consecutive chunks of one
-         randomized ART sequence per dimension, the first ``sample_count`` 4^K
-         <= 4096 samples of a tile made a scrambled (0, 2)-sequence in chunks
-         (:mod:`art_core.screen`), in a Morton order whose base-4 digits are
-         permuted by hashes of the digits above (Ahmed & Wonka 2020), the two
-         lowest by a fixed 4 x 4 tile (:data:`SHARED_PERMUTATIONS`,
-         :data:`FILM_PERMUTATIONS`): every pixel's set and every aligned
-         sub-block's is a net, the error image blue noise.  Each sample stays
-         uniform: the pixel's chunk is uniform over the block's (and its index
-         within the chunk over the chunk), so the argument below holds for the
-         block's sequence.  Mode ``tiled``: the pixels of a block of
-         ``4^K_g p k <= 256`` samples share one window's sequence;
-         ``multiclass``: 2 x 2 pixels share one window where the table has 4 p
-         classes, else the light group stays per pixel.  Power-of-two
-         ``sample_count`` up to 1024.  A pixel's chunk is a Sobol-like net, not
-         ``art``'s own set: the order pays at low counts, and at 256 and 1024
-         samples a pixel's set is spaced worse than Owen-Sobol's.
-     * - film_width, film_height
-       - |int|
-       - The film's crop size (with the border when the film samples it), which
-         ``screen_space`` needs to number the lanes' pixels; 0 = unset (default),
-         filled by ``mitsuba_art.load_file``/``check_scene``.
-     * - samples_per_pass
-       - |int|
-       - Must equal the integrator's ``samples_per_pass`` when that (deprecated)
-         option splits the render into passes (default: ``sample_count``).
-         Mitsuba does not tell Python samplers its pass size.
-     * - emitter_count
-       - |int|
-       - The emitters the integrator picks from uniformly with the light sample's
-         x (``Scene::sample_emitter`` reuses n x - index on the emitter); 0 = auto
-         (default): set by ``mitsuba_art.load_file``/``check_scene`` (1 with
-         unequal sampling weights), else taken as 1.  With n > 1 emitters and M
-         x-strata of the light group's set that n does not divide, x's offset in
-         every stratum is one u per pixel, (floor(M x) + u) / M: a shifted lattice,
-         which x -> n x mod 1 maps to a lattice again, and emitters' counts differ
-         by at most one (:func:`art_core.samples.split_strata`).  For ``light_samples``
-         1, and for the tiled modes' group of p k (a power of two) points; not
-         with ``screen_space``.  Uniform: the stratum is, and u is independent of it.
-
-    **Why every sample is uniform.**  With ``permute``, pixel sample *j* reads
-    index π(*j*), uniform over 0..*N*-1; with a uniform tile and symmetry, the
-    draws (tile, symmetry, index) put the same number of samples into every
-    cell of a ``2^-b x 2^-b`` grid -- counted exactly on the table's digits
-    when the sampler is made (:func:`art_core.sequence.uniform_bits`; at least
-    the level-*L* sub-tiles of Algorithm 2, which hold ``N / r^(2L)`` points
-    each; with the net projections ``b = floor(log4 N)``, as fine as *N*
-    points can fill, which past 256 samples is the net's guarantee rather
-    than a count) -- so
-    the cell of a sample is uniform; the digital shift of the digits below
-    *b* with a uniform key is a uniform bijection of each cell onto itself, so
-    the position within it is uniform too (with ``owen`` the scrambled digits
-    come from a hash of the digits above them plus a uniform 32-bit seed:
-    uniform whatever the point).  In the light group the window
-    cell is uniform (a random cyclic shift per pixel of which dimension takes
-    which cell) and the same argument holds within the cell, its tile drawn
-    as the periodic environment holds them (window sequences: the level
-    counted over the windows, :func:`art_core.sequence.window_uniform_bits`).  1D
-    requests (``next_1d``) of a power-of-two count take stratum π(*j*) of
-    both *u* and frac(4*u*) (:func:`art_core.samples.fold_stratified`):
-    uniform, the offsets inside the strata drawn apart (odd counts: stratum
-    π(*j*) of *N*, jittered inside one random quarter of it, so frac(4*u*) is
-    stratified too) (*N* not a power of two: stratum π(*j*) of *N*,
-    jittered).  Multi-jittered sets (*N* not a power of two): the cell π(*j*)
-    is uniform, uniform rotations of the sub-strata and a jitter make the
-    position within it uniform.
+    What each option builds and why every sample is uniformly distributed (unbiased
+    estimates): ``docs/reference/sampler.md``.
 
     .. tabs::
         .. code-tab:: xml
@@ -1178,6 +1017,10 @@ class ARTSampler(GroupedSampler):
                 f"  table = {c.table!r},\n  light_samples = {c.light_samples},\n"
                 f"  light_dimension = {c.light_dimension},\n  randomize = {c.randomize},\n"
                 f"  screen_space = {c.screen_space},\n  seed = {c.seed}\n]")
+
+# the parameter table, from its one source (mitsuba_art.parameters)
+ARTSampler.__doc__ = (ARTSampler.__doc__ or "").replace("    {parameters}", rst_table())
+
 
 def _add_mod(a, b, i):
     """``(a + b) mod i`` for ``a, b < i``."""

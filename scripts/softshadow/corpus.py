@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from .exr import read_exr, write_exr
-from .study import check_readme, check_writable, error_stats, render, replace_section, scene_files
+from .study import check_readme, check_writable, error_stats, render, scene_files, write_results
 
 ROOT = Path(__file__).resolve().parents[2]
 CORPUS = ROOT / "scenes" / "corpus.json"
@@ -471,25 +471,28 @@ README_MARKERS = ("<!-- corpus:begin -->", "<!-- corpus:end -->")
 
 
 def update_readme(readme, cells: list[Cell], summary_md: Path, image_dir: str = "docs") -> None:
-    """The README's corpus section (between :data:`README_MARKERS`): the validation half's
-    headline and table; the whole summary goes to ``docs/corpus_results.md``."""
+    """The corpus study's headline: the validation half's geometric mean into the README
+    (between :data:`README_MARKERS`), its table and plot into ``docs/results.md``
+    (:func:`~softshadow.study.write_results`); the whole summary goes to
+    ``docs/corpus_results.md``."""
     readme = Path(readme)
-    text = check_readme(readme, image_dir, README_MARKERS)
-    docs = readme.parent / image_dir
-    (docs / "corpus_results.md").write_text(summary_md.read_text())
-    import shutil
-    shutil.copyfile(summary_md.with_name("summary.png"), docs / "corpus_ratios.png")
+    check_readme(readme, image_dir, README_MARKERS)
     rs = ratios(cells)
     s = summary(rs).get("validation")
     if s is None:
         raise ValueError("the README's headline is the validation half's: run the study with it")
-    block = (f"On the **validation half** of the scene corpus (`scenes/corpus.json`, held out of the design "
-             f"loop), `art`'s MSE ÷ the best Mitsuba built-in rendering the same count has a geometric mean of "
-             f"**{s['geomean']:.3f}** over {s['cells']} cells (" + ", ".join(f"{k} {v:.3f}" for k, v in
-                                                                    s["by_setting"].items())
-             + f"); {len(s['losses'])} cells lose beyond two standard errors.\n\n"
-             + ratio_table(rs, "validation")
-             + f"\n\n![art over the best built-in, per scene and count]({image_dir}/corpus_ratios.png)"
-             + f"\n\nBoth halves, the losses and the ablation: [{image_dir}/corpus_results.md]"
-               f"({image_dir}/corpus_results.md); what they mean: [{image_dir}/corpus.md]({image_dir}/corpus.md).")
-    readme.write_text(replace_section(text, block, README_MARKERS))
+    docs = readme.parent / image_dir
+    (docs / "corpus_results.md").write_text(summary_md.read_text())
+    import shutil
+    shutil.copyfile(summary_md.with_name("summary.png"), docs / "corpus_ratios.png")
+    by_setting = ", ".join(f"{k} {v:.3f}" for k, v in s["by_setting"].items())
+    headline = (f"On the **validation half** of the scene corpus (`scenes/corpus.json`, held out of the design "
+                f"loop), `art`'s MSE ÷ the best Mitsuba built-in rendering the same count has a geometric mean of "
+                f"**{s['geomean']:.3f}** over {s['cells']} cells ({by_setting}); {len(s['losses'])} cells lose "
+                f"beyond two standard errors.  Per scene and count: [{image_dir}/results.md]"
+                f"({image_dir}/results.md).")
+    block = (ratio_table(rs, "validation")
+             + "\n\n![art over the best built-in, per scene and count](corpus_ratios.png)"
+             + "\n\nBoth halves, the losses and the ablation: [corpus_results.md](corpus_results.md); what they "
+               "mean: [corpus.md](corpus.md).")
+    write_results(readme, README_MARKERS, block, headline, image_dir)
