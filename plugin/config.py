@@ -251,6 +251,31 @@ class SamplerConfig(GroupConfig):
                                  self.light_dimension + max(self.light_samples, 1) - 1)
 
     @property
+    def index_range(self) -> int:
+        """The indices pixel sample j's scrambled index ranges over: ``sample_count``
+        (``permute``), the power of two above it (``xor``) or 0 (``none``: fixed)."""
+        n = 1 << max(0, self.sample_count - 1).bit_length()
+        return {"permute": self.sample_count, "xor": n, "none": 0}[self.index_scramble]
+
+    @property
+    def group_levels(self) -> int:
+        """``screen_space`` in the grouped modes: the Morton levels ``K_g`` of the blocks
+        of pixels that share one window sequence, each pixel a chunk of it -- in mode
+        ``tiled`` the most whose ``4^K_g`` pixels' ``p k`` points
+        :func:`~art_core.sequence.window_stride` precomputes, in mode ``multiclass`` 1
+        where the table has 4 p classes (2 x 2 pixels share a window); else 0 (each pixel
+        its own window)."""
+        if self.screen_space == "none" or self.mode == "progressive" or self.projections != "nets":
+            return 0
+        if self.mode == "multiclass":
+            K = int(self.table.classes == 4 * self.sample_count)
+            return K if K and window_stride(self.table, self.table.classes, self.window) else 0
+        n, K = 1 << max(0, self.sample_count - 1).bit_length(), 0
+        while window_stride(self.table, n << 2 * (K + 1), self.window):
+            K += 1
+        return K if window_stride(self.table, n << 2 * K, self.window) else 0
+
+    @property
     def split_strata(self):
         """M > 0 where the light group's x offsets form a lattice over its M strata, the
         same offset for the pixel's samples (:func:`art_core.samples.split_strata`): with

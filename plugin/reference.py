@@ -43,7 +43,7 @@ from art_core.sequence import apply_symmetry_digits_np, window_sequences_np, win
 from . import zsobol
 from .ld import GROUP_KEY
 
-__all__ = ["tiled_group_np", "group_levels", "screen_np", "WINDOW_KEY", "FILM_ORDER_KEY", "SCREEN_KEY",
+__all__ = ["tiled_group_np", "screen_np", "WINDOW_KEY", "FILM_ORDER_KEY", "SCREEN_KEY",
            "SHARED_PERMUTATIONS",
            "FILM_PERMUTATIONS"]
 
@@ -73,22 +73,6 @@ def _film_cell(cfg, seed: int, pixel: int, j, n: int):
     return X >> np.uint32(32 - m), Y >> np.uint32(32 - m), m
 
 
-def group_levels(cfg) -> int:
-    """``screen_space`` in the grouped modes: the Morton levels ``K_g`` of the blocks of
-    pixels that share one window sequence, each pixel a chunk of it (the sampler's
-    ``_group_levels``); 0 where each pixel has its own window."""
-    if cfg.screen_space == "none" or cfg.mode == "progressive" or cfg.projections != "nets":
-        return 0
-    table, i = cfg.table, cfg.window
-    if cfg.mode == "multiclass":  # a table of 4 p classes: each pixel of 2 x 2 takes p of them
-        K = int(table.classes == 4 * cfg.sample_count)
-        return K if K and window_stride(table, table.classes, i) else 0
-    n, K = 1 << max(0, cfg.sample_count - 1).bit_length(), 0
-    while window_stride(table, n << 2 * (K + 1), i):
-        K += 1
-    return K if window_stride(table, n << 2 * K, i) else 0
-
-
 def tiled_group_np(cfg, seed: int, pixel: int) -> np.ndarray:
     """The ``(sample_count, k, 2)`` float32 light samples of ``pixel`` under sampler seed
     ``seed`` for an ``art_tiled`` or ``art_multiclass`` sampler's resolved config ``cfg``
@@ -99,7 +83,7 @@ def tiled_group_np(cfg, seed: int, pixel: int) -> np.ndarray:
     periodic environment."""
     N, k, i = cfg.sample_count, cfg.light_samples, cfg.window
     n, classes, screen = 1 << max(0, N - 1).bit_length(), cfg.mode == "multiclass", cfg.screen_space != "none"
-    Kg = group_levels(cfg)
+    Kg = cfg.group_levels
     ng = n << 2 * Kg                      # samples per window cell of the sequence the group reads
     # the window sequences, where precomputed (multiclass: a sequence of the table's classes)
     fits = cfg.projections == "nets" and not (classes and ng != cfg.table.classes)

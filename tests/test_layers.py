@@ -36,7 +36,12 @@ LAYERS = [
     ["mitsuba_art.ld"],
     ["mitsuba_art.zsobol"],
     ["mitsuba_art.reference"],
-    ["mitsuba_art.config"],
+    ["mitsuba_art.config", "mitsuba_art.parameters"],
+    # the constructions, each in its module, below the samplers that dispatch to them
+    ["mitsuba_art.common"],
+    ["mitsuba_art.screen_order", "mitsuba_art.emitters"],
+    ["mitsuba_art.nets", "mitsuba_art.jittered", "mitsuba_art.windows"],
+    ["mitsuba_art.pixel"],
     ["mitsuba_art.sampler"],
     ["mitsuba_art"],
     ["mitsuba_art.capture"],

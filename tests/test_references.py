@@ -202,14 +202,14 @@ def test_grouped_screen_light_group_equals_its_reference(p, k, options):
     :func:`mitsuba_art.reference.tiled_group_np`'s, float32 for float32, pixel by pixel of a
     8 x 4 film: blocks of pixels sharing one window sequence (each pixel its chunk), or
     each pixel its own window."""
-    from mitsuba_art.reference import group_levels, tiled_group_np
+    from mitsuba_art.reference import tiled_group_np
     w, h, seed = 8, 4, 17
     desc = {"type": "art_tiled_screen", "light_samples": k, "film_width": w, "film_height": h, **options}
     s = mi.load_dict(dict(desc, sample_count=p))
     got = light_samples(desc, p, k, pixels=w * h, seed=seed)
     for px in range(w * h):
         np.testing.assert_array_equal(got[px].astype(np.float32), tiled_group_np(s.cfg, seed, px),
-                                      err_msg=f"pixel {px} (K_g = {group_levels(s.cfg)})")
+                                      err_msg=f"pixel {px} (K_g = {s.cfg.group_levels})")
 
 
 @pytest.mark.parametrize("N,options", [(1, {}), (2, {}), (4, {}), (8, {}), (16, {}), (32, {}), (64, {}),

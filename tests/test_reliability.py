@@ -103,7 +103,7 @@ def test_huge_light_groups_take_each_tiles_net_instead_of_hanging():
         assert window_stride(t, 8, 128) is None             # 8 x 16384
         assert window_stride(t, 4, 4) is not None
         s = mi.load_dict({"type": "art_tiled", "sample_count": 512, "light_samples": 256})
-        assert s._windowed() is None
+        assert s._constructions.windows.stride is None
         s.seed(0, 512)
         s.next_2d()
         g = np.array(s.next_2d())                           # first light sample of one pixel

@@ -20,7 +20,7 @@ def variant():
 
 
 def test_hashes_equal_the_drjit_ones(rng):
-    from mitsuba_art.sampler import _owen_index
+    from mitsuba_art.common import owen_index as _owen_index
     a, b = u32(rng, 4096), u32(rng, 4096)
     t0, t1 = mi.sample_tea_32(mi.UInt32(a), mi.UInt32(b))
     n0, n1 = scramble.tea_np(a, b)

@@ -94,7 +94,7 @@ def test_light_groups_of_neighbouring_pixels_are_one_net(plugin):
     p, k, w = 4, 4, 8
     s = mi.load_dict({"type": plugin, "sample_count": p, "light_samples": k, "film_width": w,
                       "film_height": w})
-    Kg = s._group_levels()
+    Kg = s.cfg.group_levels
     assert Kg >= 1
     s.seed(3, w * w * p)
     s.next_2d()

@@ -219,7 +219,7 @@ def test_owen_scrambles_are_nested_and_uniform(first, last):
 def test_owen_index_scramble_is_nested_and_uniform(n):
     """The art sampler's power-of-two index permutation: a nested uniform scramble of the
     log2 n index digits (the index read as the fraction i / n)."""
-    from mitsuba_art.sampler import _owen_index
+    from mitsuba_art.common import owen_index as _owen_index
     m = n.bit_length() - 1
 
     def f(bits, seed):  # the index is the leading m digits; the rest stays zero
@@ -432,14 +432,15 @@ def test_other_counts_sub_cells_are_uniform_and_the_test_sees_the_randomization(
     limit_x = fine - 1 + 5 * np.sqrt(2 * (fine - 1))
     pts = points()
     assert chi2_fine_cells_n(pts, bins) < limit and chi2_x(pts, fine) < limit_x
-    cls = type(mi.load_dict({"type": "art", "sample_count": p}))
-    real = cls._strata_randomization
-    monkeypatch.setattr(cls, "_strata_randomization",
+    from mitsuba_art.jittered import MultiJittered
+    cls = MultiJittered
+    real = cls.randomization
+    monkeypatch.setattr(cls, "randomization",
                         lambda self, *a: real(self, *a)[:2] + (mi.Float(0.5), mi.Float(0.5)))
     assert chi2_x(points(), fine) > limit_x
     chi2 = lambda bins: chi2_fine_cells_n(points(), bins)  # noqa: E731
     if p == 9:
-        monkeypatch.setattr(cls, "_strata_randomization",
+        monkeypatch.setattr(cls, "randomization",
                             lambda self, *a: (mi.UInt32(0), mi.UInt32(0)) + real(self, *a)[2:])
         assert chi2(p) > p * p - 1 + 5 * np.sqrt(2 * (p * p - 1))
 
