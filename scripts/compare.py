@@ -21,8 +21,8 @@ from pathlib import Path
 import checkout  # noqa: F401  (this checkout's art_core and mitsuba_art, not an installed copy)
 
 
-def main(argv=None):
-    from softshadow import study  # scripts/softshadow/, beside this script
+def parser(study) -> argparse.ArgumentParser:
+    """The options, with the study's defaults."""
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     d = study.StudyConfig()
     ap.add_argument("--scene", default="all", help="scene XML, or 'all' (default): every shipped scene")
@@ -57,23 +57,35 @@ def main(argv=None):
                     help="the budgets the screen-space samplers render (comma-separated PxK, or 'all')")
     ap.add_argument("--readme", default=None, help="also put the table and plot into this README "
                                                    "(between <!-- study:begin --> and <!-- study:end -->)")
+    return ap
+
+
+def config(study, a):
+    """The study's configuration from the parsed options (``ValueError`` on a bad budget)."""
+    d = study.StudyConfig()
+    samplers = tuple(s.strip() for s in a.samplers.split(",") if s.strip())
+    return study.StudyConfig(scene=d.scene if a.scene == "all" else a.scene, samplers=samplers,
+                             budgets=tuple(study.parse_budgets(a.budgets)), res=a.res, seeds=a.seeds,
+                             out=a.out, cache=a.cache, ref_sampler=a.ref_sampler, ref_spp=a.ref_spp,
+                             ref_light_samples=a.ref_light_samples,
+                             ref_passes=a.ref_passes, variant=a.variant, table=a.table,
+                             figures=not a.no_figures, figure_res=a.figure_res,
+                             integrator=a.integrator, max_depth=a.max_depth,
+                             path_scenes=tuple(n.strip() for n in a.path_scenes.split(",")
+                                               if n.strip() and n.strip() != "none"),
+                             path_budgets=tuple(study.parse_budgets(a.path_budgets)),
+                             figure_scenes=None if a.figure_scenes == "all" else
+                             tuple(n.strip() for n in a.figure_scenes.split(",") if n.strip()),
+                             screen_budgets=None if a.screen_budgets == "all" else
+                             tuple(study.parse_budgets(a.screen_budgets)))
+
+
+def main(argv=None):
+    from softshadow import study  # scripts/softshadow/, beside this script
+    ap = parser(study)
     a = ap.parse_args(argv)
     try:
-        samplers = tuple(s.strip() for s in a.samplers.split(",") if s.strip())
-        cfg = study.StudyConfig(scene=d.scene if a.scene == "all" else a.scene, samplers=samplers,
-                                budgets=tuple(study.parse_budgets(a.budgets)), res=a.res, seeds=a.seeds,
-                                out=a.out, cache=a.cache, ref_sampler=a.ref_sampler, ref_spp=a.ref_spp,
-                                ref_light_samples=a.ref_light_samples,
-                                ref_passes=a.ref_passes, variant=a.variant, table=a.table,
-                                figures=not a.no_figures, figure_res=a.figure_res,
-                                integrator=a.integrator, max_depth=a.max_depth,
-                                path_scenes=tuple(n.strip() for n in a.path_scenes.split(",")
-                                                  if n.strip() and n.strip() != "none"),
-                                path_budgets=tuple(study.parse_budgets(a.path_budgets)),
-                                figure_scenes=None if a.figure_scenes == "all" else
-                                tuple(n.strip() for n in a.figure_scenes.split(",") if n.strip()),
-                                screen_budgets=None if a.screen_budgets == "all" else
-                                tuple(study.parse_budgets(a.screen_budgets)))
+        cfg = config(study, a)
         if a.readme:
             study.check_readme(a.readme)
         if a.scene == "all":

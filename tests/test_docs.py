@@ -11,7 +11,7 @@ import softshadow
 
 MODULES = sorted({f"art_core.{m.name}" for m in pkgutil.iter_modules(art_core.__path__)} | {"art_core"}
                  | {f"mitsuba_art.{m.name}" for m in pkgutil.iter_modules(mitsuba_art.__path__)} | {"mitsuba_art"}
-                 | {f"softshadow.{m.name}" for m in pkgutil.iter_modules(softshadow.__path__)})
+                 | {m.name for m in pkgutil.walk_packages(softshadow.__path__, "softshadow.")})
 
 
 @pytest.mark.parametrize("name", MODULES)
