@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from typing import Any
 
 import numpy as np
 
@@ -188,7 +189,7 @@ def build(name: str, n: int = 21, ratio: int = 2, rho: int = 6, seed: int = 0,
     if unknown:
         extra = " (multi-class options need classes > 1)" if set(unknown) & set(MULTICLASS_DEFAULTS) else ""
         raise ValueError(f"unknown option(s) {unknown}; accepted: {sorted(accepted)}{extra}")
-    opt = dict(accepted, **options)
+    opt: dict[str, Any] = dict(accepted, **options)
     if iterations is not None:
         opt["iterations"] = iterations
     _check("iterations", opt["iterations"], isinstance(opt["iterations"], (int, np.integer))
@@ -225,8 +226,8 @@ def build(name: str, n: int = 21, ratio: int = 2, rho: int = 6, seed: int = 0,
     union = Optimizer(env, steps=opt["union_steps"], k=opt["k"], classes=C) if C > 1 else optimizer
     union_step = float(opt["union_step"]) if C > 1 else 1.0
     bar = _bars(progress)
-    hist = {"iterations": []}
-    seconds = {}
+    hist: dict[str, Any] = {"iterations": []}
+    seconds: dict[str, float] = {}
 
     # 1. Algorithm 1 <-> snapping ------------------------------------------------------------
     t0 = time.perf_counter()

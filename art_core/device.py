@@ -15,8 +15,12 @@ Every function takes its array types from its arguments, so one code path serves
 from __future__ import annotations
 
 import weakref
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from .table import Table
 
 __all__ = ["DeviceTable", "apply_symmetry", "fixed_np", "to_unit", "digit_shift_np",
            "stratified_bits", "ONE_MINUS"]
@@ -31,7 +35,7 @@ class DeviceTable:
     reference to a :class:`~art_core.table.Table` goes, its device copies go too.
     """
 
-    _cache = weakref.WeakKeyDictionary()  # Table -> {UInt type: DeviceTable}
+    _cache: weakref.WeakKeyDictionary[Table, dict[type, DeviceTable]] = weakref.WeakKeyDictionary()
 
     #: Largest prefix table (samples of 32-bit digits; twice as many of 16) per device table.
     PREFIX_LIMIT = 1 << 21

@@ -146,8 +146,8 @@ def load_flips(path) -> NetFlips:
     return nf
 
 
-_flips_cache = weakref.WeakKeyDictionary()  # Table -> NetFlips or None
-_variant_cache = weakref.WeakKeyDictionary()  # Table -> {variant: Table}
+_flips_cache: weakref.WeakKeyDictionary[Table, NetFlips | None] = weakref.WeakKeyDictionary()
+_variant_cache: weakref.WeakKeyDictionary[Table, dict[str, Table]] = weakref.WeakKeyDictionary()
 
 
 def flips_path(table: Table) -> Path:

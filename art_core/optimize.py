@@ -352,7 +352,7 @@ class Optimizer:
                     disp = polygon_centroids(poly, count)
                 else:
                     disp, radius = largest_empty_circles(rel, voronoi_ring(rel, poly, count))
-                D = np.stack([np.bincount(owner, disp[:, a], len(units)) for a in range(2)], -1)
+                D: np.ndarray = np.stack([np.bincount(owner, disp[:, a], len(units)) for a in range(2)], -1)
                 D /= np.bincount(owner, minlength=len(units))[:, None]
                 if step_scale != 1.0:
                     D *= step_scale
@@ -489,17 +489,17 @@ class NominationRefiner:
             newp += 0.5 * r * scale
             delta = newp - p[t]                                   # (C, 2)
             # moved IDs: t and its nominating ancestors, shift / r^generation
-            moved, gen = [t], [0]
+            moved_ids, gens = [t], [0]
             frontier = [t]
             for g in range(1, self.depth + 1):
                 nxt = np.nonzero(np.isin(h, frontier))[0]
                 nxt = nxt[nxt != t]
                 if not len(nxt):
                     break
-                moved.extend(nxt.tolist())
-                gen.extend([g] * len(nxt))
+                moved_ids.extend(nxt.tolist())
+                gens.extend([g] * len(nxt))
                 frontier = nxt
-            moved, gen = np.asarray(moved), np.asarray(gen)
+            moved, gen = np.asarray(moved_ids), np.asarray(gens)
             uniq, first = np.unique(moved, return_index=True)
             moved, gen = moved[first], gen[first]
             sites, owner = env.cells_of(moved)
@@ -707,8 +707,8 @@ def quadrant_strata(points: np.ndarray) -> np.ndarray:
     choice = np.zeros((M, C - 1), dtype=np.int64)
     if C == 2:  # two classes: the diagonally opposite quadrant, stratifying both axes
         choice[:, 0] = 3 - q0
-    for perm in (itertools.permutations(range(4), C - 1) if C > 2 else ()):
-        perm = np.asarray(perm, dtype=np.int64)
+    for p_tuple in (itertools.permutations(range(4), C - 1) if C > 2 else ()):
+        perm = np.asarray(p_tuple, dtype=np.int64)
         cost = np.zeros(M)
         for k, q in enumerate(perm):
             p = pts[:, k + 1]

@@ -307,7 +307,8 @@ def sequence_projections(F, blocks: int) -> np.ndarray:
     return np.stack([(xt << hi) | _ranked_offsets(X, m), (yt << hi) | _ranked_offsets(Y, m)], -1).astype(np.uint32)
 
 
-_window_cache = weakref.WeakKeyDictionary()  # Table -> {(p, i, stride): digits}
+# Table -> {(p, i, stride): digits}
+_window_cache: weakref.WeakKeyDictionary[Table, dict[tuple, np.ndarray]] = weakref.WeakKeyDictionary()
 
 #: Most entries (points) :func:`window_stride` lets the window sequences hold -- their
 #: one-time NumPy precompute stays within ~40 ms -- and the fewest windows it accepts.
@@ -385,7 +386,8 @@ def strata_grid(n: int):
     return s, n // s
 
 
-_strata_cache = weakref.WeakKeyDictionary()  # Table -> {(s, t, stride): permutations}
+# Table -> {(s, t, stride): permutations}
+_strata_cache: weakref.WeakKeyDictionary[Table, dict[tuple, np.ndarray]] = weakref.WeakKeyDictionary()
 
 
 def strata_moment_score(rho, n: int) -> np.ndarray:
@@ -447,7 +449,8 @@ def strata_stride(table: Table, s: int, t: int):
     return k if (-(-P // k)) ** 2 >= MIN_WINDOWS else None
 
 
-_prefix_cache = weakref.WeakKeyDictionary()  # Table -> {(count, projections): digits}
+# Table -> {(count, projections): digits}
+_prefix_cache: weakref.WeakKeyDictionary[Table, dict[tuple, np.ndarray]] = weakref.WeakKeyDictionary()
 
 
 def prefix_np(table: Table, count: int, projections: str = "table", spaced: bool = True) -> np.ndarray:
@@ -486,7 +489,8 @@ def class_points_np(table: Table, projections: str = "table") -> np.ndarray:
 
 #: Largest enumeration (tiles x indices) :func:`uniform_bits` performs; above, the guarantee.
 UNIFORM_BITS_LIMIT = 1 << 20
-_uniform_cache = weakref.WeakKeyDictionary()  # Table -> {(index_range, ..., count): bits}
+# Table -> {(index_range, ..., count): bits}
+_uniform_cache: weakref.WeakKeyDictionary[Table, dict[tuple, int]] = weakref.WeakKeyDictionary()
 
 
 def uniform_bits(table: Table, index_range: int, environment: bool = False, per_class: bool = False,
@@ -727,9 +731,11 @@ def sample_fixed(table: Table, tile, index, cls: int = 0, depth=None, check: boo
     zero = dr.zeros(UInt, dr.width(index))
     state = (index, UInt(tile), zero, UInt(zero), UInt(zero))
     if depth is None:
+        def cond(i, tid, X, Y, bits):
+            return i > 0
+
         i, tid, X, Y, bits = dr.while_loop(
-            state=state, cond=lambda i, tid, X, Y, bits: i > 0,
-            body=body, labels=("i", "tid", "X", "Y", "bits"), label="art_sample")
+            state=state, cond=cond, body=body, labels=("i", "tid", "X", "Y", "bits"), label="art_sample")
     else:
         for _ in range(int(depth)):
             state = body(*state)

@@ -105,8 +105,8 @@ def rook_nominations(nominated, points, ids, ratio: int) -> np.ndarray:
     ch = ids.children(r)                                    # (m, r): the sibling groups
     groups = {tuple(int(v) for v in row) for row in ch}
     position, member = np.full(m, -1), np.full(m, -1)
-    for gi, g in enumerate(sorted(groups)):
-        for j, b in enumerate(g):
+    for gi, group in enumerate(sorted(groups)):
+        for j, b in enumerate(group):
             if member[b] not in (-1, gi) or position[b] not in (-1, j):
                 raise ValueError(f"ID {b} is a child in two sibling groups or at two positions: the sibling "
                                  f"groups of n={ids.n}, ratio {r} overlap, no rook nomination")
@@ -116,8 +116,8 @@ def rook_nominations(nominated, points, ids, ratio: int) -> np.ndarray:
     perms = np.array(list(itertools.permutations(range(r))))   # (r!, r)
     cx, cy = nominated % r, nominated // r
     for axis, digit in ((0, cx), (1, cy)):
-        for g in sorted(groups):
-            g = np.array(g)
+        for group in sorted(groups):
+            g = np.array(group)
             for other in range(m):
                 # axis 0: IDs (column `other`, rows g); axis 1: IDs (columns g, row `other`)
                 t = g * m + other if axis == 0 else other * m + g

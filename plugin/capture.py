@@ -22,7 +22,8 @@ def light_samples(sampler_desc: dict, p: int, k: int, pixels: int = 1, seed: int
 
     import mitsuba_art  # noqa: F401
     desc = dict(sampler_desc, sample_count=p)
-    if desc["type"].startswith("art") or desc["type"] == "ld_grouped":
+    kind = str(desc["type"])
+    if kind.startswith("art") or kind == "ld_grouped":
         desc.setdefault("light_samples", k)
     s = mi.load_dict(desc)
     if s.sample_count() != p:

@@ -19,13 +19,13 @@ def hash4(seed, dim, salt=0):
     return h0, h1, h2, mix(h2 ^ 0x85EBCA6B)
 
 
-def owen_index(i, n: int, seed):
-    """A nested uniform scramble of the log2(n) digits of index ``i`` (n a power of two):
-    Burley's hash-based Owen scrambling of ``i / n`` read back as an index."""
+def owen_index(i, n: int, p):
+    """A nested uniform scramble of the log2(n) digits of index ``i`` (n a power of two)
+    keyed by ``p``: Burley's hash-based Owen scrambling of ``i / n`` read back as an index."""
     m = (n - 1).bit_length()
     if m == 0:
         return i & 0
-    return ld.owen(i << (32 - m), seed) >> (32 - m)
+    return ld.owen(i << (32 - m), p) >> (32 - m)
 
 
 def pow2(n: int) -> int:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import Literal
 
 from art_core.flips import light_table
 from art_core.samples import (
@@ -23,8 +24,17 @@ from art_core.sequence import window_stride
 from art_core.table import TableError, load_table, tables
 from art_core.validate import integer
 
-__all__ = ["MODES", "SCRAMBLES", "RANDOMIZE", "PROJECTIONS", "AUTO_PROJECTIONS", "STRATA_LIMIT", "LD_SCRAMBLES",
+__all__ = ["Mode", "ScreenSpace", "Projections", "IndexScramble", "Randomize", "LDScramble",
+           "MODES", "SCRAMBLES", "RANDOMIZE", "PROJECTIONS", "AUTO_PROJECTIONS", "STRATA_LIMIT", "LD_SCRAMBLES",
            "SCREEN_SPACE", "GroupConfig", "SamplerConfig", "LDConfig", "multiclass_table"]
+
+#: The option types (each tuple below lists its values, for the error messages).
+Mode = Literal["progressive", "tiled", "multiclass"]
+ScreenSpace = Literal["none", "morton"]
+Projections = Literal["auto", "table", "rooks", "nets"]
+IndexScramble = Literal["permute", "xor", "none"]
+Randomize = Literal["owen", "digits", "none"]
+LDScramble = Literal["owen", "xor"]
 
 MODES = ("progressive", "tiled", "multiclass")
 #: How pixels relate: each its own randomization, or consecutive chunks of one ART
@@ -45,7 +55,7 @@ _DEFAULTS: dict = {"table": None}
 def multiclass_table(classes: int) -> str:
     """The shipped multi-class table with ``classes`` classes (``ValueError`` listing
     the multi-class tables when none has that many)."""
-    mc = {}
+    mc: dict[int, str] = {}
     for name in tables():
         t = load_table(name)
         if t.classes > 1:
@@ -66,8 +76,8 @@ class GroupConfig:
     grouped = True
     mode: str  # each sampler's own (SamplerConfig: its parameter)
 
-    def __init__(self, sample_count, seed=0, light_samples=1, light_dimension=-1, samples_per_pass=0,
-                 spectral=False):
+    def __init__(self, sample_count: int, seed: int = 0, light_samples: int = 1, light_dimension: int = -1,
+                 samples_per_pass: int = 0, spectral: bool = False) -> None:
         who = f"{self.plugin} sampler"
         self.sample_count = integer("sample_count", sample_count, 1, 2**31, who=who)
         self.seed = integer("seed", seed, 0, 2**32 - 1, who=who)
@@ -133,10 +143,11 @@ class GroupConfig:
 class SamplerConfig(GroupConfig):
     """The validated parameters of one ``art`` sampler."""
 
-    def __init__(self, sample_count, seed=0, table=None, mode="progressive", light_samples=1,
-                 light_dimension=-1, samples_per_pass=0, index_scramble="permute", randomize="owen",
-                 projections="auto", screen_space="none", film_width=0, film_height=0, emitter_count=0,
-                 spectral=False):
+    def __init__(self, sample_count: int, seed: int = 0, table: str | None = None, mode: Mode = "progressive",
+                 light_samples: int = 1, light_dimension: int = -1, samples_per_pass: int = 0,
+                 index_scramble: IndexScramble = "permute", randomize: Randomize = "owen",
+                 projections: Projections = "auto", screen_space: ScreenSpace = "none", film_width: int = 0,
+                 film_height: int = 0, emitter_count: int = 0, spectral: bool = False) -> None:
         if mode not in MODES:
             raise ValueError(f"art sampler: unknown 'mode' {mode!r}; accepted values: {', '.join(MODES)}")
         self.mode = mode
@@ -357,8 +368,8 @@ class LDConfig(GroupConfig):
     plugin = "ld_grouped"
     mode = "grouped"
 
-    def __init__(self, sample_count, seed=0, light_samples=0, light_dimension=-1, samples_per_pass=0,
-                 scramble="owen", spectral=False):
+    def __init__(self, sample_count: int, seed: int = 0, light_samples: int = 0, light_dimension: int = -1,
+                 samples_per_pass: int = 0, scramble: LDScramble = "owen", spectral: bool = False) -> None:
         if scramble not in LD_SCRAMBLES:
             raise ValueError(f"ld_grouped sampler: unknown 'scramble' {scramble!r}; accepted values: "
                              f"{', '.join(LD_SCRAMBLES)}")
@@ -389,7 +400,8 @@ class ZSobolConfig(GroupConfig):
     mode = "progressive"
     grouped = False
 
-    def __init__(self, sample_count, seed=0, film_width=0, film_height=0, samples_per_pass=0, spectral=False):
+    def __init__(self, sample_count: int, seed: int = 0, film_width: int = 0, film_height: int = 0,
+                 samples_per_pass: int = 0, spectral: bool = False) -> None:
         who = "zsobol sampler"
         super().__init__(sample_count, seed, 1, -1, samples_per_pass, spectral)
         why = "the film's (crop) size in pixels; 0 = unset, filled by mitsuba_art.load_file/check_scene"

@@ -4,6 +4,8 @@ integrator draws (the light group: ``light_samples`` consecutive 2D dimensions f
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, cast
+
 import drjit as dr
 import mitsuba as mi
 import numpy as np
@@ -13,19 +15,24 @@ from art_core.scramble import kensler_pow2
 
 from .common import hash4
 
+if TYPE_CHECKING:  # the classes are bound to each variant's mi.Sampler at registration (make_classes)
+    _Sampler = mi.Sampler
+else:
+    _Sampler = object
 
-class PixelSampler:
+
+class PixelSampler(_Sampler):
     """What every sampler of this package shares: seeding (one hash per pixel, lanes
     numbered ``pixel * samples_per_pass + j``), passes, copies, the index permutation and
     the light group's bookkeeping -- the checks of what the integrator draws."""
 
-    def __init__(self, props, config):
+    def __init__(self, props: mi.Properties, config) -> None:
         mi.Sampler.__init__(self, props)
         self.cfg = config
         mi.Sampler.set_sample_count(self, self.cfg.sample_count)
         self._pass = 0
         self._seeded = self._drew = False
-        self._ended = None  # (trace, dimension) of the last pass before advance()
+        self._ended: tuple | None = None  # (trace, dimension) of the last pass before advance()
         self._known, self._film_cell = None, None  # the dimension drawn, if known while tracing
         self._film_chunk = None  # the light group's chunk, from the film's cell (see _sequence_chunk)
         self._trace = [0, None]  # trace-time dimension counter, kind of the last draw
@@ -36,7 +43,7 @@ class PixelSampler:
         self.m_dimension = mi.UInt32(0)
 
     # -- sample count and seeding --------------------------------------------
-    def set_sample_count(self, spp):
+    def set_sample_count(self, spp: int) -> None:
         if isinstance(spp, bool) or not isinstance(spp, (int, np.integer)):
             raise TypeError(f"{self.cfg.plugin} sampler: set_sample_count(): 'spp' must be an int, got "
                             f"{type(spp).__name__} {spp!r}")
@@ -53,7 +60,7 @@ class PixelSampler:
     #: its kernels read must then be one of its members, created before the recording.
     freezable = True
 
-    def seed(self, seed, wavefront_size=2**32 - 1):
+    def seed(self, seed: int | dr.auto.ad.UInt, wavefront_size: int = 2**32 - 1) -> None:
         if not self.freezable and dr.flag(dr.JitFlag.FreezingScope):
             raise RuntimeError(f"{self.cfg.plugin} sampler: frozen functions (dr.freeze) are not supported: its "
                                f"lookup tables are uploaded when a kernel is first traced, which a frozen "
@@ -66,7 +73,7 @@ class PixelSampler:
         if W < 1:
             raise ValueError(f"{self.cfg.plugin} sampler: seed(): 'wavefront_size' must be >= 1 (one lane per "
                              f"pixel sample of a pass), got {W}")
-        mi.Sampler.seed(self, seed, W)
+        mi.Sampler.seed(self, cast(dr.auto.ad.UInt, seed), W)  # (an int: Mitsuba converts it)
         lane = dr.arange(mi.UInt32, W)
         base = mi.UInt32(self.cfg.seed) + mi.UInt32(seed)  # a JIT value: re-seeding reuses kernels
         dr.make_opaque(base)
@@ -135,7 +142,7 @@ class PixelSampler:
     # (Calling a base method through the base class re-enters the Python override once
     # via the trampoline; seed and set_sample_count are idempotent, advance and
     # schedule_state do not call the base, whose counters these samplers never read.)
-    def advance(self):
+    def advance(self) -> None:
         self._ended = (self._trace, self._dim)  # the pass just traced, for _check_trace
         self._pass += 1
         self.m_sample_index = self.m_lane_sample + dr.opaque(mi.UInt32, self._pass * self.cfg.samples_per_pass)
@@ -143,10 +150,10 @@ class PixelSampler:
         self._trace, self._dim = [0, None], 0
         self._film_cell = self._film_chunk = None
 
-    def _state(self):
+    def _state(self) -> tuple[str, ...]:
         return ("m_pixel_seed", "m_lane_sample", "m_sample_index", "m_dimension")
 
-    def schedule_state(self):
+    def schedule_state(self) -> None:
         dr.schedule(*(getattr(self, a) for a in self._state()))
 
     def _next_dimension(self, kind):
@@ -260,10 +267,10 @@ class PixelSampler:
             other._known, other._film_cell, other._film_chunk = self._known, self._film_cell, self._film_chunk
         return other
 
-    def clone(self):
+    def clone(self) -> PixelSampler:
         return self._copy(True)
 
-    def fork(self):
+    def fork(self) -> PixelSampler:
         return self._copy(False)
 
     def __repr__(self):

@@ -100,7 +100,7 @@ class ARTSampler(PixelSampler):
         self.m_block_code = mi.UInt32(0)    # screen space: the pixel's Morton code in its block
         self.m_group_code = mi.UInt32(0)    # ... and in the block that shares its light window
 
-    def _state(self):
+    def _state(self) -> tuple[str, ...]:
         return PixelSampler._state(self) + ("m_window", "m_group", "m_group_index", "m_block_code", "m_group_code")
 
     @property
@@ -133,7 +133,7 @@ class ARTSampler(PixelSampler):
         if c.windows:
             c.windows.seed(self)
 
-    def advance(self):
+    def advance(self) -> None:
         PixelSampler.advance(self)
         if self._constructions.windows:
             self._constructions.windows.index(self)
@@ -179,11 +179,11 @@ class ARTSampler(PixelSampler):
         return lambda X, Y: (ld.owen_digits(X, first, 32, sx), ld.owen_digits(Y, first, 32, sy))
 
     # -- draws: dispatch to the constructions -----------------------------------
-    def next_1d(self, active=True):
+    def next_1d(self, active: bool | dr.auto.ad.Bool = True) -> dr.auto.ad.Float:
         dim = self._next_dimension("1d")
         return self._constructions.progressive.draw_1d(self, dim, self._keys(dim, SALT_1D))
 
-    def next_2d(self, active=True):
+    def next_2d(self, active: bool | dr.auto.ad.Bool = True) -> mi.Point2f:
         dim = self._next_dimension("2d")
         p = self._next_point(dim)
         emitters = self._constructions.emitters
@@ -209,7 +209,7 @@ class ARTSampler(PixelSampler):
         p, g = c.progressive.point(self, dim), c.windows.point(self, dr.select(in_group, q, 0))
         return mi.Point2f(dr.select(in_group, g.x, p.x), dr.select(in_group, g.y, p.y))
 
-    def to_string(self):
+    def to_string(self) -> str:
         c = self.cfg
         return (f"ARTSampler[\n  sample_count = {c.sample_count},\n  mode = {c.mode},\n"
                 f"  table = {c.table!r},\n  light_samples = {c.light_samples},\n"
@@ -268,7 +268,7 @@ class LDGroupedSampler(PixelSampler):
         PixelSampler.__init__(self, props, config or LDConfig.from_properties(props, mi.is_spectral, scramble))
         self.m_group = mi.Vector2u(0)
 
-    def _state(self):
+    def _state(self) -> tuple[str, ...]:
         return PixelSampler._state(self) + ("m_group",)
 
     def _seed_group(self):
@@ -282,13 +282,13 @@ class LDGroupedSampler(PixelSampler):
             bx, by = ld.sobol_bits(n, 0) ^ seed_x, ld.sobol_bits(n, 1, nbits) ^ seed_y
         return ld.to_unit(bx, mi.Float), ld.to_unit(by, mi.Float)
 
-    def next_1d(self, active=True):
+    def next_1d(self, active: bool | dr.auto.ad.Bool = True) -> dr.auto.ad.Float:
         dim = self._next_dimension("1d")
         h0, h1, h2, _ = self._keys(dim, SALT_1D)
         b = ld.sobol_bits(self._index(h1, h2), 0)
         return ld.to_unit(ld.owen(b, h0) if self.cfg.scramble == "owen" else b ^ h0, mi.Float)
 
-    def next_2d(self, active=True):
+    def next_2d(self, active: bool | dr.auto.ad.Bool = True) -> mi.Point2f:
         dim = self._next_dimension("2d")
         cfg = self.cfg
         k = max(1, cfg.light_samples)
@@ -307,7 +307,7 @@ class LDGroupedSampler(PixelSampler):
         x, y = self._point(n, dr.select(in_group, g0, h0), dr.select(in_group, g1, h3), nbits)
         return mi.Point2f(x, y)
 
-    def to_string(self):
+    def to_string(self) -> str:
         c = self.cfg
         return (f"LDGroupedSampler[\n  sample_count = {c.sample_count},\n  scramble = {c.scramble},\n"
                 f"  light_samples = {c.light_samples},\n  light_dimension = {c.light_dimension},\n"
@@ -355,7 +355,7 @@ class ZSobolSampler(PixelSampler):
         self.m_seed_hash = mi.UInt32(0)
         self.m_permutations = mi.UInt32(zsobol.PERMUTATIONS)  # a member: an input of frozen functions
 
-    def _state(self):
+    def _state(self) -> tuple[str, ...]:
         return PixelSampler._state(self) + ("m_code", "m_seed_hash")
 
     def _seed_group(self):
@@ -372,16 +372,16 @@ class ZSobolSampler(PixelSampler):
         key = zsobol.dimension_key(self.m_seed_hash, dim)
         return zsobol.index_code(self.m_code | self.m_sample_index, *self._bits, key, perms=self.m_permutations), key
 
-    def next_1d(self, active=True):
+    def next_1d(self, active: bool | dr.auto.ad.Bool = True) -> dr.auto.ad.Float:
         n, key = self._sequence_index(self._next_dimension("1d"))
         return zsobol.point(n, key, 0, mi.Float, dim2=False)
 
-    def next_2d(self, active=True):
+    def next_2d(self, active: bool | dr.auto.ad.Bool = True) -> mi.Point2f:
         n, key = self._sequence_index(self._next_dimension("2d"))
         levels, m = self._bits
         return mi.Point2f(*zsobol.point(n, key, 2 * levels + m, mi.Float))
 
-    def to_string(self):
+    def to_string(self) -> str:
         c = self.cfg
         return (f"ZSobolSampler[\n  sample_count = {c.sample_count},\n  film = {c.film_width} x "
                 f"{c.film_height},\n  seed = {c.seed}\n]")
