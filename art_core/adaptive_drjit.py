@@ -5,17 +5,18 @@ benchmark.  Returns the same samples in the same order as the NumPy reference.""
 from __future__ import annotations
 
 import weakref
+from typing import Any
 
 import numpy as np
 
 from .adaptive_setup import MAX_POINTS, AdaptiveSamples, _check_active, _Setup
 from .density import _EPS_PX, Density, synthetic_image
-from .table import load_table
+from .table import Table, load_table
 
 __all__ = ["adaptive_sample", "benchmark_adaptive"]
 
-_points64 = weakref.WeakKeyDictionary()   # Table -> {module name: (px, py)}
-_dev_density = weakref.WeakKeyDictionary()  # Density -> {module name: {...}}
+_points64: weakref.WeakKeyDictionary[Table, dict[str, tuple[Any, Any]]] = weakref.WeakKeyDictionary()  # (px, py)
+_dev_density: weakref.WeakKeyDictionary[Density, dict[str, dict]] = weakref.WeakKeyDictionary()
 
 
 def _backend(backend):

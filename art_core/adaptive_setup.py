@@ -7,6 +7,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import weakref
+from typing import Any
 
 import numpy as np
 
@@ -18,7 +19,7 @@ from .table import Table, load_table
 MAX_POINTS = 20_000_000
 #: Most top-level tiles a grid may have.
 MAX_TILES = 1 << 22
-_validated = weakref.WeakSet()  # tables already checked by load_table
+_validated: weakref.WeakSet[Table] = weakref.WeakSet()  # tables already checked by load_table
 
 
 def max_depth(ratio: int) -> int:
@@ -103,10 +104,10 @@ class AdaptiveSamples:
         ``peak_bytes_estimate`` from the live array sizes).
     """
 
-    points: object
-    index: object
-    tile: object
-    value: object
+    points: Any
+    index: Any
+    tile: Any
+    value: Any
     grid: TileGrid
     n: float
     K: float

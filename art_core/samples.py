@@ -260,7 +260,7 @@ def _net_inverse(table: Table, n: int, projections: str) -> np.ndarray:
 def _net_cell_np(plan: Plan, tile, sym: int, idx) -> tuple:
     """The final s x s cell (after the symmetry) of indices ``idx`` of ``tile``."""
     m = (_pow2(plan.count).bit_length() - 1) // 2
-    X, Y = apply_symmetry_digits_np(*_fixed(plan, tile, np.asarray(idx, dtype=np.int64)), sym)
+    X, Y = apply_symmetry_digits_np(*_fixed_point(plan, tile, np.asarray(idx, dtype=np.int64)), sym)
     return X >> np.uint32(32 - m), Y >> np.uint32(32 - m)
 
 
@@ -375,7 +375,7 @@ def scrambled_index_np(j, count: int, mode: str, key, rot) -> np.ndarray:
     return j
 
 
-def _fixed(plan: Plan, tile, index) -> tuple[np.ndarray, np.ndarray]:
+def _fixed_point(plan: Plan, tile, index) -> tuple[np.ndarray, np.ndarray]:
     """The 32-bit digits the sampler's retrieval reads (``sample_fixed`` with the plan's
     depth, count, digits and projections): the precomputed prefix where it fits, else
     the unrolled descent of Algorithm 2."""
@@ -420,7 +420,7 @@ def progressive_np(plan: Plan, keys, j, tile=None, symmetry=None, dim: int = 0, 
         idx = _net_orthogonal_index_np(plan, dim, keys, film_keys, j, tile, sym)
     else:
         idx = scrambled_index_np(j, plan.count, plan.index_scramble, h1 >> np.uint32(3), h2)
-    X, Y = _fixed(plan, tile, idx.astype(np.int64))
+    X, Y = _fixed_point(plan, tile, idx.astype(np.int64))
     X, Y = apply_symmetry_digits_np(X, Y, sym)
     if plan.randomize != "none":  # the digital shift of the digits below the uniform level
         mask = np.uint32((0xFFFFFFFF >> plan.bits) if plan.bits < 32 else 0)

@@ -97,7 +97,7 @@ class GroupConfig:
     def set_light_samples(self, k):
         """k light samples per pixel sample; 0 = 'auto', taken from the scene's
         ``direct`` integrator by ``mitsuba_art.check_scene``/``load_file``."""
-        self.light_samples, self.window = k, math.isqrt(k)
+        self.light_samples, self.window_side = k, math.isqrt(k)
 
     def check_sample_count(self, spp):
         if spp < 1:
@@ -201,7 +201,7 @@ class SamplerConfig(GroupConfig):
 
     def set_light_samples(self, k):
         super().set_light_samples(k)
-        if self.mode != "progressive" and self.window ** 2 != k:
+        if self.mode != "progressive" and self.window_side ** 2 != k:
             raise ValueError(f"art sampler: mode '{self.mode}' needs a square 'light_samples' "
                              f"(1, 4, 9, 16, 25, ...: an i x i window of tiles; 0 = auto), got {k}")
         if getattr(self, "table_auto", False) and self.screen_space != "none":
@@ -211,12 +211,12 @@ class SamplerConfig(GroupConfig):
         """The shipped multi-class table for ``spp`` pixel samples: with ``screen_space`` the
         one of 4 ``spp`` classes where shipped and its windows of 4 ``spp`` k points are
         precomputed (2 x 2 pixels share a window's classes), else that of ``spp``."""
-        if self.screen_space != "none" and self.window >= 2:
+        if self.screen_space != "none" and self.window_side >= 2:
             try:
                 name = multiclass_table(4 * spp)
             except ValueError:
                 name = None
-            if name and window_stride(load_table(name), 4 * spp, self.window):
+            if name and window_stride(load_table(name), 4 * spp, self.window_side):
                 return name
         return multiclass_table(spp)
 
@@ -280,11 +280,11 @@ class SamplerConfig(GroupConfig):
             return 0
         if self.mode == "multiclass":
             K = int(self.table.classes == 4 * self.sample_count)
-            return K if K and window_stride(self.table, self.table.classes, self.window) else 0
+            return K if K and window_stride(self.table, self.table.classes, self.window_side) else 0
         n, K = 1 << max(0, self.sample_count - 1).bit_length(), 0
-        while window_stride(self.table, n << 2 * (K + 1), self.window):
+        while window_stride(self.table, n << 2 * (K + 1), self.window_side):
             K += 1
-        return K if window_stride(self.table, n << 2 * K, self.window) else 0
+        return K if window_stride(self.table, n << 2 * K, self.window_side) else 0
 
     @property
     def split_strata(self):

@@ -35,7 +35,7 @@ class ProgressiveNets:
             l1, l2 = 1 + (2 * t) % (s - 1), 1 + (2 * t + 1) % (s - 1)
             self.pairs = mi.UInt32((mul[l1] | (mul[l2] << np.uint32(16))).ravel())
 
-    def plan(self, table=None):
+    def constants(self, table=None):
         """``(n, depth, bits)`` of ``table`` (default: the film's): the prefix, the unrolled
         levels of Algorithm 2 and the digits already uniform (below them the shift and
         scramble act; with ``screen_space`` counted over the block sequences)."""
@@ -56,7 +56,7 @@ class ProgressiveNets:
         # the film's own spaced flips, and the light variant's after it (a dimension not
         # known while tracing is inside a recorded loop: never the film's)
         table = cfg.progressive_table if known == 0 else cfg.light_table
-        n, depth, bits = self.plan(table)
+        n, depth, bits = self.constants(table)
         h0, h1, h2, h3 = s._keys(dim)
         chunk = self.screen.chunk(s, h0, film=known == 0) if self.screen else None
         # dimensions 1 .. paired_dimensions take an orthogonal-array cell over the film's
@@ -86,7 +86,7 @@ class ProgressiveNets:
         (:func:`art_core.screen.screen_prefix_np`)."""
         cfg = self.cfg
         table = cfg.progressive_table if table is None else table
-        n, depth, bits = self.plan(table)
+        n, depth, bits = self.constants(table)
         if chunk is None:
             return sample_fixed(table, h0 % table.size, j, depth=depth, check=False,
                                 digits=s._digits(bits), count=n, projections=cfg.projections)
@@ -98,7 +98,7 @@ class ProgressiveNets:
         cell order (with ``screen_space``, of the pixel's chunk of the block's sequence)."""
         cfg = self.cfg
         table = cfg.progressive_table if table is None else table
-        n, _, bits = self.plan(table)
+        n, _, bits = self.constants(table)
         if chunk is not None:
             return self.read_screen(s, h0, chunk * n + cell, cells=True)
         digits = s._digits(bits)
@@ -113,7 +113,7 @@ class ProgressiveNets:
         """Entry ``entry`` of the block sequence (or, with ``cells``, of its cell-ordered
         chunks) of the screen tile keyed by ``h0``."""
         table = self.cfg.progressive_table
-        n, _, bits = self.plan(table)
+        n, _, bits = self.constants(table)
         digits = s._digits(bits)
         pre = device_screen(DeviceTable.get(table, mi.UInt32), n, digits, cells)
         j = (h0 % len(screen_tiles(table))) * (n << 2 * self.cfg.screen_levels) + entry

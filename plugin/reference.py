@@ -28,7 +28,7 @@ from art_core.samples import (
     OWEN_X,
     OWEN_Y,
     Plan,
-    _fixed,
+    _fixed_point,
     _to_float,
     gf_mul_np,
     pixel_keys,
@@ -67,7 +67,7 @@ def _film_cell(cfg, seed: int, pixel: int, j, n: int):
     plan = Plan.make(cfg.progressive_table, cfg.sample_count, cfg.projections_option, cfg.randomize,
                      cfg.index_scramble)
     idx = scrambled_index_np(j, cfg.sample_count, cfg.index_scramble, h1 >> np.uint32(3), h2)
-    X, Y = _fixed(plan, int(h0) % plan.table.size, idx.astype(np.int64))
+    X, Y = _fixed_point(plan, int(h0) % plan.table.size, idx.astype(np.int64))
     X, Y = apply_symmetry_digits_np(X, Y, int(h1) & 7)
     m = (n.bit_length() - 1) // 2
     return X >> np.uint32(32 - m), Y >> np.uint32(32 - m), m
@@ -81,7 +81,7 @@ def tiled_group_np(cfg, seed: int, pixel: int) -> np.ndarray:
     the window's blocks are the tiles' classes; with ``screen_space`` a block of pixels
     shares one, each pixel a chunk) or, where none is precomputed, the window cut from the
     periodic environment."""
-    N, k, i = cfg.sample_count, cfg.light_samples, cfg.window
+    N, k, i = cfg.sample_count, cfg.light_samples, cfg.window_side
     n, classes, screen = 1 << max(0, N - 1).bit_length(), cfg.mode == "multiclass", cfg.screen_space != "none"
     Kg = cfg.group_levels
     ng = n << 2 * Kg                      # samples per window cell of the sequence the group reads
@@ -246,7 +246,7 @@ def _tile_windows_np(cfg, seed: int, pixel: int, n: int) -> np.ndarray:
 
     from art_core.samples import _in_cell_np
     from art_core.sequence import class_points_np, uniform_bits
-    N, k, i, table = cfg.sample_count, cfg.light_samples, cfg.window, cfg.table
+    N, k, i, table = cfg.sample_count, cfg.light_samples, cfg.window_side, cfg.table
     w0, w1, g0, g1 = (np.uint32(np.asarray(h).reshape(())) for h in hash4_np(pixel_seed_np(seed, pixel), WINDOW_KEY))
     P = table.period
     ox, oy = int(w0 >> np.uint32(8)) % P * 8 + int(w0 & np.uint32(7)), int(w1 >> np.uint32(8)) % P
@@ -272,7 +272,7 @@ def _tile_windows_np(cfg, seed: int, pixel: int, n: int) -> np.ndarray:
             C = class_points_np(table, cfg.projections)[tile, np.minimum(np.arange(N), table.classes - 1)]
             X, Y = C[:, 0], C[:, 1]
         else:
-            X, Y = _fixed(plan, tile, idx)
+            X, Y = _fixed_point(plan, tile, idx)
         if i == 1 << b:  # the cell's digits lead, all exact
             if b:
                 X = (np.uint32(wx) << np.uint32(32 - b)) | (X >> np.uint32(b))

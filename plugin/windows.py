@@ -33,7 +33,7 @@ class LightWindows:
 
     def __init__(self, cfg, film=None):
         self.cfg, self.film = cfg, film    # film: the film's construction (its cells, at 4^m)
-        c, i = cfg, cfg.window
+        c, i = cfg, cfg.window_side
         self.levels = c.group_levels       # K_g: Morton levels of the blocks that share a window
         self.count = pow2(c.sample_count) << 2 * self.levels  # samples per window cell of the sequence
         # the window sequences' stride, where precomputed (multiclass: a sequence of the table's classes)
@@ -48,15 +48,16 @@ class LightWindows:
         sequences: over the windows)."""
         c, r, n = self.cfg, self.cfg.index_range, self.count
         if self.stride:
-            b = c.window.bit_length() - 1
+            b = c.window_side.bit_length() - 1
             if r and self.levels:  # the pixel's chunk is uniform too: every entry
                 r = n
-            return window_uniform_bits(c.table, n, c.window, r, self.stride, c.mode == "multiclass") - b if r else 0
+            classes = c.mode == "multiclass"
+            return window_uniform_bits(c.table, n, c.window_side, r, self.stride, classes) - b if r else 0
         return uniform_bits(c.table, r, environment=True, per_class=c.mode == "multiclass",
                             projections=c.projections, count=pow2(c.sample_count))
 
     def seed(self, s) -> None:
-        i, P = self.cfg.window, self.cfg.table.period
+        i, P = self.cfg.window_side, self.cfg.table.period
         P = -(-P // self.stride) if self.stride else P  # window origins
 
         def make(seed):
@@ -83,7 +84,7 @@ class LightWindows:
         """Emitter sample ``q`` (a Python int or a UInt32): cell (q mod i, q div i) of the
         window, cyclically shifted per pixel (which dimension takes which cell is random,
         so every dimension is uniform on its own)."""
-        i = self.cfg.window
+        i = self.cfg.window_side
         _, _, sx, sy = s.m_window
         wx, wy = add_mod(q % i, sx, i), add_mod(q // i, sy, i)
         if self.stride:
@@ -93,7 +94,7 @@ class LightWindows:
     def sequence_point(self, s, wx, wy):
         """Cell ``(wx, wy)``'s sample of the precomputed window sequence (the window's
         digits lead: its 1D strata are 2^(m + 2b)), then the symmetry and the shift."""
-        cfg, table, i, n = self.cfg, self.cfg.table, self.cfg.window, self.count
+        cfg, table, i, n = self.cfg, self.cfg.table, self.cfg.window_side, self.count
         ox, oy, _, _ = s.m_window
         b = i.bit_length() - 1
         Q = -(-table.period // self.stride)
@@ -132,7 +133,7 @@ class LightWindows:
         i <= 2 rho + 1 its columns and rows are factors of T: a window of the aperiodic
         lattice): the tile's sample j (tiled) or class j's point (multi-class), then the
         window's symmetry on the cell and the point within it, after the shift."""
-        cfg, table, i, gbits = self.cfg, self.cfg.table, self.cfg.window, self.bits
+        cfg, table, i, gbits = self.cfg, self.cfg.table, self.cfg.window_side, self.bits
         ox, oy, _, _ = s.m_window
         dev = DeviceTable.get(table, mi.UInt32)
         n = pow2(cfg.sample_count)

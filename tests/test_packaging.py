@@ -30,7 +30,7 @@ def test_the_wheel_configuration_ships_no_study_code():
                 if isinstance(node, (ast.Import, ast.ImportFrom)):
                     names = [a.name for a in node.names] if isinstance(node, ast.Import) else [node.module or ""]
                     assert not {n.split(".")[0] for n in names} & {"OpenEXR", *STUDY}, (f, names)
-    assert (ROOT / "scripts" / "softshadow" / "study.py").is_file()
+    assert (ROOT / "scripts" / "softshadow" / "study" / "__init__.py").is_file()
 
 
 def test_the_study_extra_keeps_its_dependencies():

@@ -74,7 +74,7 @@ def test_load_from_xml_and_dict(tpath):
         <integer name="samples_per_pass" value="4"/>
     </sampler>""")
     assert s.sample_count() == 8
-    assert s.cfg.mode == "tiled" and s.cfg.light_samples == 16 and s.cfg.window == 4
+    assert s.cfg.mode == "tiled" and s.cfg.light_samples == 16 and s.cfg.window_side == 4
     assert s.cfg.light_dimension == 2 and s.cfg.samples_per_pass == 4 and s.cfg.seed == 3
     # the XML's seed is the one drawn with: the dict's seed 3 draws the same samples, seed 0 others
     same = dict(type="art", sample_count=8, table=tpath, mode="tiled", light_samples=16, light_dimension=2,
@@ -472,7 +472,7 @@ def test_mode_aliases_and_auto_light_samples(tpath):
         s.next_2d()
     sc = shadow_scene({"type": "art_tiled", "sample_count": 4, "table": tpath})
     smp = mitsuba_art.check_scene(sc)
-    assert smp.cfg.light_samples == 4 and smp.cfg.window == 2 and smp.cfg.light_dimension == 1
+    assert smp.cfg.light_samples == 4 and smp.cfg.window_side == 2 and smp.cfg.light_dimension == 1
     assert np.isfinite(mi.render(sc).numpy()).all()
     with pytest.raises(RuntimeError, match="plugin 'art_tiled' has mode 'tiled'"):
         mi.load_dict({"type": "art_tiled", "table": tpath, "mode": "progressive"})
