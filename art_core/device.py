@@ -219,6 +219,20 @@ def fixed_np(a) -> np.ndarray:
     return np.minimum(np.floor(a * 2.0**32), 2.0**32 - 1).astype(np.uint64).astype(np.uint32)
 
 
+def bits_to_float(bits, Float):
+    """32-bit binary fractions -> float32 in [0, 1): the top 24 digits, exactly (never 1.0)."""
+    return Float(bits >> 8) * (2.0**-24)
+
+
+def bits_to_float_np(bits) -> np.ndarray:
+    """:func:`bits_to_float` in NumPy (float32).
+
+    >>> float(bits_to_float_np(0xFFFFFFFF)) < 1.0
+    True
+    """
+    return (np.asarray(bits, dtype=np.uint64) >> np.uint64(8)).astype(np.float32) * np.float32(2.0**-24)
+
+
 def to_unit(X, Y, symmetry=None, kx=None, ky=None, scramble=None):
     """Points given as 32-bit binary fractions ``X, Y`` (UInt32) to an ``Array2f`` in [0, 1).
 

@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from .device import ONE_MINUS, DeviceTable, fixed_np
+from .device import ONE_MINUS, DeviceTable, bits_to_float_np, fixed_np
 from .flips import SHARED_SHIFT_DIGITS, light_table
 from .scramble import (
     hash4_np,
@@ -125,7 +125,8 @@ def odd_prime(s: int) -> bool:
     return s > 2 and all(s % d for d in range(2, math.isqrt(s) + 1))
 
 
-def _pow2(n: int) -> int:
+def pow2(n: int) -> int:
+    """Smallest power of two >= n."""
     return 1 << max(0, int(n) - 1).bit_length()
 
 
@@ -144,7 +145,7 @@ def split_strata(count: int, multijittered: bool, emitter_count: int) -> int:
     >>> split_strata(16, False, 3), split_strata(9, True, 3), split_strata(16, False, 1)
     (16, 0, 0)
     """
-    M = count if multijittered else _pow2(count)
+    M = count if multijittered else pow2(count)
     return M if emitter_count > 1 and M % emitter_count else 0
 
 
@@ -152,7 +153,8 @@ def split_offset_np(seed: int, pixel, dimension: int) -> np.float32:
     """The lattice offset ``u`` in [0, 1) of a light dimension (:func:`split_strata`): the
     top 24 digits of a TEA of the pixel's seed and the salted dimension, independent of
     the keys that place the samples, so that ``(i + u) / M`` stays uniform."""
-    return np.float32(_to_float(hash4_np(pixel_seed_np(seed, pixel), np.uint32(dimension) ^ np.uint32(SPLIT))[0]))
+    h = hash4_np(pixel_seed_np(seed, pixel), np.uint32(dimension) ^ np.uint32(SPLIT))[0]
+    return np.float32(bits_to_float_np(h))
 
 
 def resolve_projections(option: str, count: int, randomize: str, tables, who: str = "ART") -> str:
@@ -162,7 +164,7 @@ def resolve_projections(option: str, count: int, randomize: str, tables, who: st
     :data:`AUTO_PROJECTIONS` where they fit and ``table`` beyond, others raise."""
     if option == "table":
         return "table"
-    n = _pow2(count)
+    n = pow2(count)
     digits = 16 if randomize != "none" else 32            # what the sampler's retrieval reads
     if all(DeviceTable.fits(t.size, n, digits) for t in tables):
         return AUTO_PROJECTIONS if option == "auto" else option
@@ -259,7 +261,7 @@ def _net_inverse(table: Table, n: int, projections: str) -> np.ndarray:
 
 def _net_cell_np(plan: Plan, tile, sym: int, idx) -> tuple:
     """The final s x s cell (after the symmetry) of indices ``idx`` of ``tile``."""
-    m = (_pow2(plan.count).bit_length() - 1) // 2
+    m = (pow2(plan.count).bit_length() - 1) // 2
     X, Y = apply_symmetry_digits_np(*_fixed_point(plan, tile, np.asarray(idx, dtype=np.int64)), sym)
     return X >> np.uint32(32 - m), Y >> np.uint32(32 - m)
 
@@ -270,7 +272,7 @@ def _net_orthogonal_index_np(plan: Plan, dim: int, keys, film_keys, j, tile: int
     ``_net_orthogonal_index``)."""
     h0, h1, h2, h3 = (np.uint32(np.asarray(h).reshape(())) for h in keys)
     f0, f1, f2, _ = (np.uint32(np.asarray(h).reshape(())) for h in film_keys)
-    table, n = plan.table, _pow2(plan.count)
+    table, n = plan.table, pow2(plan.count)
     m = (n.bit_length() - 1) // 2
     s = 1 << m
     film = scrambled_index_np(j, plan.count, plan.index_scramble, f1 >> np.uint32(3), f2)
@@ -338,7 +340,7 @@ class Plan:
         proj = resolve_projections(projections, count, randomize, [table], who)
         strata = strata_for(table, count, index_scramble, projections)
         orthogonal = bool(strata) and strata[0] == strata[1] and odd_prime(strata[0])
-        n = _pow2(count)
+        n = pow2(count)
         index_range = {"permute": count, "xor": n, "none": 0}[index_scramble]
         bits = 0 if strata else uniform_bits(table, index_range, projections=proj, count=n)
         digits = 16 if randomize != "none" and bits <= 16 else 32
@@ -371,7 +373,7 @@ def scrambled_index_np(j, count: int, mode: str, key, rot) -> np.ndarray:
     if mode == "permute":
         return index_np(j, count, key, rot)
     if mode == "xor":
-        return j ^ (np.asarray(key, dtype=np.uint32) & np.uint32(_pow2(count) - 1))
+        return j ^ (np.asarray(key, dtype=np.uint32) & np.uint32(pow2(count) - 1))
     return j
 
 
@@ -379,7 +381,7 @@ def _fixed_point(plan: Plan, tile, index) -> tuple[np.ndarray, np.ndarray]:
     """The 32-bit digits the sampler's retrieval reads (``sample_fixed`` with the plan's
     depth, count, digits and projections): the precomputed prefix where it fits, else
     the unrolled descent of Algorithm 2."""
-    table, n = plan.table, _pow2(plan.count)
+    table, n = plan.table, pow2(plan.count)
     if DeviceTable.fits(table.size, n, plan.digits):
         F = prefix_np(table, n, plan.projections)[tile, index]
         X, Y = F[..., 0], F[..., 1]
@@ -399,11 +401,6 @@ def _fixed_point(plan: Plan, tile, index) -> tuple[np.ndarray, np.ndarray]:
     lead = lambda D: (D << np.uint64(32 - bits)) & np.uint64(0xFFFFFFFF) if bits else np.uint64(0)  # noqa: E731
     return ((lead(X) | (P[..., 0] >> np.uint64(bits))).astype(np.uint32),
             (lead(Y) | (P[..., 1] >> np.uint64(bits))).astype(np.uint32))
-
-
-def _to_float(V) -> np.ndarray:
-    """The top 24 digits as float32, truncated (``art_core.device.to_unit``)."""
-    return (np.asarray(V, dtype=np.uint32) >> np.uint32(8)).astype(np.float32) * np.float32(2.0**-24)
 
 
 def progressive_np(plan: Plan, keys, j, tile=None, symmetry=None, dim: int = 0, film_keys=None) -> np.ndarray:
@@ -429,14 +426,14 @@ def progressive_np(plan: Plan, keys, j, tile=None, symmetry=None, dim: int = 0, 
     if plan.randomize == "owen" and first < 32:  # the nested scramble of every digit from b + 3 down
         X = owen_digits_np(X, first, 32, mix_np(h0 ^ np.uint32(OWEN_X)))
         Y = owen_digits_np(Y, first, 32, mix_np(h3 ^ np.uint32(OWEN_Y)))
-    return np.stack([_to_float(X), _to_float(Y)], -1)
+    return np.stack([bits_to_float_np(X), bits_to_float_np(Y)], -1)
 
 
 def _jitter_np(key, c) -> np.ndarray:
     """A uniform offset in [0, 1) per sample: a hash of the sequence's key and cell (float32)."""
     with np.errstate(over="ignore"):
         v = mix_np(mix_np(np.uint32(key) ^ np.uint32(JITTER)) + np.asarray(c, dtype=np.uint32))
-    return _to_float(v)
+    return bits_to_float_np(v)
 
 
 def _in_cell_np(c, local, count: int) -> np.ndarray:
@@ -624,7 +621,7 @@ def draw_1d_np(plan: Plan, seed: int, pixel: int, dim: int, j) -> np.ndarray:
             jitter = (np.float32(h3 >> np.uint32(30)) + jitter) * np.float32(0.25)
         return _in_cell_np(c, jitter, N)
     i = scrambled_index_np(j, N, plan.index_scramble, h1, h2)
-    return _to_float(fold_stratified(i, (N - 1).bit_length(), h0, h3))
+    return bits_to_float_np(fold_stratified(i, (N - 1).bit_length(), h0, h3))
 
 
 # ---------------------------------------------------------------------------------

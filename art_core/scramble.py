@@ -37,10 +37,10 @@ def _u32(x) -> np.ndarray:
 def mix(x):
     """A 32-bit integer hash (Wellons' lowbias32): two multiplies, three xor-shifts.
     Any uint32 array: a Dr.Jit UInt32, or a NumPy array (see :func:`mix_np`)."""
-    x ^= x >> 16
-    x *= 0x7FEB352D
-    x ^= x >> 15
-    x *= 0x846CA68B
+    x = x ^ (x >> 16)
+    x = x * 0x7FEB352D
+    x = x ^ (x >> 15)
+    x = x * 0x846CA68B
     return x ^ (x >> 16)
 
 

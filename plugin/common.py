@@ -7,6 +7,7 @@ import drjit as dr
 import mitsuba as mi
 
 from art_core.device import ONE_MINUS, below
+from art_core.samples import pow2  # noqa: F401  (the plugin's, from its one home)
 from art_core.scramble import mix
 
 from . import ld
@@ -26,11 +27,6 @@ def owen_index(i, n: int, p):
     if m == 0:
         return i & 0
     return ld.owen(i << (32 - m), p) >> (32 - m)
-
-
-def pow2(n: int) -> int:
-    """Smallest power of two >= n."""
-    return 1 << max(0, int(n) - 1).bit_length()
 
 
 def add_mod(a, b, i):

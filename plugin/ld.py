@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from art_core.device import bits_to_float_np
 from art_core.samples import SALT_1D, pixel_keys, pixel_seed_np
 from art_core.scramble import (
     hash4_np,
@@ -29,8 +30,8 @@ from art_core.sequence import SOBOL2, sobol_np
 #: Hash input of the per-pixel keys of the light group's sequence.
 GROUP_KEY = 0x6E0C1A55
 
-__all__ = ["grouped_np", "to_unit_np", "GROUP_KEY", "sobol_bits_np", "owen_np", "owen_digits_np", "sobol_bits",
-           "owen", "owen_digits", "laine_karras", "to_unit"]
+__all__ = ["grouped_np", "GROUP_KEY", "sobol_bits_np", "owen_np", "owen_digits_np", "sobol_bits",
+           "owen", "owen_digits", "laine_karras"]
 
 _V1 = SOBOL2  # second Sobol dimension (first: the identity, bits reversed)
 
@@ -50,16 +51,6 @@ def sobol_bits(index, dim: int, nbits: int = 32):
     for b in range(nbits):
         y ^= dr.select(((index >> b) & 1) != 0, UInt(_V1[b]), UInt(0))
     return y
-
-
-def to_unit(bits, Float):
-    """32-bit fixed point -> float32 in [0, 1) (the top 24 bits, exactly)."""
-    return Float(bits >> 8) * (2.0**-24)
-
-
-def to_unit_np(bits) -> np.ndarray:
-    """:func:`to_unit` in NumPy: the top 24 of 32 digits as float32 (never 1.0)."""
-    return (np.asarray(bits, dtype=np.uint64) >> np.uint64(8)).astype(np.float32) * np.float32(2.0**-24)
 
 
 def _index_np(j, n: int, key, rot) -> np.ndarray:
@@ -92,15 +83,15 @@ def grouped_np(seed: int, pixel: int, count: int, light_samples: int, light_dime
     def point(n, sx, sy):
         bx, by = sobol_np(n, 0), sobol_np(n, 1)
         if scramble == "owen":
-            return np.stack([to_unit_np(owen_np(bx, sx)), to_unit_np(owen_np(by, sy))], -1)
-        return np.stack([to_unit_np(bx ^ np.uint64(sx)), to_unit_np(by ^ np.uint64(sy))], -1)
+            return np.stack([bits_to_float_np(owen_np(bx, sx)), bits_to_float_np(owen_np(by, sy))], -1)
+        return np.stack([bits_to_float_np(bx ^ np.uint64(sx)), bits_to_float_np(by ^ np.uint64(sy))], -1)
 
     out = []
     for dim, kind in enumerate(draws):
         if kind == "1d":
             h0, h1, h2, _ = (np.uint32(h.reshape(())) for h in pixel_keys(seed, pixel, dim ^ SALT_1D))
             b = sobol_np(_index_np(j, count, h1, h2), 0)
-            out.append(to_unit_np(owen_np(b, h0) if scramble == "owen" else b ^ np.uint64(h0)))
+            out.append(bits_to_float_np(owen_np(b, h0) if scramble == "owen" else b ^ np.uint64(h0)))
             continue
         q = dim - light_dimension
         if light_samples and 0 <= q < light_samples:

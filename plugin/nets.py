@@ -9,7 +9,7 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from art_core.device import DeviceTable, gather_pair, to_unit
+from art_core.device import DeviceTable, bits_to_float, gather_pair, to_unit
 from art_core.samples import OA_PAIR, OA_PERM_X, OA_PERM_Y, OA_X, OA_Y, fold_stratified, gf_mul_np, net_inverse_np
 from art_core.scramble import kensler_pow2, mix
 from art_core.screen import device_screen, screen_tiles, screen_uniform_bits
@@ -172,8 +172,8 @@ class ProgressiveNets:
         j = s._scrambled_index(h1, h2)
         if self.screen:
             j = self.screen.chunk(s, h0) * self.cfg.sample_count + j
-            return ld.to_unit(ld.owen(dr.brev(j), h0), mi.Float)
-        return ld.to_unit(fold_stratified(j, (self.cfg.sample_count - 1).bit_length(), h0, h3), mi.Float)
+            return bits_to_float(ld.owen(dr.brev(j), h0), mi.Float)
+        return bits_to_float(fold_stratified(j, (self.cfg.sample_count - 1).bit_length(), h0, h3), mi.Float)
 
 
 def cell_after_symmetry(X, Y, sym, m: int):

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from art_core.device import bits_to_float_np
 from art_core.flips import SHARED_SHIFT_DIGITS
 from art_core.samples import (
     OA_PAIR,
@@ -29,7 +30,6 @@ from art_core.samples import (
     OWEN_Y,
     Plan,
     _fixed_point,
-    _to_float,
     gf_mul_np,
     pixel_keys,
     pixel_seed_np,
@@ -135,7 +135,7 @@ def tiled_group_np(cfg, seed: int, pixel: int) -> np.ndarray:
         if cfg.randomize == "owen" and first < 32:
             X = owen_digits_np(X, first, 32, mix_np(g0 ^ np.uint32(OWEN_X))).astype(np.uint32)
             Y = owen_digits_np(Y, first, 32, mix_np(g1 ^ np.uint32(OWEN_Y))).astype(np.uint32)
-        out[:, q, 0], out[:, q, 1] = _to_float(X), _to_float(Y)
+        out[:, q, 0], out[:, q, 1] = bits_to_float_np(X), bits_to_float_np(Y)
     return out
 
 
@@ -234,7 +234,7 @@ def screen_np(cfg, seed: int, x: int, y: int, dim: int) -> np.ndarray:
     if cfg.randomize == "owen" and first < 32:
         X = owen_digits_np(X, first, 32, mix_np(h0 ^ np.uint32(OWEN_X))).astype(np.uint32)
         Y = owen_digits_np(Y, first, 32, mix_np(h3 ^ np.uint32(OWEN_Y))).astype(np.uint32)
-    return np.stack([_to_float(X), _to_float(Y)], -1)
+    return np.stack([bits_to_float_np(X), bits_to_float_np(Y)], -1)
 
 
 def _tile_windows_np(cfg, seed: int, pixel: int, n: int) -> np.ndarray:
@@ -285,7 +285,7 @@ def _tile_windows_np(cfg, seed: int, pixel: int, n: int) -> np.ndarray:
         if owen and first < 32:
             X = owen_digits_np(X, first, 32, mix_np(g0 ^ np.uint32(OWEN_X))).astype(np.uint32)
             Y = owen_digits_np(Y, first, 32, mix_np(g1 ^ np.uint32(OWEN_Y))).astype(np.uint32)
-        x, y = _to_float(X), _to_float(Y)
+        x, y = bits_to_float_np(X), bits_to_float_np(Y)
         if i != 1 << b:  # (cell + local) / i, kept inside the cell
             cx, cy = (wy, wx) if sym & 4 else (wx, wy)       # the window's symmetry on its cells
             cx, cy = (i - 1 - cx if sym & 1 else cx), (i - 1 - cy if sym & 2 else cy)

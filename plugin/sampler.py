@@ -22,6 +22,7 @@ import dataclasses
 import drjit as dr
 import mitsuba as mi
 
+from art_core.device import bits_to_float
 from art_core.flips import SHARED_SHIFT_DIGITS
 from art_core.samples import OWEN_X, OWEN_Y, SALT_1D
 from art_core.scramble import mix
@@ -280,13 +281,13 @@ class LDGroupedSampler(PixelSampler):
             bx, by = ld.owen(ld.sobol_bits(n, 0), seed_x), ld.owen(ld.sobol_bits(n, 1, nbits), seed_y)
         else:
             bx, by = ld.sobol_bits(n, 0) ^ seed_x, ld.sobol_bits(n, 1, nbits) ^ seed_y
-        return ld.to_unit(bx, mi.Float), ld.to_unit(by, mi.Float)
+        return bits_to_float(bx, mi.Float), bits_to_float(by, mi.Float)
 
     def next_1d(self, active: bool | dr.auto.ad.Bool = True) -> dr.auto.ad.Float:
         dim = self._next_dimension("1d")
         h0, h1, h2, _ = self._keys(dim, SALT_1D)
         b = ld.sobol_bits(self._index(h1, h2), 0)
-        return ld.to_unit(ld.owen(b, h0) if self.cfg.scramble == "owen" else b ^ h0, mi.Float)
+        return bits_to_float(ld.owen(b, h0) if self.cfg.scramble == "owen" else b ^ h0, mi.Float)
 
     def next_2d(self, active: bool | dr.auto.ad.Bool = True) -> mi.Point2f:
         dim = self._next_dimension("2d")

@@ -25,6 +25,8 @@ import itertools
 
 import numpy as np
 
+from art_core.device import bits_to_float
+from art_core.scramble import mix
 from art_core.scramble import mix_np as _mix32
 
 from . import ld
@@ -121,15 +123,6 @@ def point_np(n, key, dim2=True):
 
 # ---- Dr.Jit ------------------------------------------------------------------------
 
-def mix(x):
-    """Dr.Jit :func:`mix_np` (not in place)."""
-    x = x ^ (x >> 16)
-    x = x * 0x7FEB352D
-    x = x ^ (x >> 15)
-    x = x * 0x846CA68B
-    return x ^ (x >> 16)
-
-
 def morton(x, y):
     """Dr.Jit :func:`morton_np` (the usual magic-number bit spreading)."""
     def spread(v):
@@ -178,7 +171,7 @@ def index_code(code, levels, m, key, shared=(), perms=None):
 
 def point(n, key, nbits, Float, dim2=True):
     """Dr.Jit :func:`point_np` for ``n < 2^nbits``."""
-    x = ld.to_unit(ld.owen(ld.sobol_bits(n, 0), key), Float)
+    x = bits_to_float(ld.owen(ld.sobol_bits(n, 0), key), Float)
     if not dim2:
         return x
-    return x, ld.to_unit(ld.owen(ld.sobol_bits(n, 1, max(1, nbits)), mix(key ^ _OWEN_Y)), Float)
+    return x, bits_to_float(ld.owen(ld.sobol_bits(n, 1, max(1, nbits)), mix(key ^ _OWEN_Y)), Float)

@@ -45,8 +45,9 @@ def test_ld_grouped_float_conversion_stays_below_one():
     """The top 24 digits, truncated: 0xFFFFFFFF is the largest float32 below 1, and every
     value keeps its stratum (a conversion of all 32 digits would round up across it)."""
     bits = np.array([0xFFFFFFFF, 0x7FFFFFFF, 0x80000000, 0xBFFFFFFF], dtype=np.uint32)
-    got = ld.to_unit(mi.UInt32(bits), mi.Float).numpy()
-    np.testing.assert_array_equal(got, ld.to_unit_np(bits))
+    from art_core.device import bits_to_float, bits_to_float_np
+    got = bits_to_float(mi.UInt32(bits), mi.Float).numpy()
+    np.testing.assert_array_equal(got, bits_to_float_np(bits))
     assert got[0] < 1.0 and got[1] < 0.5 and got[2] == 0.5 and got[3] < 0.75
 
 
