@@ -121,9 +121,9 @@ class ThueMorseIDs:
 
     def index(self, s) -> int:
         """ID index of a bit string (``'10100'``) or of its integer value."""
+        if isinstance(s, str) and (len(s) != self.n or set(s) - {"0", "1"}):
+            raise ValueError(f"ID string must have {self.n} bits (0 or 1), got {s!r}")
         v = int(s, 2) if isinstance(s, str) else int(s)
-        if isinstance(s, str) and len(s) != self.n:
-            raise ValueError(f"ID string must have {self.n} bits, got {s!r}")
         try:
             return self._index[v]
         except KeyError:

@@ -18,7 +18,7 @@ made from four 32-bit keys of (pixel, dimension) (:func:`~art_core.scramble.hash
   over the film's cell (Jarosz et al. 2019).
 
 These functions compute, digit for digit, what the Dr.Jit sampler computes
-(``mitsuba_art``'s ``_progressive`` and ``_multijittered``); :class:`ART` is a
+(``mitsuba_art.nets.ProgressiveNets`` and ``mitsuba_art.jittered.MultiJittered``); :class:`ART` is a
 ``scipy.stats.qmc``-style engine on top of them: one pixel's dimension of the sampler.
 """
 

@@ -34,7 +34,7 @@ class PixelSampler(_Sampler):
         self._seeded = self._drew = False
         self._ended: tuple | None = None  # (trace, dimension) of the last pass before advance()
         self._known, self._film_cell = None, None  # the dimension drawn, if known while tracing
-        self._film_chunk = None  # the light group's chunk, from the film's cell (see _sequence_chunk)
+        self._film_chunk = None  # the light group's chunk, from the film's cell (see LightWindows.chunk)
         self._trace = [0, None]  # trace-time dimension counter, kind of the last draw
         self._dim = 0  # the dimension while it is known at trace time, else None
         self.m_pixel_seed = mi.UInt32(0)
@@ -86,7 +86,7 @@ class PixelSampler(_Sampler):
         self.m_sample_index = mi.UInt32(self.m_lane_sample)
         self.m_dimension = dr.opaque(mi.UInt32, 0)
         self._trace, self._dim, self._ended = [0, None], 0, None
-        self._film_cell = self._film_chunk = None  # the film's cells, traced with its draw (see _progressive)
+        self._film_cell = self._film_chunk = None  # the film's cells, traced with its draw (see ProgressiveNets.point)
         self._seeded = True
         self._seed_group()
 

@@ -174,6 +174,12 @@ def test_rank_stratifies_the_first_ranks():
     o4 = rank(t4.points[:, 0], t4.children, 4, t4.periodic_ids, seed=1, net_weight=np.inf)[:, :4].astype(int)
     for key in (o4 % 4, o4 // 4, (o4 % 4) // 2 + 2 * ((o4 // 4) // 2)):
         assert np.all(np.sort(key, 1) == np.arange(4))
+    # every aligned run of 8 ranks: one child in each 1/4 x 1/2 and 1/2 x 1/4 interval
+    o8 = rank(t4.points[:, 0], t4.children, 4, t4.periodic_ids, seed=1, net_weight=np.inf).astype(int)
+    cx, cy = o8 % 4, o8 // 4
+    for run in (slice(0, 8), slice(8, 16)):
+        for key in (cx[:, run] * 2 + cy[:, run] // 2, cx[:, run] // 2 * 4 + cy[:, run]):
+            assert np.all(np.sort(key, 1) == np.arange(8))
 
 
 def _prefix_spacing(points, children, ratio, pid, order, L):

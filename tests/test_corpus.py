@@ -111,3 +111,40 @@ def test_a_small_study_runs_writes_and_resumes(tmp_path, monkeypatch):
     text = readme.read_text()
     assert "old" not in text and "validation half" in text and text.startswith("a\n") and text.endswith("b\n")
     assert (tmp_path / "docs" / "corpus_results.md").is_file() and (tmp_path / "docs" / "corpus_ratios.png").is_file()
+
+
+def test_stored_cells_are_keyed_by_the_shipped_tables_too(tmp_path, monkeypatch):
+    """code_digest covers the sampler's code, its JSON and its tables (.npz): a table that
+    changes makes the stored cells stale; other files do not."""
+    import shutil
+    for folder in ("art_core", "plugin"):
+        shutil.copytree(ROOT / folder, tmp_path / folder, ignore=shutil.ignore_patterns("__pycache__"))
+    monkeypatch.setattr(corpus, "ROOT", tmp_path)
+    base = corpus.code_digest()
+    table = next((tmp_path / "art_core" / "tables").glob("*.npz"))
+    table.write_bytes(table.read_bytes() + b"\0")
+    after = corpus.code_digest()
+    assert after != base
+    (tmp_path / "art_core" / "notes.txt").write_text("not code")
+    assert corpus.code_digest() == after
+
+
+def test_full_means_the_ablations_and_at_least_24_seeds(monkeypatch):
+    """``generalize.py --full``: the ablations and max(--seeds, 24) seeds (the config it runs)."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("generalize", ROOT / "scripts" / "generalize.py")
+    generalize = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(generalize)
+    seen = []
+
+    class Stop(Exception):
+        pass
+
+    def run(cfg, progress=None):
+        seen.append(cfg)
+        raise Stop
+    monkeypatch.setattr(corpus, "run", run)
+    for argv, seeds in ((["--full"], 24), (["--full", "--seeds", "32"], 32), (["--seeds", "4"], 4)):
+        with pytest.raises(Stop):
+            generalize.main(argv + ["--scenes", "thin_rods", "--counts", "4"])
+        assert seen[-1].seeds == seeds and seen[-1].ablations == ("--full" in argv)

@@ -122,3 +122,12 @@ def test_bad_arguments():
         ids.index("11111")
     with pytest.raises(ValueError, match="rho"):
         periodic_environment(5, -1)
+
+
+def test_index_takes_strings_of_exactly_n_bits():
+    """"0110" is the value of the factor "00110" but has 4 bits: refused, as is a longer one."""
+    ids = ThueMorseIDs(5)
+    assert ids.index("00110") == ids.index(0b00110)
+    for bad in ("0110", "001101", "", "0012a"):
+        with pytest.raises(ValueError, match="5 bits"):
+            ids.index(bad)

@@ -29,11 +29,13 @@ def _capture(desc, count, draws, pixels, seed):
 
 @pytest.mark.parametrize("scramble", ["owen", "xor"])
 @pytest.mark.parametrize("count,k", [(4, 4), (16, 1), (9, 4), (1, 16), (8, 2)])
-def test_ld_grouped_equals_its_reference(scramble, count, k):
-    """Film, the k light samples, a BSDF-like 1D and 2D after them: every float32 of
-    ``ld_grouped`` (and ``ld_grouped_xor``) is :func:`mitsuba_art.ld.grouped_np`'s."""
+@pytest.mark.parametrize("after", [["1d", "2d"], ["2d", "1d", "2d"]])
+def test_ld_grouped_equals_its_reference(scramble, count, k, after):
+    """Film, the k light samples, then a BSDF-like 1D and 2D in either order (a 2D right
+    after the group is not part of it): every float32 of ``ld_grouped`` (and
+    ``ld_grouped_xor``) is :func:`mitsuba_art.ld.grouped_np`'s."""
     pixels, seed = 6, 13
-    draws = ["2d"] * (1 + k) + ["1d", "2d"]
+    draws = ["2d"] * (1 + k) + after
     got = _capture({"type": "ld_grouped", "scramble": scramble, "light_samples": k}, count, draws, pixels, seed)
     for p in range(pixels):
         want = ld.grouped_np(seed, p, count, k, 1, draws, scramble)

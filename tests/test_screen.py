@@ -51,6 +51,22 @@ def test_the_block_sequence_is_a_02_sequence_in_chunks():
     assert screen_uniform_bits(t, n) >= (F.shape[1].bit_length() - 1) // 2
 
 
+@pytest.mark.parametrize("n", [4, 16, 64])
+def test_cell_ordered_chunks_list_each_point_at_its_own_cell(n):
+    """screen_cells_np: entry ``chunk n + cy 2^m + cx`` is the chunk's point in cell (cx, cy),
+    x from X's leading m digits and y from Y's, and each chunk keeps its own points."""
+    from art_core.screen import screen_cells_np
+    t = art_core.load_table()
+    m = (n.bit_length() - 1) // 2
+    C = screen_cells_np(t, n)[:4].reshape(4, -1, n, 2)
+    cells = np.arange(n)
+    np.testing.assert_array_equal(C[..., 0] >> np.uint32(32 - m), np.broadcast_to(cells % (1 << m), C.shape[:-1]))
+    np.testing.assert_array_equal(C[..., 1] >> np.uint32(32 - m), np.broadcast_to(cells >> m, C.shape[:-1]))
+    F = screen_prefix_np(t, n)[:4].reshape(4, -1, n, 2)
+    key = lambda A: np.sort(A[..., 0].astype(np.uint64) << np.uint64(32) | A[..., 1], axis=-1)  # noqa: E731
+    np.testing.assert_array_equal(key(C), key(F))
+
+
 def test_screen_uniform_bits_are_exact_and_the_test_sees_one_too_many():
     """The level counted over (tile, symmetry, entry): one level finer, some cell differs."""
     t = art_core.load_table()
