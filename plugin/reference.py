@@ -73,6 +73,41 @@ def _film_cell(cfg, seed: int, pixel: int, j, n: int):
     return X >> np.uint32(32 - m), Y >> np.uint32(32 - m), m
 
 
+def _group_seed(cfg, seed: int, pixel: int):
+    """The light group's seed: the pixel's, or with ``screen_space`` its block's of
+    ``2^K_g x 2^K_g`` pixels."""
+    Kg, w = cfg.group_levels, max(cfg.film_width, 1)
+    if not Kg:
+        return pixel_seed_np(seed, pixel)
+    block = (pixel // w >> Kg) * ((w + (1 << Kg) - 1) >> Kg) + (pixel % w >> Kg)
+    with np.errstate(over="ignore"):
+        h = seed_hash(np.asarray([seed & 0xFFFFFFFF], dtype=np.uint32)) ^ np.uint32(GROUP_KEY)
+    return mix_np(np.uint32(block) ^ h)
+
+
+def _group_chunk(cfg, seed: int, pixel: int, g0, g1) -> np.ndarray:
+    """The window sequence's chunk each pixel sample j reads: the hashed Morton code of the
+    film's cell (film and light stratified jointly, N = 4^m >= 16), with ``screen_space``
+    j's index (its keys mixed with the pixel's code) in the pixel's chunk of its block's
+    sequence, else j's scrambled index."""
+    N = cfg.sample_count
+    n, j = 1 << max(0, N - 1).bit_length(), np.arange(N, dtype=np.uint32)
+    if cfg.screen_space == "none":
+        if cfg.net_orthogonal:
+            a, c, m = _film_cell(cfg, seed, pixel, j, n)
+            return zsobol.index_np(a, c, 0, m, 0, mix_np(g0 ^ np.uint32(FILM_ORDER_KEY))).astype(np.int64)
+        return scrambled_index_np(j, N, cfg.index_scramble, g0, g1).astype(np.int64)
+    Kg, w = cfg.group_levels, max(cfg.film_width, 1)
+    x, y = pixel % w & ((1 << Kg) - 1), pixel // w & ((1 << Kg) - 1)
+    code = np.uint32(int(zsobol.morton_np(x, y)))
+    chunk = scrambled_index_np(j, N, cfg.index_scramble, _code_mixed(g0, code, 0x9E3779B9),
+                               _code_mixed(g1, code, 0x85EBCA6B)).astype(np.int64)
+    if Kg:
+        mine = int(zsobol.index_np(x, y, 0, Kg, 0, mix_np(g0 ^ np.uint32(SCREEN_KEY)), SHARED_PERMUTATIONS))
+        chunk = mine * n + chunk
+    return chunk
+
+
 def tiled_group_np(cfg, seed: int, pixel: int) -> np.ndarray:
     """The ``(sample_count, k, 2)`` float32 light samples of ``pixel`` under sampler seed
     ``seed`` for an ``art_tiled`` or ``art_multiclass`` sampler's resolved config ``cfg``
@@ -82,7 +117,7 @@ def tiled_group_np(cfg, seed: int, pixel: int) -> np.ndarray:
     shares one, each pixel a chunk) or, where none is precomputed, the window cut from the
     periodic environment."""
     N, k, i = cfg.sample_count, cfg.light_samples, cfg.window_side
-    n, classes, screen = 1 << max(0, N - 1).bit_length(), cfg.mode == "multiclass", cfg.screen_space != "none"
+    n, classes = 1 << max(0, N - 1).bit_length(), cfg.mode == "multiclass"
     Kg = cfg.group_levels
     ng = n << 2 * Kg                      # samples per window cell of the sequence the group reads
     # the window sequences, where precomputed (multiclass: a sequence of the table's classes)
@@ -90,40 +125,20 @@ def tiled_group_np(cfg, seed: int, pixel: int) -> np.ndarray:
     stride = window_stride(cfg.table, ng, i) if fits else None
     if cfg.mode == "progressive" or i * i != k:
         raise ValueError("tiled_group_np covers modes 'tiled' and 'multiclass' (a window of k = i x i cells)")
-    w = max(cfg.film_width, 1)
-    code = np.uint32(int(zsobol.morton_np(pixel % w & ((1 << Kg) - 1), pixel // w & ((1 << Kg) - 1))))
     if not stride:
         return _tile_windows_np(cfg, seed, pixel, n)
-    if Kg:  # one seed per block of 2^Kg x 2^Kg pixels
-        block = (pixel // w >> Kg) * ((w + (1 << Kg) - 1) >> Kg) + (pixel % w >> Kg)
-        with np.errstate(over="ignore"):
-            h = seed_hash(np.asarray([seed & 0xFFFFFFFF], dtype=np.uint32)) ^ np.uint32(GROUP_KEY)
-        pseed = mix_np(np.uint32(block) ^ h)
-    else:
-        pseed = pixel_seed_np(seed, pixel)
-    w0, w1, g0, g1 = (np.uint32(np.asarray(h).reshape(())) for h in hash4_np(pseed, WINDOW_KEY))
+    w0, w1, g0, g1 = (np.uint32(np.asarray(h).reshape(())) for h in hash4_np(_group_seed(cfg, seed, pixel), WINDOW_KEY))
     P = -(-cfg.table.period // stride)
     ox, oy = int(w0 >> np.uint32(8)) % P * 8 + int(w0 & np.uint32(7)), int(w1 >> np.uint32(8)) % P
     sx, sy = int(w0 >> np.uint32(3)) % i, int(w1 >> np.uint32(3)) % i
-    b, j = i.bit_length() - 1, np.arange(N, dtype=np.uint32)
+    b = i.bit_length() - 1
     index_range = {"permute": N, "xor": n, "none": 0}[cfg.index_scramble]
     if index_range and Kg:  # the pixel's chunk is uniform too: every entry
         index_range = ng
     gbits = window_uniform_bits(cfg.table, ng, i, index_range, stride, classes) - b if index_range else 0
     mask = np.uint32(0xFFFFFFFF >> gbits) if cfg.randomize != "none" and gbits < 32 else np.uint32(0)
     gx, gy = mix_np(g0 ^ np.uint32(GROUP_KEY)) & mask, mix_np(g1 ^ np.uint32(GROUP_KEY)) & mask
-    if cfg.net_orthogonal and not screen:  # the hashed Morton code of the film's cell
-        a, c, m = _film_cell(cfg, seed, pixel, j, n)
-        chunk = zsobol.index_np(a, c, 0, m, 0, mix_np(g0 ^ np.uint32(FILM_ORDER_KEY))).astype(np.int64)
-    elif screen:  # the pixel sample's index, its keys mixed with the pixel's code, in the pixel's chunk
-        chunk = scrambled_index_np(j, N, cfg.index_scramble, _code_mixed(g0, code, 0x9E3779B9),
-                                   _code_mixed(g1, code, 0x85EBCA6B)).astype(np.int64)
-        if Kg:
-            mine = int(zsobol.index_np(pixel % w & ((1 << Kg) - 1), pixel // w & ((1 << Kg) - 1), 0, Kg, 0,
-                                       mix_np(g0 ^ np.uint32(SCREEN_KEY)), SHARED_PERMUTATIONS))
-            chunk = mine * n + chunk
-    else:  # the pixel sample's scrambled index
-        chunk = scrambled_index_np(j, N, cfg.index_scramble, g0, g1).astype(np.int64)
+    chunk = _group_chunk(cfg, seed, pixel, g0, g1)
     W = window_sequences_np(cfg.table, ng, i, stride, classes).reshape(-1, 2)
     out = np.empty((N, k, 2), dtype=np.float32)
     first = b + gbits + SHARED_SHIFT_DIGITS
