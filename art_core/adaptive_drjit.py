@@ -5,17 +5,15 @@ benchmark.  Returns the same samples in the same order as the NumPy reference.""
 from __future__ import annotations
 
 import weakref
-from typing import Any
 
 import numpy as np
 
 from .adaptive_setup import MAX_POINTS, AdaptiveSamples, _check_active, _Setup
 from .density import _EPS_PX, Density, synthetic_image
-from .table import Table, load_table
+from .table import derived, load_table
 
 __all__ = ["adaptive_sample", "benchmark_adaptive"]
 
-_points64: weakref.WeakKeyDictionary[Table, dict[str, tuple[Any, Any]]] = weakref.WeakKeyDictionary()  # (px, py)
 _dev_density: weakref.WeakKeyDictionary[Density, dict[str, dict]] = weakref.WeakKeyDictionary()
 
 
@@ -37,7 +35,7 @@ def _backend(backend):
 
 
 def _device_points(table, m):
-    per = _points64.setdefault(table, {})
+    per = derived(table, "adaptive points")  # {module name: (px, py)}
     if m.__name__ not in per:
         import drjit as dr
         px, py = m.Float64(table.points[:, 0, 0]), m.Float64(table.points[:, 0, 1])

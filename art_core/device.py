@@ -15,12 +15,10 @@ Every function takes its array types from its arguments, so one code path serves
 from __future__ import annotations
 
 import weakref
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-if TYPE_CHECKING:
-    from .table import Table
+from .table import derived
 
 __all__ = ["DeviceTable", "apply_symmetry", "fixed_np", "to_unit", "digit_shift_np",
            "stratified_bits", "ONE_MINUS"]
@@ -34,8 +32,6 @@ class DeviceTable:
     Cached per (table, backend type) without holding the table: when the last
     reference to a :class:`~art_core.table.Table` goes, its device copies go too.
     """
-
-    _cache: weakref.WeakKeyDictionary[Table, dict[type, DeviceTable]] = weakref.WeakKeyDictionary()
 
     #: Largest prefix table (samples of 32-bit digits; twice as many of 16) per device table.
     PREFIX_LIMIT = 1 << 21
@@ -62,7 +58,7 @@ class DeviceTable:
 
     @classmethod
     def get(cls, table, UInt):
-        per_type = cls._cache.setdefault(table, {})
+        per_type = derived(table, "device")  # {UInt type: DeviceTable}
         if UInt not in per_type:
             per_type[UInt] = DeviceTable(table, UInt)
         return per_type[UInt]

@@ -16,12 +16,11 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import weakref
 from pathlib import Path
 
 import numpy as np
 
-from .table import TABLE_DIR, Table, TableError, read_npz, write_npz
+from .table import TABLE_DIR, Table, TableError, derived, read_npz, write_npz
 
 __all__ = ["NetFlips", "SPACED_M", "SHARED_SHIFT_DIGITS", "NETS_DIR", "VARIANTS", "load_flips", "net_flips",
            "free_depth", "apply_flips", "flips_between", "flips_variant", "light_table", "flips_path"]
@@ -146,8 +145,6 @@ def load_flips(path) -> NetFlips:
     return nf
 
 
-_flips_cache: weakref.WeakKeyDictionary[Table, NetFlips | None] = weakref.WeakKeyDictionary()
-_variant_cache: weakref.WeakKeyDictionary[Table, dict[str, Table]] = weakref.WeakKeyDictionary()
 
 
 def flips_path(table: Table) -> Path:
@@ -166,7 +163,7 @@ def flips_variant(table: Table, variant: str) -> Table:
         raise ValueError(f"flips_variant takes a table with its own flips, got the {table.flips!r} variant")
     if not variant:
         return table
-    cache = _variant_cache.setdefault(table, {})
+    cache = derived(table, "flips variants")
     if variant not in cache:
         cache[variant] = dataclasses.replace(table, flips=variant)
     return cache[variant]
@@ -198,7 +195,8 @@ def net_flips(table: Table):
     >>> net_flips(random_table()) is None
     True
     """
-    if table not in _flips_cache:
+    cache = derived(table, "net flips")
+    if "flips" not in cache:
         path, nf = flips_path(table), None
         if path.is_file():
             nf = load_flips(path)
@@ -216,5 +214,5 @@ def net_flips(table: Table):
                 else None
             merged = {**(own.flips if own is not None else {}), **nf.flips}
             nf = NetFlips(nf.table, nf.table_checksum, merged, nf.provenance)
-        _flips_cache[table] = nf
-    return _flips_cache[table]
+        cache["flips"] = nf
+    return cache["flips"]

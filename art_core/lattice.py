@@ -13,14 +13,13 @@ Results are lattice coordinates: cell ``(X, Y)`` covers ``[X, X+1) x [Y, Y+1)``.
 
 from __future__ import annotations
 
-import weakref
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .device import DeviceTable, _array2f, _check_uint
 from .ids import ThueMorseIDs
-from .table import Table
+from .table import Table, derived
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
@@ -81,7 +80,6 @@ class _WindowHash:
 
 
 _hashes: dict = {}
-_device: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def _column_ids(n: int, X, UInt, lut):
@@ -109,7 +107,7 @@ def cell_ids(table: Table, X, Y, periodic: bool = False):
     else:
         if table.n not in _hashes:
             _hashes[table.n] = _WindowHash(ThueMorseIDs(table.n))
-        luts = _device.setdefault(table, {})
+        luts = derived(table, "lattice")
         if UInt not in luts:
             luts[UInt] = UInt(_hashes[table.n].lut)
             dr.make_opaque(luts[UInt])

@@ -27,7 +27,6 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-import weakref
 from typing import Any
 
 import numpy as np
@@ -55,7 +54,7 @@ from .sequence import (
     uniform_bits,
     window_strata_np,
 )
-from .table import Table, load_table
+from .table import Table, derived, load_table
 from .validate import integer
 
 __all__ = ["Plan", "ART", "RANDOMIZE", "INDEX_SCRAMBLES", "AUTO_PROJECTIONS", "STRATA_LIMIT", "seed_hash",
@@ -233,15 +232,11 @@ def gf_mul_np(m: int) -> np.ndarray:
     return out
 
 
-#: Table -> {(n, projections): inverse}, freed with the table
-_NET_INVERSE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
 def net_inverse_np(table: Table, n: int, projections: str) -> np.ndarray:
     """Per tile, the index of each of the s x s cells of its first ``n = 4^m`` (projected)
     samples, a net: ``inv[tile, cy * s + cx]`` (read-only; ``ValueError`` if they are not
     a net)."""
-    cache = _NET_INVERSE.setdefault(table, {})
+    cache = derived(table, "net inverse")  # {(n, projections): inverse}
     if (n, projections) not in cache:
         cache[n, projections] = _net_inverse(table, n, projections)
     return cache[n, projections]

@@ -24,13 +24,11 @@ counts the level at which a (tile, symmetry, entry) draw is uniform.
 
 from __future__ import annotations
 
-import weakref
-
 import numpy as np
 
 from .device import fixed_np
 from .sequence import _uniform_level, sample_np, sequence_projections
-from .table import Table
+from .table import Table, derived
 from .validate import integer
 
 __all__ = ["SCREEN_POINTS", "SCREEN_TILES", "screen_levels", "screen_tiles", "screen_prefix_np",
@@ -40,7 +38,6 @@ __all__ = ["SCREEN_POINTS", "SCREEN_TILES", "screen_levels", "screen_tiles", "sc
 #: tiles precomputed: 256 x 4096 points, 4 MB on the device at 16 digits.
 SCREEN_POINTS, SCREEN_TILES = 1 << 12, 256
 
-_cache: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # Table -> {key: array}
 
 
 def screen_levels(n: int) -> int:
@@ -76,7 +73,7 @@ def screen_prefix_np(table: Table, n: int) -> np.ndarray:
     ((256, 4096, 2), 16)
     """
     n = integer("n", n, 1, SCREEN_POINTS)
-    cache = _cache.setdefault(table, {})
+    cache = derived(table, "screen")
     if ("prefix", n) not in cache:
         B = 4 ** screen_levels(n)
         tiles = screen_tiles(table)
@@ -92,7 +89,7 @@ def screen_cells_np(table: Table, n: int) -> np.ndarray:
     """:func:`screen_prefix_np` with every chunk's ``n = 4^m`` points listed by their
     ``2^m x 2^m`` cell (entry ``chunk * n + cy * 2^m + cx``): what the orthogonal-array
     pairing of dimensions reads (read-only, cached)."""
-    cache = _cache.setdefault(table, {})
+    cache = derived(table, "screen")
     if ("cells", n) not in cache:
         m = (n.bit_length() - 1) // 2
         if n != 4 ** m:
@@ -113,7 +110,7 @@ def screen_uniform_bits(table: Table, n: int) -> int:
     the largest ``b`` at which a uniform (tile of :func:`screen_tiles`, symmetry, entry
     ``0 .. S-1``) puts the same count into every ``2^-b x 2^-b`` cell, counted on the
     digits (at least ``floor(log4 S)``, the net's level).  Cached."""
-    cache = _cache.setdefault(table, {})
+    cache = derived(table, "screen")
     if ("bits", n) not in cache:
         cache["bits", n] = _uniform_level(screen_prefix_np(table, n).reshape(-1, 2), 0)
     return cache["bits", n]

@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import itertools
 import math
-import weakref
 
 import numpy as np
 
@@ -39,7 +38,7 @@ from .device import DeviceTable, _check_uint, check_range, fixed_np, gather_pair
 from .flips import net_flips
 from .lattice import cell_ids_np
 from .scramble import reverse_bits_np
-from .table import Table
+from .table import Table, derived
 from .validate import integer
 
 __all__ = ["sample_np", "sample", "sample_fixed", "depth_for", "uniform_bits", "prefix_np", "stratify_projections",
@@ -307,8 +306,6 @@ def sequence_projections(F, blocks: int) -> np.ndarray:
     return np.stack([(xt << hi) | _ranked_offsets(X, m), (yt << hi) | _ranked_offsets(Y, m)], -1).astype(np.uint32)
 
 
-# Table -> {(p, i, stride): digits}
-_window_cache: weakref.WeakKeyDictionary[Table, dict[tuple, np.ndarray]] = weakref.WeakKeyDictionary()
 
 #: Most entries (points) :func:`window_stride` lets the window sequences hold -- their
 #: one-time NumPy precompute stays within ~40 ms -- and the fewest windows it accepts.
@@ -352,7 +349,7 @@ def window_sequences_np(table: Table, p: int, i: int, stride: int = 1, classes: 
         raise ValueError(f"window_sequences_np needs powers of two, got p={p}, i={i}")
     if classes and p != table.classes:
         raise ValueError(f"window_sequences_np: classes=True takes p = the table's {table.classes} classes, got {p}")
-    cache = _window_cache.setdefault(table, {})
+    cache = derived(table, "window sequences")
     if (p, i, stride, bool(classes)) not in cache:
         b, k, Q = i.bit_length() - 1, i * i, -(-table.period // stride)
         wy, wx = np.divmod(np.arange(k), i)
@@ -386,8 +383,6 @@ def strata_grid(n: int):
     return s, n // s
 
 
-# Table -> {(s, t, stride): permutations}
-_strata_cache: weakref.WeakKeyDictionary[Table, dict[tuple, np.ndarray]] = weakref.WeakKeyDictionary()
 
 
 def strata_moment_score(rho, n: int) -> np.ndarray:
@@ -423,7 +418,7 @@ def window_strata_np(table: Table, s: int, t: int, stride: int = 1) -> np.ndarra
     bilinear moment (a smooth integrand's cross term; every window where the scores tie).
     """
     s, t, stride = integer("s", s, 1), integer("t", t, 1), integer("stride", stride, 1)
-    cache = _strata_cache.setdefault(table, {})
+    cache = derived(table, "window strata")
     if (s, t, stride) not in cache:
         Q = -(-table.period // stride)
         oy, ox = (stride * v for v in np.divmod(np.arange(Q * Q), Q))
@@ -449,8 +444,6 @@ def strata_stride(table: Table, s: int, t: int):
     return k if (-(-P // k)) ** 2 >= MIN_WINDOWS else None
 
 
-# Table -> {(count, projections): digits}
-_prefix_cache: weakref.WeakKeyDictionary[Table, dict[tuple, np.ndarray]] = weakref.WeakKeyDictionary()
 
 
 def prefix_np(table: Table, count: int, projections: str = "table", spaced: bool = True) -> np.ndarray:
@@ -462,7 +455,7 @@ def prefix_np(table: Table, count: int, projections: str = "table", spaced: bool
     Read-only, cached per table."""
     if projections not in PROJECTIONS:
         raise ValueError(f"projections must be one of {PROJECTIONS}, got {projections!r}")
-    cache = _prefix_cache.setdefault(table, {})  # the sampler's device prefix and uniform_bits share it
+    cache = derived(table, "prefixes")  # the sampler's device prefix and uniform_bits share it
     key = (count, projections, bool(spaced) and projections == "nets")
     if key not in cache:
         t, i = np.divmod(np.arange(table.size * count), count)
@@ -489,8 +482,6 @@ def class_points_np(table: Table, projections: str = "table") -> np.ndarray:
 
 #: Largest enumeration (tiles x indices) :func:`uniform_bits` performs; above, the guarantee.
 UNIFORM_BITS_LIMIT = 1 << 20
-# Table -> {(index_range, ..., count): bits}
-_uniform_cache: weakref.WeakKeyDictionary[Table, dict[tuple, int]] = weakref.WeakKeyDictionary()
 
 
 def uniform_bits(table: Table, index_range: int, environment: bool = False, per_class: bool = False,
@@ -521,7 +512,7 @@ def uniform_bits(table: Table, index_range: int, environment: bool = False, per_
     index_range = integer("index_range", index_range, 0)
     count = index_range if count is None else integer("count", count, index_range)
     key = (index_range, bool(environment), bool(per_class), projections, count)
-    cache = _uniform_cache.setdefault(table, {})
+    cache = derived(table, "uniform levels")
     if key not in cache:
         if per_class:
             cache[key] = min(_enumerate_uniform_bits(table, 0, environment, c, projections)
@@ -541,7 +532,7 @@ def window_uniform_bits(table: Table, p: int, i: int, index_range: int, stride: 
     ``index_range`` 0: the index is not drawn (pixel sample j reads block j), and
     the least ``b`` over the blocks is returned.  Cached per table."""
     key = ("window", p, i, index_range, stride, bool(classes))
-    cache = _uniform_cache.setdefault(table, {})
+    cache = derived(table, "uniform levels")
     if key not in cache:
         W = window_sequences_np(table, p, i, stride, classes)
         if index_range:

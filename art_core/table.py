@@ -25,6 +25,7 @@ import hashlib
 import io
 import json
 import os
+import weakref
 import zipfile
 from pathlib import Path
 
@@ -33,7 +34,7 @@ import numpy as np
 from .ids import ThueMorseIDs, _log2_ratio
 from .snap import nominate, snap
 
-__all__ = ["Table", "TableError", "load_table", "tables", "random_table", "FORMAT_VERSION"]
+__all__ = ["Table", "TableError", "load_table", "tables", "random_table", "derived", "FORMAT_VERSION"]
 
 FORMAT_VERSION = 1
 TABLE_DIR = Path(__file__).with_name("tables")
@@ -245,6 +246,21 @@ def load_table(table=None, *, validate: bool = True) -> Table:
 
 
 _SHIPPED: dict = {}  # shipped name -> Table
+
+#: What is derived from a table -- projected prefixes, window sequences, uniform levels,
+#: net inverses, spaced flips, device copies -- per table and kind, freed with the table:
+#: the one cache of derived data (each module asks :func:`derived` for its part).
+_DERIVED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def derived(table: Table, kind: str) -> dict:
+    """The cache of ``table``'s derived data of one ``kind`` (a dict the caller fills).
+
+    >>> t = random_table()
+    >>> derived(t, "example") is derived(t, "example"), derived(t, "example") is derived(random_table(), "example")
+    (True, False)
+    """
+    return _DERIVED.setdefault(table, {}).setdefault(kind, {})
 
 
 def _read(path: Path, validate: bool) -> Table:

@@ -130,7 +130,8 @@ def test_descent_inside_the_renderer_equals_the_reference(tpath, monkeypatch):
     from art_core.device import DeviceTable
     table = art_core.load_table(tpath)
     monkeypatch.setattr(DeviceTable, "PREFIX_LIMIT", 0)
-    DeviceTable._cache.clear()
+    # device copies made anew, without the prefix
+    monkeypatch.setattr(art_core.table, "_DERIVED", __import__("weakref").WeakKeyDictionary())
     spp, pixels = 16, 4
     s = mi.load_dict({"type": "art", "sample_count": spp, "table": tpath, "randomize": "none",
                       "index_scramble": "none"})
@@ -139,7 +140,6 @@ def test_descent_inside_the_renderer_equals_the_reference(tpath, monkeypatch):
     ref = np.stack([sample_np(table, t, np.arange(spp), sy) for t in range(table.size) for sy in range(8)])
     for px in range(pixels):
         assert np.abs(ref - v[px][None]).max(axis=(1, 2)).min() < 2e-6
-    DeviceTable._cache.clear()
 
 
 def test_symbolic_descent_while_loop_equals_reference(tpath):

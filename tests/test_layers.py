@@ -195,3 +195,13 @@ def test_function_level_imports_are_counted():
     ``register``, and ``capture`` imports the package inside its functions: both are edges."""
     edges, _ = graph()
     assert "mitsuba_art.sampler" in edges["mitsuba_art"] and "mitsuba_art" in edges["mitsuba_art.capture"]
+
+
+def test_derived_table_data_has_one_cache():
+    """Every module asks ``art_core.table.derived`` for what it derives from a table: no
+    other module keeps a weak-keyed cache of tables (the adaptive sampler's, keyed by its
+    densities, is not a table's)."""
+    for name, path in modules().items():
+        if name in ("art_core.table", "art_core.adaptive_drjit"):
+            continue
+        assert "WeakKeyDictionary" not in path.read_text(), name

@@ -209,7 +209,8 @@ def test_the_claimed_uniform_level_holds_exactly_at_odd_and_even_m(N, monkeypatc
     F = prefix_np(t, N, "nets").reshape(-1, 2)
     counted = uniform_bits(t, N, projections="nets")
     assert _uniform_at(F, counted) and not _uniform_at(F, counted + 1)
-    monkeypatch.setattr(sequence, "_uniform_cache", __import__("weakref").WeakKeyDictionary())
+    import art_core.table
+    monkeypatch.setattr(art_core.table, "_DERIVED", __import__("weakref").WeakKeyDictionary())
     monkeypatch.setattr(sequence, "UNIFORM_BITS_LIMIT", 1)
     guarantee = uniform_bits(t, N, projections="nets")
     assert guarantee == m // 2 <= counted and _uniform_at(F, guarantee)

@@ -138,7 +138,7 @@ def test_corrupt_spaced_nets_file_caught_at_load(tmp_path, monkeypatch):
     data = (flips.NETS_DIR / f"{name}.npz").read_bytes()
     (tmp_path / f"{name}.npz").write_bytes(data[:len(data) // 3])
     monkeypatch.setattr(flips, "NETS_DIR", tmp_path)
-    monkeypatch.setattr(flips, "_flips_cache", type(flips._flips_cache)())
+    monkeypatch.setattr(art_core.table, "_DERIVED", __import__("weakref").WeakKeyDictionary())
     with pytest.raises(RuntimeError) as e:
         mi.load_dict({"type": "art", "sample_count": 16})
     assert f"{name}.npz" in str(e.value) and "spaced nets file" in str(e.value)

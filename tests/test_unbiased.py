@@ -167,7 +167,7 @@ def test_uniform_bits_are_exact_and_the_test_sees_one_too_many(p, dim, monkeypat
     chi2, dof = chi2_fine_cells(pts, fine)
     assert chi2 < dof + 5 * np.sqrt(2 * dof), chi2
     real = sequence._enumerate_uniform_bits
-    monkeypatch.setattr(sequence, "_uniform_cache", weakref.WeakKeyDictionary())
+    monkeypatch.setattr(art_core.table, "_DERIVED", weakref.WeakKeyDictionary())
     monkeypatch.setattr(sequence, "_enumerate_uniform_bits", lambda *args: real(*args) + 1)
     pts = light_samples({"type": "art"}, p, 1, pixels=pixels, seed=7, light_dimension=dim)[:, 0, 0]
     assert chi2_fine_cells(pts, fine)[0] > dof + 5 * np.sqrt(2 * dof)
@@ -652,7 +652,7 @@ def test_window_uniform_bits_are_exact_and_the_test_sees_one_too_many(p, k, monk
     chi2, dof = chi2_fine_cells(light_samples({"type": "art_tiled"}, p, k, pixels=pixels, seed=7)[:, 0, 0], b + 1)
     assert chi2 < dof + 5 * np.sqrt(2 * dof), chi2
     real = sequence._uniform_level
-    monkeypatch.setattr(sequence, "_uniform_cache", weakref.WeakKeyDictionary())
+    monkeypatch.setattr(art_core.table, "_DERIVED", weakref.WeakKeyDictionary())
     monkeypatch.setattr(sequence, "_uniform_level", lambda *args: real(*args) + 1)
     if k == 16:
         pts = light_samples({"type": "art_tiled"}, p, k, pixels=1 << 19, seed=7)[:, 0, 0]
