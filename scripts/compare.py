@@ -88,6 +88,7 @@ def main(argv=None):
         cfg = config(study, a)
         if a.readme:
             study.check_readme(a.readme)
+        summary = None
         if a.scene == "all":
             rows, summary, files = study.run_all(cfg)
             md = Path(files["summary_md"]).read_text()
@@ -102,7 +103,7 @@ def main(argv=None):
         if k != "scenes":
             print(f"{k:14s} {v}")
     if a.readme:
-        study.update_readme(a.readme, md, plot)
+        study.update_readme(a.readme, md, plot, summary_rows=summary)
         print(f"updated {a.readme}")
     return 0
 

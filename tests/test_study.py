@@ -298,3 +298,14 @@ def test_bias2_stderr_holds_when_every_pixel_shares_the_randomization():
         assert study._block_stderr(((imgs.mean(0) - ref) ** 2 - imgs.var(0, ddof=1) / 8)) < 1e-12
     assert 0.5 < np.mean(se) / np.std(est) < 2.0
     assert abs(np.mean(est)) < 3 * np.std(est) / np.sqrt(len(est))      # unbiased: no bias, none seen
+
+
+def test_the_readme_headline_states_the_ranges_of_the_summary():
+    rows = [{"integrator": "direct", "sampler": "art", "budget": b, "gmean_mse_vs_best_builtin": v}
+            for b, v in (("1x1", 1.01), ("4x1", 0.91), ("64x1", 0.69))]
+    rows += [{"integrator": "direct", "sampler": "art_tiled", "budget": "4x4", "gmean_mse_vs_best_builtin": 0.5},
+             {"integrator": "direct", "sampler": "art_tiled", "budget": "16x16", "gmean_mse_vs_best_builtin": 0.54},
+             {"integrator": "path", "sampler": "art", "budget": "4x1", "gmean_mse_vs_best_builtin": 2.0}]
+    h = study.study_headline(rows)
+    assert "0.69–1.01 at p × 1" in h and "0.50–0.54 at p × k" in h
+    assert study.study_headline(rows[:3]) == ""

@@ -114,6 +114,7 @@ from .report import (  # noqa: F401
     check_readme,
     markdown,
     replace_section,
+    study_headline,
     summarize,
     summary_markdown,
     update_readme,

@@ -247,7 +247,7 @@ def write_results(readme, markers, block: str, headline: str, image_dir: str = "
     return page
 
 
-def update_readme(readme, md, plot, image_dir="docs"):
+def update_readme(readme, md, plot, image_dir="docs", summary_rows=None):
     """The study's summary (the ART samplers' rows) and plot into ``docs/results.md``
     (:func:`write_results`), a pointer to it into the README between
     :data:`README_MARKERS`; every scene's table goes to ``docs/study.md`` and the plot to
@@ -264,6 +264,22 @@ def update_readme(readme, md, plot, image_dir="docs"):
     summary = md.split("\n### ", 1)[0].rstrip()
     block = (f"{art_rows(summary)}\n\nEvery sampler's row, and per scene with bias², variance and penumbra "
              f"MSE: [study.md](study.md).\n\n![MSE against shadow samples](softshadow_mse.png)")
-    headline = (f"The soft-shadow study of the shipped scenes (`direct` and `path`, every Mitsuba sampler): "
-                f"[{image_dir}/results.md]({image_dir}/results.md#the-soft-shadow-study).")
+    headline = (f"{study_headline(summary_rows)}The soft-shadow study of the shipped scenes (`direct` and `path`, "
+                f"every Mitsuba sampler): [{image_dir}/results.md]({image_dir}/results.md#the-soft-shadow-study).")
     write_results(readme, README_MARKERS, block, headline, image_dir)
+
+
+def study_headline(summary_rows) -> str:
+    """One sentence of the summary (:func:`summarize`): the range over the budgets of the
+    geometric mean over the scenes of ``art``'s (at p x 1) and ``art_tiled``'s (at p x k, k > 1)
+    MSE ÷ the best built-in under ``direct``; empty without them."""
+    def span(sampler, k_one):
+        v = [r["gmean_mse_vs_best_builtin"] for r in summary_rows or ()
+             if r["integrator"] == "direct" and r["sampler"] == sampler and (r["budget"].endswith("x1") == k_one)
+             and np.isfinite(r["gmean_mse_vs_best_builtin"])]
+        return f"{min(v):.2f}–{max(v):.2f}" if v else None
+    a, t = span("art", True), span("art_tiled", False)
+    if not (a and t):
+        return ""
+    return (f"Under `direct`, `art`'s MSE ÷ the best Mitsuba built-in rendering the same count is {a} at p × 1, "
+            f"`art_tiled`'s {t} at p × k (geometric means over the shipped scenes).  ")
