@@ -325,14 +325,16 @@ class Plan:
     @classmethod
     def make(cls, table: Table, count: int, projections: str = "auto", randomize: str = "owen",
              index_scramble: str = "permute", who: str = "ART", light_end: int = 1,
-             emitter_count: int = 1, film_table: Table | None = None) -> "Plan":
+             emitter_count: int = 1, film_table: Table | None = None, fit: tuple = ()) -> "Plan":
+        """The plan of ``count`` samples of ``table``; the projected prefixes must also fit
+        the tables in ``fit`` (the sampler's light-window table)."""
         count = integer("sample_count", count, 1, 2**31, who=who)
         for name, value, accepted in (("projections", projections, ("auto",) + PROJECTIONS),
                                       ("randomize", randomize, RANDOMIZE),
                                       ("index_scramble", index_scramble, INDEX_SCRAMBLES)):
             if value not in accepted:
                 raise ValueError(f"{who}: unknown {name!r} {value!r}; accepted values: {', '.join(accepted)}")
-        proj = resolve_projections(projections, count, randomize, [table], who)
+        proj = resolve_projections(projections, count, randomize, [table, *fit], who)
         strata = strata_for(table, count, index_scramble, projections)
         orthogonal = bool(strata) and strata[0] == strata[1] and odd_prime(strata[0])
         n = pow2(count)

@@ -10,12 +10,9 @@ from art_core.samples import (
     AUTO_PROJECTIONS,
     RANDOMIZE,
     STRATA_LIMIT,
-    net_orthogonal,
-    odd_prime,
+    Plan,
     paired_dimensions,
-    resolve_projections,
     split_strata,
-    strata_for,
 )
 from art_core.samples import INDEX_SCRAMBLES as SCRAMBLES
 from art_core.screen import SCREEN_POINTS, screen_levels
@@ -231,7 +228,14 @@ class SamplerConfig(GroupConfig):
                 raise ValueError(
                     f"art sampler: mode 'multiclass' takes one pixel sample per class: 'sample_count' must be "
                     f"{self.table.classes} for table {self.table.name!r}, got {spp}")
-        self.projections = self._projections(spp)
+        # what the progressive dimensions read: one plan, the NumPy engine's and references' too
+        used = (self.table,) if self.mode == "tiled" else ()
+        try:
+            self.plan = Plan.make(self.progressive_table, spp, self.projections_option, self.randomize,
+                                  self.index_scramble, who="art sampler", fit=used)
+        except TableError as e:
+            raise ValueError(f"art sampler: table {self.progressive_table.name!r}: {e}") from None
+        self.projections = self.plan.projections
         if self.projections == "nets":
             # read (and checksum) the spaced-nets files now, not at the first render
             from art_core.flips import net_flips
@@ -240,12 +244,11 @@ class SamplerConfig(GroupConfig):
                     net_flips(t)
                 except TableError as e:
                     raise ValueError(f"art sampler: table {t.name!r}: {e}") from None
-        self.strata = self._strata(spp)
-        # N = s^2, s an odd prime: the cells of every dimension after the film's are
-        # columns of a Bose orthogonal array over the film's cells (see the sampler)
-        self.orthogonal = bool(self.strata) and self.strata[0] == self.strata[1] and odd_prime(self.strata[0])
-        # N = 4^m >= 16 with nets: later dimensions' cells over GF(2^m) (see the sampler)
-        self.net_orthogonal = net_orthogonal(spp, self.projections, self.index_scramble)
+        # counts that are not powers of two: multi-jittered sets (strata); N = s^2, s an odd
+        # prime: later dimensions' cells are columns of a Bose orthogonal array over the
+        # film's; N = 4^m >= 16 with nets: over GF(2^m) (the constructions' docstrings)
+        self.strata, self.orthogonal = self.plan.strata, self.plan.orthogonal
+        self.net_orthogonal = self.plan.net_orthogonal
         if self.screen_space != "none":
             if spp & (spp - 1) or self.projections != "nets":
                 raise ValueError(f"art sampler: screen_space={self.screen_space!r} needs a power-of-two "
@@ -309,18 +312,6 @@ class SamplerConfig(GroupConfig):
         if (width == 0) != (height == 0):
             raise ValueError(f"art sampler: set both 'film_width' and 'film_height', got {width} x {height}")
         self.film_width, self.film_height = int(width), int(height)
-
-    def _strata(self, spp):
-        """``(s, t, stride)`` where a pixel's ``spp`` samples of a progressive dimension are a
-        correlated multi-jittered set (:func:`art_core.samples.strata_for`), else None."""
-        return strata_for(self.progressive_table, spp, self.index_scramble, self.projections_option)
-
-    def _projections(self, spp):
-        """The projections for ``spp`` pixel samples (:func:`art_core.samples.resolve_projections`):
-        projected sets come from the precomputed prefixes of the power of two >= spp, which
-        must fit the limit."""
-        used = [self.progressive_table] + ([self.table] if self.mode == "tiled" else [])
-        return resolve_projections(self.projections_option, spp, self.randomize, used, who="art sampler")
 
     @classmethod
     def from_properties(cls, props, spectral, mode=None, screen_space=None):
