@@ -352,7 +352,14 @@ def _frozen_and_plain(sc, seeds=(0, 1, 2)):
 
 dr = pytest.importorskip("drjit")
 
+#: dr.freeze before Dr.Jit 1.5 (Mitsuba 3.8 ships 1.3): replays can differ from plain renders
+#: in the last bit, and an exception raised inside a recording can abort the process
+#: (measured with 1.3.1); the README says frozen renders need Dr.Jit >= 1.5.
+needs_stable_freeze = pytest.mark.skipif(tuple(int(v) for v in dr.__version__.split(".")[:2]) < (1, 5),
+                                         reason="dr.freeze needs Dr.Jit >= 1.5")
 
+
+@needs_stable_freeze
 @pytest.mark.parametrize("plugin", ["zsobol", "ld_grouped"])
 def test_frozen_renders_equal_plain_renders(plugin):
     sc = scene({"type": plugin, "sample_count": 4}, emitter_samples=1)
@@ -363,6 +370,7 @@ def test_frozen_renders_equal_plain_renders(plugin):
     assert not np.array_equal(frozen[0], frozen[1])
 
 
+@needs_stable_freeze
 @pytest.mark.parametrize("plugin", ["art", "art_tiled", "art_multiclass", "art_screen"])
 def test_frozen_renders_of_art_are_refused_by_name(plugin):
     sc = scene({"type": plugin, "sample_count": 4}, emitter_samples=1)
