@@ -148,3 +148,16 @@ def test_full_means_the_ablations_and_at_least_24_seeds(monkeypatch):
         with pytest.raises(Stop):
             generalize.main(argv + ["--scenes", "thin_rods", "--counts", "4"])
         assert seen[-1].seeds == seeds and seen[-1].ablations == ("--full" in argv)
+
+
+def test_each_reference_setting_has_its_own_cache_file(tmp_path):
+    """A reference rendered at one resolution, budget or path depth is never reused at another."""
+    import dataclasses
+    cfg = corpus.CorpusConfig(scenes=("box_room",), out=str(tmp_path / "o"), cache=str(tmp_path / "c"))
+    entry = next(e for e in cfg.entries() if e.setting == "path")
+    base = corpus.reference_path(cfg, entry)
+    for change in ({"res": cfg.res * 2}, {"ref_spp": cfg.ref_spp + 1}, {"ref_passes": cfg.ref_passes + 1},
+                   {"max_depth": cfg.max_depth + 1}):
+        assert corpus.reference_path(dataclasses.replace(cfg, **change), entry) != base, change
+    other = next(e for e in cfg.entries() if e.setting != "path")
+    assert corpus.reference_path(cfg, other) != base

@@ -601,3 +601,29 @@ def test_paired_counts_work_in_passes_path_prb_and_spectral(tpath, spp, per_pass
         assert np.all(np.isfinite(img)) and img.mean() > 0
     finally:
         mi.set_variant("llvm_ad_rgb")
+
+
+@pytest.mark.parametrize("desc,attr,value", [
+    ({"type": "art", "sample_count": 16, "light_samples": 1}, "emitter_count", 3),
+    ({"type": "art", "sample_count": 9, "light_samples": 1}, "emitter_count", 2),
+    ({"type": "art_tiled", "sample_count": 4, "light_samples": 4}, "emitter_count", 3),
+    ({"type": "art_tiled", "sample_count": 4, "light_samples": 4}, "light_samples", 16)])
+def test_a_configuration_changed_after_loading_draws_as_if_loaded_so(desc, attr, value):
+    """check_scene resolves the emitters and the light group after the sampler is made (and
+    may have drawn): the next seed draws what a sampler loaded with that value draws."""
+    s = mi.load_dict(desc)
+    s.seed(3, 16 * 4)
+    s.next_2d()
+    if attr == "light_samples":
+        s.cfg.set_light_samples(value)
+    else:
+        setattr(s.cfg, attr, value)
+    fresh = mi.load_dict(dict(desc, **{attr: value}))
+    if attr == "emitter_count":
+        assert s.cfg.split_strata > 0
+    draws = []
+    for sampler in (s, fresh):
+        sampler.seed(3, 16 * 4)
+        draws.append([np.array(sampler.next_2d()) for _ in range(3)])
+    for a, b in zip(*draws):
+        np.testing.assert_array_equal(a, b)

@@ -538,3 +538,26 @@ def test_the_unbiasedness_check_sees_a_biased_sampler():
     check_unbiased(mi, make, {"type": "art", "sample_count": 4})
     with pytest.raises(AssertionError):
         check_unbiased(mi, lambda d: make(d, 1.05 if d["type"] == "art" else 1.0), {"type": "art", "sample_count": 4})
+
+
+@pytest.mark.parametrize("plugin", ["zsobol", "art_screen"])
+def test_a_film_that_samples_its_border_renders(plugin):
+    """With ``sample_border`` the integrator's wavefront covers the crop plus the filter's
+    border on each side: check_scene registers that size, and the render runs."""
+    T = mi.ScalarTransform4f
+    sc = mi.load_dict({
+        "type": "scene", "integrator": {"type": "direct", "emitter_samples": 1, "bsdf_samples": 0},
+        "sensor": {"type": "perspective", "fov": 50,
+                   "to_world": T().look_at(origin=[0, 3, 3], target=[0, 0, 0], up=[0, 1, 0]),
+                   "film": {"type": "hdrfilm", "width": 16, "height": 8, "sample_border": True,
+                            "rfilter": {"type": "gaussian", "stddev": 1.0}},
+                   "sampler": {"type": plugin, "sample_count": 4}},
+        "floor": {"type": "rectangle", "to_world": T().scale(3).rotate([1, 0, 0], -90)},
+        "light": {"type": "rectangle", "to_world": T().translate([0, 2.5, 0]).rotate([1, 0, 0], 90),
+                  "emitter": {"type": "area", "radiance": {"type": "rgb", "value": 4.0}}}})
+    b = int(sc.sensors()[0].film().rfilter().border_size())
+    assert b >= 2
+    s = mitsuba_art.check_scene(sc)
+    assert (s.cfg.film_width, s.cfg.film_height) == (16 + 2 * b, 8 + 2 * b)
+    img = np.asarray(mi.render(sc, seed=1))
+    assert img.shape[:2] == (8, 16) and np.isfinite(img).all() and img.mean() > 0

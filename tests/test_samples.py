@@ -121,3 +121,22 @@ def test_engine_sets_are_what_the_sampler_guarantees():
             x = ART(seed=seed, sample_count=N).random(N)
             assert len({(int(u * s), int(v * t)) for u, v in x}) == N
             assert all(len(set(np.floor(x[:, a] * N).astype(int))) == N for a in (0, 1))
+
+
+@pytest.mark.parametrize("N", [3, 5, 7, 9, 12, 25, 49, 100, 1000])
+def test_in_cell_keeps_every_offset_inside_its_cell(N):
+    """(c + local) / N in float32 stays inside its float32 cell [c / N, (c + 1) / N) (the
+    edges as the sampler computes them, c times the reciprocal), even for local just below
+    1, and NumPy's and Dr.Jit's agree bit for bit."""
+    import mitsuba as mi
+    mi.set_variant("llvm_ad_rgb")
+    from art_core.device import ONE_MINUS
+    from art_core.samples import _in_cell_np
+    from mitsuba_art.common import in_cell
+    c = np.arange(N)
+    for local in (np.float32(0), np.float32(0.5), ONE_MINUS):
+        u = _in_cell_np(c, np.full(N, local, np.float32), N)
+        rcp = np.float32(1.0 / N)
+        assert np.all(u >= c.astype(np.float32) * rcp) and np.all(u < (c + 1).astype(np.float32) * rcp), (N, local)
+        drjit = in_cell(mi.Float(c.astype(np.float32)), mi.Float(np.full(N, local)), N).numpy()
+        np.testing.assert_array_equal(u, drjit)

@@ -256,3 +256,19 @@ def test_the_pixel_order_is_a_bijection_and_every_window_holds_all_residues():
             assert not all(len(set(v)) == 4 for v in hashed)
         assert seen == set(range(16))
     dr.eval()
+
+
+def test_screen_uniform_levels_are_kept_per_count(monkeypatch):
+    """The uniform level of each count's screen sets, whatever was asked before (a cache
+    shared across counts would answer 2 spp with 1 spp's level)."""
+    import weakref
+
+    import art_core.table
+    t = art_core.load_table()
+    alone = {}
+    for n in (1, 2, 4):
+        monkeypatch.setattr(art_core.table, "_DERIVED", weakref.WeakKeyDictionary())
+        alone[n] = screen_uniform_bits(t, n)
+    monkeypatch.setattr(art_core.table, "_DERIVED", weakref.WeakKeyDictionary())
+    assert [screen_uniform_bits(t, n) for n in (1, 2, 4)] == [alone[1], alone[2], alone[4]]
+    assert alone[1] != alone[2]

@@ -309,3 +309,12 @@ def test_the_readme_headline_states_the_ranges_of_the_summary():
     h = study.study_headline(rows)
     assert "0.69–1.01 at p × 1" in h and "0.50–0.54 at p × k" in h
     assert study.study_headline(rows[:3]) == ""
+
+
+def test_radial_power_reads_each_ring_at_its_frequency():
+    """A spectrum equal to its radius comes back as power = frequency (ring k at k / n)."""
+    H = W = 32
+    fy, fx = np.meshgrid(np.fft.fftshift(np.fft.fftfreq(H)), np.fft.fftshift(np.fft.fftfreq(W)), indexing="ij")
+    f, P = study.radial_power(np.hypot(fx, fy))
+    assert f[0] == 1 / 32 and f[-1] == 0.5
+    np.testing.assert_allclose(P, f, atol=0.5 / 32)  # (the inner rings hold corners a little farther out)

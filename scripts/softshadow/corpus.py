@@ -181,10 +181,16 @@ def integrator(entry: Entry, scene, max_depth: int):
     return None
 
 
+def reference_path(cfg: CorpusConfig, entry: Entry) -> Path:
+    """Where the entry's reference is cached: one file per scene, setting, resolution,
+    reference budget and path depth (the scene files are checked from its metadata)."""
+    key = f"{entry.scene.stem}_{entry.setting}_{cfg.res}_{cfg.ref_spp}x{cfg.ref_passes}_d{cfg.max_depth}"
+    return Path(cfg.cache) / "corpus" / f"{key}.exr"
+
+
 def reference(cfg: CorpusConfig, entry: Entry):
     """The cached reference image of the entry and the variance of its mean (noise)."""
-    key = f"{entry.scene.stem}_{entry.setting}_{cfg.res}_{cfg.ref_spp}x{cfg.ref_passes}_d{cfg.max_depth}"
-    path = Path(cfg.cache) / "corpus" / f"{key}.exr"
+    path = reference_path(cfg, entry)
     files = {str(Path(k).relative_to(ROOT)) if Path(k).is_relative_to(ROOT) else k: v
              for k, v in scene_files(entry.scene).items()}
     if path.is_file():
