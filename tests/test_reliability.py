@@ -561,3 +561,44 @@ def test_a_film_that_samples_its_border_renders(plugin):
     assert (s.cfg.film_width, s.cfg.film_height) == (16 + 2 * b, 8 + 2 * b)
     img = np.asarray(mi.render(sc, seed=1))
     assert img.shape[:2] == (8, 16) and np.isfinite(img).all() and img.mean() > 0
+
+
+def test_a_1d_draw_at_the_light_groups_first_dimension_is_refused():
+    """The group's first dimension drawn as 1D (another integrator than direct) is refused
+    by name, as any of its dimensions is."""
+    s = mi.load_dict({"type": "art_tiled", "sample_count": 4, "light_samples": 4})
+    s.seed(0, 16)
+    s.next_2d()                                         # the film
+    with pytest.raises(RuntimeError, match="inside the light group .* drawn as a 1D sample"):
+        s.next_1d()
+
+
+@pytest.mark.parametrize("emitters,lattice", [(1, 0), (2, 0), (4, 0), (3, 16), (5, 16)])
+def test_the_grouped_lattice_is_kept_for_emitter_counts_that_do_not_divide_the_set(emitters, lattice):
+    """p k = 16 light samples: n emitters dividing 16 share the strata evenly (no lattice),
+    others get the lattice over the 16 strata."""
+    s = mi.load_dict({"type": "art_tiled", "sample_count": 4, "light_samples": 4, "emitter_count": emitters})
+    assert s.cfg.split_strata == lattice
+
+
+@pytest.mark.parametrize("size", [{"film_width": 8}, {"film_height": 8}])
+def test_half_a_film_size_is_refused(size):
+    with pytest.raises(Exception, match="set both 'film_width' and 'film_height'"):
+        mi.load_dict({"type": "art_screen", "sample_count": 4, **size})
+
+
+def test_load_file_keeps_the_integrators_pass_size(tmp_path):
+    """A scene file whose integrator renders in passes: load_file gives the sampler that
+    pass size, and a render at another spp keeps it (no longer automatic)."""
+    src = (ROOT / "scenes" / "bars.xml").read_text()
+    assert '<integrator type="direct">' in src
+    passes = '<integrator type="direct">\n        <integer name="samples_per_pass" value="2"/>'
+    (tmp_path / "bars.xml").write_text(src.replace('<integrator type="direct">', passes))
+    for inc in (ROOT / "scenes").glob("*"):
+        if inc.is_dir() and not (tmp_path / inc.name).exists():
+            (tmp_path / inc.name).symlink_to(inc)
+    scene = mitsuba_art.load_file(tmp_path / "bars.xml", sampler="art", spp=4, res=8)
+    cfg = scene.sensors()[0].sampler().cfg
+    assert cfg.samples_per_pass == 2 and not cfg.samples_per_pass_auto
+    img = np.asarray(mi.render(scene, spp=8))
+    assert np.isfinite(img).all() and cfg.samples_per_pass == 2

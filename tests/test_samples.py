@@ -64,7 +64,8 @@ def test_engine_is_one_pixel_of_art(N, randomize):
 @pytest.mark.parametrize("N,options", [
     (256, {}), (25, {}), (12, {}), (3, {}), (1, {}),
     (16, {"projections": "rooks"}), (16, {"projections": "table"}), (9, {"projections": "table"}),
-    (16, {"index_scramble": "xor"}), (12, {"index_scramble": "none"}), (8, {"index_scramble": "none"}),
+    (16, {"index_scramble": "xor"}), (12, {"index_scramble": "xor"}), (6, {"index_scramble": "xor"}),
+    (12, {"index_scramble": "none"}), (8, {"index_scramble": "none"}),
     (1024, {"randomize": "none"}),           # past the precomputed prefixes: the descent of Algorithm 2
     (2048, {"randomize": "owen"}),
     (16, {"emitter_count": 3}), (25, {"emitter_count": 3}), (9, {"emitter_count": 3})])  # lattice offsets

@@ -70,3 +70,13 @@ def test_screen_tile_search_ranks_every_tile_and_its_model_is_exact_at_the_limit
     assert model.pmse1(None, 1, 0) == 0.0
     with pytest.raises(SystemExit):
         script.main(["--spp", "2", "--out", str(tmp_path)])
+
+
+def test_argument_ranges_are_inclusive():
+    """Both bounds of a documented range are accepted; one past either is refused by name."""
+    import sys
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
+    from argcheck import in_range
+    assert in_range(10, 10, 26, "--lanes") is None and in_range(26, 10, 26, "--lanes") is None
+    assert "--lanes must be in [10, 26]" in in_range(27, 10, 26, "--lanes")
+    assert "--lanes" in in_range(9, 10, 26, "--lanes")
