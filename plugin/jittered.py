@@ -44,7 +44,7 @@ class MultiJittered:
 
     def point(self, s, dim):
         cfg, N, S, t = self.cfg, self.N, self.s, self.t
-        h0, h1, h2, h3 = s._keys(dim)
+        h0, h1, h2, h3 = s._keys(dim, known=s._known)
         c = s._index(h1 >> 3, h2)
         if cfg.orthogonal:
             c = dr.select((dim == 0) | (dim > cfg.paired_dimensions), c, self.orthogonal_cell(s, dim, h2))

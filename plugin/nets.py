@@ -57,7 +57,7 @@ class ProgressiveNets:
         # known while tracing is inside a recorded loop: never the film's)
         table = cfg.progressive_table if known == 0 else cfg.light_table
         n, depth, bits = self.constants(table)
-        h0, h1, h2, h3 = s._keys(dim)
+        h0, h1, h2, h3 = s._keys(dim, known=known)
         chunk = self.screen.chunk(s, h0, film=known == 0) if self.screen else None
         # dimensions 1 .. paired_dimensions take an orthogonal-array cell over the film's
         paired = cfg.net_orthogonal and known != 0 and (known is None or known <= cfg.paired_dimensions)

@@ -87,6 +87,7 @@ class PixelSampler(_Sampler):
         self.m_dimension = dr.opaque(mi.UInt32, 0)
         self._trace, self._dim, self._ended = [0, None], 0, None
         self._film_cell = self._film_chunk = None  # the film's cells, traced with its draw (see ProgressiveNets.point)
+        self.__dict__["_pixel_keys"] = {}  # per-pixel keys of this seed (see _keys)
         self._seeded = True
         self._seed_group()
 
@@ -294,6 +295,15 @@ class PixelSampler(_Sampler):
         r = dr.mul_hi(rot, mi.UInt32(N))
         return dr.select(perm + r >= N, perm + r - N, perm + r)
 
-    def _keys(self, dim, salt=0):
-        """Four 32-bit hashes of (pixel, dimension): one TEA and two cheap mixes."""
-        return hash4(self.m_pixel_seed, dim, salt)
+    def _keys(self, dim, salt=0, known=None):
+        """Four 32-bit hashes of (pixel, dimension): one TEA and two cheap mixes.  Where the
+        dimension is ``known`` while tracing and a pixel has several lanes, hashed once per
+        pixel and read per lane (the same values)."""
+        cache = self.__dict__.get("_pixel_keys")  # (made by seed(); a copy hashes per lane)
+        if known is None or cache is None or self.cfg.samples_per_pass < 4:
+            return hash4(self.m_pixel_seed, dim, salt)
+        if (known, salt) not in cache:
+            cache[known, salt] = self._per_pixel(
+                lambda seed: (mi.Vector4u(*hash4(seed, dr.opaque(mi.UInt32, known), salt)),), self._seed_of)[0]
+        v = cache[known, salt]
+        return v.x, v.y, v.z, v.w

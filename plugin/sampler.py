@@ -182,7 +182,7 @@ class ARTSampler(PixelSampler):
     # -- draws: dispatch to the constructions -----------------------------------
     def next_1d(self, active: bool | dr.auto.ad.Bool = True) -> dr.auto.ad.Float:
         dim = self._next_dimension("1d")
-        return self._constructions.progressive.draw_1d(self, dim, self._keys(dim, SALT_1D))
+        return self._constructions.progressive.draw_1d(self, dim, self._keys(dim, SALT_1D, known=self._known))
 
     def next_2d(self, active: bool | dr.auto.ad.Bool = True) -> mi.Point2f:
         dim = self._next_dimension("2d")

@@ -94,7 +94,8 @@ def test_reseeding_does_not_recompile(desc):
                                   {"type": "zsobol", "film_width": 8, "film_height": 8}])
 def test_every_dimension_runs_the_same_kernel(desc):
     """Outside the light group, the dimension is a kernel parameter: drawing dimension
-    after dimension (each evaluated on its own) compiles one kernel, not one per call."""
+    after dimension (each evaluated on its own) runs the same kernels -- the draw, and for
+    ``art`` the per-pixel keys -- not new ones per call."""
     s = mi.load_dict(dict(desc, sample_count=4))
     s.seed(0, 4 * 64)
     for _ in range(3):
@@ -104,8 +105,10 @@ def test_every_dimension_runs_the_same_kernel(desc):
         dr.kernel_history()  # clear
         for _ in range(4):
             dr.eval(s.next_2d())
-        hist = [h for h in dr.kernel_history() if h["type"] == dr.KernelType.JIT]
-        assert len(hist) == 4 and len({h["hash"] for h in hist}) == 1, hist
+        hist = [h["hash"] for h in dr.kernel_history() if h["type"] == dr.KernelType.JIT]
+        per_call = len(hist) // 4
+        assert len(hist) == 4 * per_call and per_call == (2 if desc["type"] == "art" else 1), hist
+        assert all(hist[i * per_call:(i + 1) * per_call] == hist[:per_call] for i in range(4)), hist
     finally:
         dr.set_flag(dr.JitFlag.KernelHistory, False)
 
