@@ -602,3 +602,33 @@ def test_load_file_keeps_the_integrators_pass_size(tmp_path):
     assert cfg.samples_per_pass == 2 and not cfg.samples_per_pass_auto
     img = np.asarray(mi.render(scene, spp=8))
     assert np.isfinite(img).all() and cfg.samples_per_pass == 2
+
+
+#: Every integer parameter's documented range, both ends accepted and one past each refused
+#: by name (the art sampler; ``bound`` values go in with what else they need).
+INTEGER_RANGES = [
+    ("seed", 0, 2**32 - 1, {}),
+    ("light_dimension", 1, 4, {}),
+    ("light_samples", 0, 1 << 16, {}),
+    ("emitter_count", 0, 1 << 20, {}),
+    ("film_width", 0, 1 << 16, {"film_height": 8}),
+    ("film_height", 0, 1 << 16, {"film_width": 8}),
+]
+
+
+@pytest.mark.parametrize("name,lo,hi,extra", INTEGER_RANGES, ids=[r[0] for r in INTEGER_RANGES])
+def test_every_integer_parameter_is_checked_at_both_ends(name, lo, hi, extra):
+    base = {"type": "art", "sample_count": 4, **extra}
+    for ok in (lo, hi):
+        if name.startswith("film_") and ok == 0:
+            continue  # (0 x 8 is half a film size: refused by its own check)
+        mi.load_dict(dict(base, **{name: ok}))
+    for bad in (lo - 1, hi + 1):
+        with pytest.raises(Exception, match=rf"'{name}' must be in \[{lo}, {hi}\]"):
+            mi.load_dict(dict(base, **{name: bad}))
+
+
+def test_sample_count_is_checked_at_its_lower_end():
+    mi.load_dict({"type": "art", "sample_count": 1})
+    with pytest.raises(Exception, match="'sample_count' must be"):
+        mi.load_dict({"type": "art", "sample_count": 0})
