@@ -42,7 +42,9 @@ class ProgressiveNets:
         cfg = self.cfg
         table = cfg.progressive_table if table is None else table
         if table not in self._plans:
-            if self.screen is None:
+            if self.screen is None and table is cfg.plan.table:  # the film's: the configuration's plan
+                bits = cfg.plan.bits
+            elif self.screen is None:  # the light variant's own flips
                 bits = uniform_bits(table, cfg.index_range, projections=cfg.projections, count=self.n)
             else:
                 bits = screen_uniform_bits(table, self.n)
