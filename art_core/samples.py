@@ -261,10 +261,11 @@ def _net_cell_np(plan: Plan, tile, sym: int, idx) -> tuple:
     return X >> np.uint32(32 - m), Y >> np.uint32(32 - m)
 
 
-def _net_orthogonal_index_np(plan: Plan, dim: int, keys, film_keys, j, tile: int, sym: int) -> np.ndarray:
+def _net_orthogonal_index_np(plan: Plan, dim: int, keys, film_keys, j, tile: int, sym: int,
+                             film_shape=None) -> np.ndarray:
     """The indices of dimension ``dim`` >= 1 at N = 4^m: the ones whose final cells are
     (pi(a + l1 b) + u, pi'(a + l2 b) + v) over GF(2^m), (a, b) the film's cells (the sampler's
-    ``_net_orthogonal_index``)."""
+    ``_net_orthogonal_index``); ``film_shape``: the film's (tile, symmetry), default keyed."""
     h0, h1, h2, h3 = (np.uint32(np.asarray(h).reshape(())) for h in keys)
     f0, f1, f2, _ = (np.uint32(np.asarray(h).reshape(())) for h in film_keys)
     table, n = plan.table, pow2(plan.count)
@@ -272,7 +273,8 @@ def _net_orthogonal_index_np(plan: Plan, dim: int, keys, film_keys, j, tile: int
     s = 1 << m
     film = scrambled_index_np(j, plan.count, plan.index_scramble, f1 >> np.uint32(3), f2)
     film_plan = plan if plan.film_table is None else dataclasses.replace(plan, table=plan.film_table)
-    a, b = _net_cell_np(film_plan, int(f0) % table.size, int(f1) & 7, film)
+    ft, fs = (int(f0) % table.size, int(f1) & 7) if film_shape is None else film_shape
+    a, b = _net_cell_np(film_plan, ft, fs, film)
     t = (dim - 1 + int(mul_hi_np(mix_np(f0 ^ np.uint32(OA_PAIR)), s - 1))) % (s - 1)
     l1, l2 = 1 + (2 * t) % (s - 1), 1 + (2 * t + 1) % (s - 1)
     mul = gf_mul_np(m)
@@ -400,10 +402,14 @@ def _fixed_point(plan: Plan, tile, index) -> tuple[np.ndarray, np.ndarray]:
             (lead(Y) | (P[..., 1] >> np.uint64(bits))).astype(np.uint32))
 
 
-def progressive_np(plan: Plan, keys, j, tile=None, symmetry=None, dim: int = 0, film_keys=None) -> np.ndarray:
+def progressive_np(plan: Plan, keys, j, tile=None, symmetry=None, dim: int = 0, film_keys=None,
+                   shift=None, owen_from=None, film_shape=None) -> np.ndarray:
     """Pixel samples ``j`` of a power-of-two-path dimension with keys ``(h0, h1, h2, h3)``:
     ``(len(j), 2)`` float32.  ``tile`` / ``symmetry`` replace ``h0 mod size`` / ``h1 & 7``.
-    With a ``net_orthogonal`` plan, dimension ``dim`` >= 1 needs the film's keys."""
+    With a ``net_orthogonal`` plan, dimension ``dim`` >= 1 needs the film's keys.
+    ``shift`` ``(kx, ky)`` replaces the shift of the digits below the uniform level by
+    one of every digit, ``owen_from`` the uniform level where the nested scramble starts
+    and ``film_shape`` the film's (tile, symmetry) (``screen_space='keys'``)."""
     h0, h1, h2, h3 = (np.uint32(np.asarray(h).reshape(())) for h in keys)
     table = plan.table
     tile = int(h0) % table.size if tile is None else tile
@@ -411,15 +417,17 @@ def progressive_np(plan: Plan, keys, j, tile=None, symmetry=None, dim: int = 0, 
     if plan.net_orthogonal and 1 <= dim <= plan.paired_dimensions:
         if film_keys is None:
             raise ValueError("an orthogonal-array dimension (dim >= 1) needs film_keys (the keys of dimension 0)")
-        idx = _net_orthogonal_index_np(plan, dim, keys, film_keys, j, tile, sym)
+        idx = _net_orthogonal_index_np(plan, dim, keys, film_keys, j, tile, sym, film_shape)
     else:
         idx = scrambled_index_np(j, plan.count, plan.index_scramble, h1 >> np.uint32(3), h2)
     X, Y = _fixed_point(plan, tile, idx.astype(np.int64))
     X, Y = apply_symmetry_digits_np(X, Y, sym)
-    if plan.randomize != "none":  # the digital shift of the digits below the uniform level
+    if shift is not None:
+        X, Y = X ^ np.uint32(shift[0]), Y ^ np.uint32(shift[1])
+    elif plan.randomize != "none":  # the digital shift of the digits below the uniform level
         mask = np.uint32((0xFFFFFFFF >> plan.bits) if plan.bits < 32 else 0)
         X, Y = X ^ ((h2 ^ h0) & mask), Y ^ (h3 & mask)
-    first = plan.bits + SHARED_SHIFT_DIGITS
+    first = (plan.bits if owen_from is None else owen_from) + SHARED_SHIFT_DIGITS
     if plan.randomize == "owen" and first < 32:  # the nested scramble of every digit from b + 3 down
         X = owen_digits_np(X, first, 32, mix_np(h0 ^ np.uint32(OWEN_X)))
         Y = owen_digits_np(Y, first, 32, mix_np(h3 ^ np.uint32(OWEN_Y)))

@@ -35,7 +35,7 @@ __all__ = ["set_default_table", "register", "check_variant", "check_scene", "loa
 
 #: The plugin names this package registers.
 SAMPLERS = ("art", "art_tiled", "art_multiclass", "art_screen", "art_tiled_screen", "art_multiclass_screen",
-            "ld_grouped", "ld_grouped_xor", "zsobol")
+            "art_keys", "ld_grouped", "ld_grouped_xor", "zsobol", "sobol_keys")
 
 _classes: dict = {}
 
@@ -85,15 +85,16 @@ def register(variant: str | None = None) -> None:
         return _classes[variant]
 
     def art(mode, screen=None):
-        name = "_".join(["art"] + ([mode] if mode else []) + (["screen"] if screen else []))
+        name = "_".join(["art"] + ([mode] if mode else []) + ([{"morton": "screen"}.get(screen, screen)] if screen else []))
         return lambda props: classes(name)["art"](props, mode=mode, screen_space=screen)
 
     constructors = {"art": art(None), "art_tiled": art("tiled"), "art_multiclass": art("multiclass"),
                     "art_screen": art(None, "morton"), "art_tiled_screen": art("tiled", "morton"),
-                    "art_multiclass_screen": art("multiclass", "morton"),
+                    "art_multiclass_screen": art("multiclass", "morton"), "art_keys": art(None, "keys"),
                     "ld_grouped": lambda props: classes("ld_grouped")["ld_grouped"](props),
                     "ld_grouped_xor": lambda props: classes("ld_grouped_xor")["ld_grouped"](props, scramble="xor"),
-                    "zsobol": lambda props: classes("zsobol")["zsobol"](props)}
+                    "zsobol": lambda props: classes("zsobol")["zsobol"](props),
+                    "sobol_keys": lambda props: classes("sobol_keys")["sobol_keys"](props)}
     for name in SAMPLERS:
         mi.register_sampler(name, constructors[name])
 

@@ -27,16 +27,17 @@ __all__ = ["Mode", "ScreenSpace", "Projections", "IndexScramble", "Randomize", "
 
 #: The option types (each tuple below lists its values, for the error messages).
 Mode = Literal["progressive", "tiled", "multiclass"]
-ScreenSpace = Literal["none", "morton"]
+ScreenSpace = Literal["none", "morton", "keys"]
 Projections = Literal["auto", "table", "rooks", "nets"]
 IndexScramble = Literal["permute", "xor", "none"]
 Randomize = Literal["owen", "digits", "none"]
 LDScramble = Literal["owen", "xor"]
 
 MODES = ("progressive", "tiled", "multiclass")
-#: How pixels relate: each its own randomization, or consecutive chunks of one ART
-#: sequence per block of pixels, in a randomized Morton order (Ahmed & Wonka 2020).
-SCREEN_SPACE = ("none", "morton")
+#: How pixels relate: each its own randomization; consecutive chunks of one ART sequence
+#: per block of pixels, in a randomized Morton order (Ahmed & Wonka 2020); or each its
+#: own set with a digital shift from an optimized key texture (Heitz et al. 2019).
+SCREEN_SPACE = ("none", "morton", "keys")
 #: What a pixel's N samples of a dimension are made: a net, N-rooks, or the table's own.
 PROJECTIONS = ("auto",) + CORE_PROJECTIONS
 #: Scrambling of the ``ld_grouped`` (0,2)-sequences.
@@ -158,6 +159,7 @@ class SamplerConfig(GroupConfig):
             raise ValueError(f"art sampler: unknown 'screen_space' {screen_space!r}; accepted values: "
                              f"{', '.join(SCREEN_SPACE)}")
         self.screen_space = screen_space
+        self.screen_blocks = screen_space == "morton"   # pixels share block sequences
         why = "the film's (crop) size in pixels; 0 = unset, filled by mitsuba_art.load_file/check_scene"
         self.set_film(integer("film_width", film_width, 0, 1 << 16, who="art sampler", why=why),
                       integer("film_height", film_height, 0, 1 << 16, who="art sampler", why=why))
@@ -192,7 +194,7 @@ class SamplerConfig(GroupConfig):
             self.progressive_table = self.table
         # the dimensions after the film's: the table's light flips where shipped (not with
         # screen_space, whose block sequences are the film's too)
-        self.light_table = light_table(self.progressive_table) if screen_space == "none" else self.progressive_table
+        self.light_table = self.progressive_table if self.screen_blocks else light_table(self.progressive_table)
         self.ablate: frozenset = frozenset()
         self.check_sample_count(self.sample_count)
 
@@ -201,14 +203,14 @@ class SamplerConfig(GroupConfig):
         if self.mode != "progressive" and self.window_side ** 2 != k:
             raise ValueError(f"art sampler: mode '{self.mode}' needs a square 'light_samples' "
                              f"(1, 4, 9, 16, 25, ...: an i x i window of tiles; 0 = auto), got {k}")
-        if getattr(self, "table_auto", False) and self.screen_space != "none":
+        if getattr(self, "table_auto", False) and self.screen_blocks:
             self.table = load_table(self._multiclass_for(self.sample_count))  # the windows now known
 
     def _multiclass_for(self, spp):
         """The shipped multi-class table for ``spp`` pixel samples: with ``screen_space`` the
         one of 4 ``spp`` classes where shipped and its windows of 4 ``spp`` k points are
         precomputed (2 x 2 pixels share a window's classes), else that of ``spp``."""
-        if self.screen_space != "none" and self.window_side >= 2:
+        if self.screen_blocks and self.window_side >= 2:
             try:
                 name = multiclass_table(4 * spp)
             except ValueError:
@@ -220,7 +222,7 @@ class SamplerConfig(GroupConfig):
     def check_sample_count(self, spp):
         super().check_sample_count(spp)  # >= 1 and a multiple of samples_per_pass, first
         blocks = self.table.classes // spp if self.mode == "multiclass" and self.table.classes % spp == 0 else 0
-        shared = blocks in (1, 4) and (blocks == 1 or self.screen_space != "none")
+        shared = blocks in (1, 4) and (blocks == 1 or self.screen_blocks)
         if self.mode == "multiclass" and not shared:
             if self.table_auto:
                 self.table = load_table(self._multiclass_for(spp))
@@ -249,13 +251,24 @@ class SamplerConfig(GroupConfig):
         # film's; N = 4^m >= 16 with nets: over GF(2^m) (the constructions' docstrings)
         self.strata, self.orthogonal = self.plan.strata, self.plan.orthogonal
         self.net_orthogonal = self.plan.net_orthogonal
-        if self.screen_space != "none":
+        if self.screen_blocks:
             if spp & (spp - 1) or self.projections != "nets":
                 raise ValueError(f"art sampler: screen_space={self.screen_space!r} needs a power-of-two "
                                  f"'sample_count' up to {SCREEN_POINTS // 4} with the net projections (pixels "
                                  f"share one precomputed (0, 2)-sequence), got sample_count={spp}, "
                                  f"projections={self.projections!r}: use screen_space='none'")
             self.screen_levels = screen_levels(spp)
+        if self.screen_space == "keys":
+            from art_core.screen_keys import KEY_COUNTS
+            if self.mode != "progressive" or spp not in KEY_COUNTS or self.randomize == "none":
+                raise ValueError(f"art sampler: screen_space='keys' needs mode 'progressive', a 'sample_count' in "
+                                 f"{', '.join(map(str, KEY_COUNTS))} (one key texture each) and randomize 'owen' or "
+                                 f"'digits', got mode={self.mode!r}, sample_count={spp}, randomize={self.randomize!r}")
+            from art_core.screen_keys import load_keys
+            try:  # read (and checksum) the texture now, not at the first render
+                load_keys("art", spp)
+            except TableError as e:
+                raise ValueError(f"art sampler: screen_space='keys': {e}") from None
 
     @property
     def paired_dimensions(self):
@@ -279,7 +292,7 @@ class SamplerConfig(GroupConfig):
         :func:`~art_core.sequence.window_stride` precomputes, in mode ``multiclass`` 1
         where the table has 4 p classes (2 x 2 pixels share a window); else 0 (each pixel
         its own window)."""
-        if self.screen_space == "none" or self.mode == "progressive" or self.projections != "nets":
+        if not self.screen_blocks or self.mode == "progressive" or self.projections != "nets":
             return 0
         if self.mode == "multiclass":
             K = int(self.table.classes == 4 * self.sample_count)
@@ -295,7 +308,7 @@ class SamplerConfig(GroupConfig):
         same offset for the pixel's samples (:func:`art_core.samples.split_strata`): with
         several emitters, a randomized set, per-pixel randomization, and in the grouped
         modes with k > 1 light samples a power-of-two p k (the pixel's group is one net)."""
-        if self.emitter_count < 2 or self.randomize == "none" or self.screen_space != "none":
+        if self.emitter_count < 2 or self.randomize == "none" or self.screen_blocks:
             return 0
         if self.grouped and self.light_samples > 1:
             M = self.sample_count * self.light_samples
@@ -317,7 +330,7 @@ class SamplerConfig(GroupConfig):
     def from_properties(cls, props, spectral, mode=None, screen_space=None):
         """Parse Mitsuba properties; ``mode`` presets the mode (the ``art_tiled`` and
         ``art_multiclass`` plugin names), whose light count then defaults to auto, and
-        ``screen_space`` the pixel order (the ``art_screen`` plugin name)."""
+        ``screen_space`` the pixel order (the ``art_screen`` and ``art_keys`` plugin names)."""
         known = {"sample_count": 4, "seed": 0, "table": _DEFAULTS["table"], "mode": mode or "progressive",
                  "light_samples": 0, "light_dimension": -1, "samples_per_pass": 0,
                  "index_scramble": "permute", "randomize": "owen", "projections": "auto",
@@ -330,7 +343,8 @@ class SamplerConfig(GroupConfig):
         if mode and values["mode"] != mode:
             raise ValueError(f"art sampler: plugin 'art_{mode}' has mode '{mode}', got mode={values['mode']!r}")
         if screen_space and values["screen_space"] != screen_space:
-            raise ValueError(f"art sampler: the '_screen' plugins have screen_space '{screen_space}', got "
+            suffix = {"morton": "_screen"}.get(screen_space, "_" + screen_space)
+            raise ValueError(f"art sampler: the '{suffix}' plugins have screen_space '{screen_space}', got "
                              f"screen_space={values['screen_space']!r}")
         cfg = cls(spectral=spectral, **values)
         cfg.set_ablate(ablate)
@@ -393,7 +407,7 @@ class ZSobolConfig(GroupConfig):
 
     def __init__(self, sample_count: int, seed: int = 0, film_width: int = 0, film_height: int = 0,
                  samples_per_pass: int = 0, spectral: bool = False) -> None:
-        who = "zsobol sampler"
+        who = f"{self.plugin} sampler"
         super().__init__(sample_count, seed, 1, -1, samples_per_pass, spectral)
         why = "the film's (crop) size in pixels; 0 = unset, filled by mitsuba_art.load_file/check_scene"
         self.set_film(integer("film_width", film_width, 0, 1 << 16, who=who, why=why),
@@ -418,3 +432,26 @@ class ZSobolConfig(GroupConfig):
     def from_properties(cls, props, spectral):
         known = {"sample_count": 4, "seed": 0, "film_width": 0, "film_height": 0, "samples_per_pass": 0}
         return cls(spectral=spectral, **cls.parse(props, known))
+
+
+class SobolKeysConfig(ZSobolConfig):
+    """The validated parameters of one ``sobol_keys`` sampler: a count with a key texture,
+    and the film size that numbers the lanes' pixels."""
+
+    plugin = "sobol_keys"
+
+    def set_film(self, width, height):
+        if (width == 0) != (height == 0):
+            raise ValueError(f"sobol_keys sampler: set both 'film_width' and 'film_height', got {width} x {height}")
+        self.film_width, self.film_height = int(width), int(height)
+
+    def check_sample_count(self, spp):
+        GroupConfig.check_sample_count(self, spp)
+        from art_core.screen_keys import KEY_COUNTS, load_keys
+        if spp not in KEY_COUNTS:
+            raise ValueError(f"sobol_keys sampler: 'sample_count' must be one of {', '.join(map(str, KEY_COUNTS))} "
+                             f"(one key texture each), got {spp}")
+        try:
+            load_keys("sobol", spp)
+        except TableError as e:
+            raise ValueError(f"sobol_keys sampler: {e}") from None

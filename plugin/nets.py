@@ -11,7 +11,9 @@ import numpy as np
 
 from art_core.device import DeviceTable, bits_to_float, gather_pair, to_unit
 from art_core.samples import OA_PAIR, OA_PERM_X, OA_PERM_Y, OA_X, OA_Y, fold_stratified, gf_mul_np, net_inverse_np
+from art_core.flips import SHARED_SHIFT_DIGITS
 from art_core.scramble import kensler_pow2, mix
+from art_core.screen_keys import KEY_DIGITS
 from art_core.screen import device_screen, screen_tiles, screen_uniform_bits
 from art_core.sequence import depth_for, prefix_np, sample_fixed, uniform_bits
 
@@ -24,8 +26,8 @@ class ProgressiveNets:
     h3`` of the dimension: h0 the tile (and shift and scramble), h1 the symmetry (3 bits)
     and index key, h2 the index rotation and x shift, h3 the y shift and scramble."""
 
-    def __init__(self, cfg, screen=None):
-        self.cfg, self.screen = cfg, screen
+    def __init__(self, cfg, screen=None, keys=None):
+        self.cfg, self.screen, self.keys = cfg, screen, keys
         self.n = pow2(cfg.sample_count)
         self.m = (self.n.bit_length() - 1) // 2     # the film's cells: 2^m x 2^m at n = 4^m
         self._plans: dict = {}
@@ -63,12 +65,17 @@ class ProgressiveNets:
         chunk = self.screen.chunk(s, h0, film=known == 0) if self.screen else None
         # dimensions 1 .. paired_dimensions take an orthogonal-array cell over the film's
         paired = cfg.net_orthogonal and known != 0 and (known is None or known <= cfg.paired_dimensions)
-        kx, ky = s._shift_keys(h2 ^ h0, h3, bits)
+        if self.keys:  # the image's tile and symmetry, the texel's shift (mitsuba_art.screen_keys)
+            tile, sym, kx, ky = self.keys.shape(s, dim)
+            sym = sym & 7
+            owen_from = KEY_DIGITS - SHARED_SHIFT_DIGITS
+        else:
+            tile, sym, (kx, ky), owen_from = h0, h1 & 7, s._shift_keys(h2 ^ h0, h3, bits), bits
         if paired:  # the tile's sample in the array's cell, read from its cell-ordered prefix
-            X, Y = self.read_cell(s, h0, self.paired_cell(s, dim, h1, h2, h3), chunk, table)
+            X, Y = self.read_cell(s, tile, self.paired_cell(s, dim, sym, h2, h3), chunk, table)
         if not paired or known is None:
             # the shift replaces every digit below `bits` <= 16: 16 stored digits suffice
-            Xj, Yj = self.read(s, h0, s._scrambled_index(h1 >> 3, h2), chunk, table)
+            Xj, Yj = self.read(s, tile, s._scrambled_index(h1 >> 3, h2), chunk, table)
             if paired:
                 own = (dim == 0) | (dim > cfg.paired_dimensions)
                 X, Y = dr.select(own, Xj, X), dr.select(own, Yj, Y)
@@ -76,14 +83,14 @@ class ProgressiveNets:
                 X, Y = Xj, Yj
         if cfg.net_orthogonal and known == 0:  # later dimensions read the film's cell from here
             s._film_chunk = None
-            s._film_cell = (*cell_after_symmetry(X, Y, h1 & 7, self.m),
+            s._film_cell = (*cell_after_symmetry(X, Y, sym, self.m),
                             dr.mul_hi(mix(h0 ^ OA_PAIR), mi.UInt32((1 << self.m) - 1)))
-        p = to_unit(X, Y, h1 & 7, kx, ky, s._scramble(bits, h0, h3))
+        p = to_unit(X, Y, sym, kx, ky, s._scramble(owen_from, h0, h3))
         return mi.Point2f(p.x, p.y)
 
     def read(self, s, h0, j, chunk=None, table=None):
         """The 32-bit digits (before the symmetry) of sample ``j < n`` of the tile keyed
-        by ``h0``: of its n-prefix in ``table`` (default: the film's), or with
+        by ``h0`` (the tile ``h0 mod size``): of its n-prefix in ``table`` (default: the film's), or with
         ``screen_space`` sample ``chunk * n + j`` of its block's sequence
         (:func:`art_core.screen.screen_prefix_np`)."""
         cfg = self.cfg
@@ -124,14 +131,13 @@ class ProgressiveNets:
             return v << 16, v & 0xFFFF0000
         return gather_pair(pre, j)
 
-    def film_cell(self, s, f0, f1, j):
-        """The film's final 2^m x 2^m cell (after the symmetry) of index ``j`` of the tile
-        and symmetry keyed by ``f0``, ``f1``: (cx, cy)."""
-        chunk = self.screen.chunk(s, f0, film=True) if self.screen else None
-        X, Y = self.read(s, f0, j, chunk)
-        return cell_after_symmetry(X, Y, f1 & 7, self.m)
+    def film_cell(self, s, tile, sym, chunk, j):
+        """The film's final 2^m x 2^m cell (after the symmetry, before the shift) of index
+        ``j`` of the tile keyed by ``tile`` under symmetry ``sym``: (cx, cy)."""
+        X, Y = self.read(s, tile, j, chunk)
+        return cell_after_symmetry(X, Y, sym, self.m)
 
-    def paired_cell(self, s, dim, h1, h2, h3):
+    def paired_cell(self, s, dim, sym, h2, h3):
         """The tile's own cell ``cy * 2^m + cx`` of dimension ``dim`` >= 1 for N = 4^m: the
         one whose final cell is (pi(a + l1 b) + u, pi'(a + l2 b) + v) over GF(2^m), (a, b) the
         film's cell -- two columns of the orthogonal array OA(s^2, s + 1, s, 2) (Bose),
@@ -145,7 +151,10 @@ class ProgressiveNets:
             a, b, start = s._film_cell
         else:  # drawn again
             f0, f1, f2, _ = s._keys(mi.UInt32(0))
-            a, b = self.film_cell(s, f0, f1, s._scrambled_index(f1 >> 3, f2))
+            chunk = self.screen.chunk(s, f0, film=True) if self.screen else None
+            tile, fsym = self.keys.shape(s, mi.UInt32(0))[:2] if self.keys else (f0, f1)
+            fsym = fsym & 7
+            a, b = self.film_cell(s, tile, fsym, chunk, s._scrambled_index(f1 >> 3, f2))
             start = dr.mul_hi(mix(f0 ^ OA_PAIR), mi.UInt32(S - 1))
         t = (dim - 1 + start) % (S - 1)
         products = dr.gather(mi.UInt32, self.pairs, t * S + b)  # l1 b | l2 b << 16
@@ -159,7 +168,6 @@ class ProgressiveNets:
             fx, fy = kensler_pow2(fx, S, mix(h2 ^ OA_PERM_X)), kensler_pow2(fy, S, mix(h3 ^ OA_PERM_Y))
         fx, fy = fx ^ u, fy ^ v
         # undo this dimension's symmetry (mirror, then swap) to the tile's own cell
-        sym = h1 & 7
         gx = fx ^ dr.select((sym & 1) != 0, mi.UInt32(S - 1), mi.UInt32(0))
         gy = fy ^ dr.select((sym & 2) != 0, mi.UInt32(S - 1), mi.UInt32(0))
         swap = (sym & 4) != 0

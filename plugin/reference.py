@@ -43,7 +43,7 @@ from art_core.sequence import apply_symmetry_digits_np, window_sequences_np, win
 from . import zsobol
 from .ld import GROUP_KEY
 
-__all__ = ["tiled_group_np", "screen_np", "WINDOW_KEY", "FILM_ORDER_KEY", "SCREEN_KEY",
+__all__ = ["tiled_group_np", "screen_np", "keys_np", "sobol_keys_np", "WINDOW_KEY", "FILM_ORDER_KEY", "SCREEN_KEY",
            "SHARED_PERMUTATIONS",
            "FILM_PERMUTATIONS"]
 
@@ -92,7 +92,7 @@ def _group_chunk(cfg, seed: int, pixel: int, g0, g1) -> np.ndarray:
     sequence, else j's scrambled index."""
     N = cfg.sample_count
     n, j = 1 << max(0, N - 1).bit_length(), np.arange(N, dtype=np.uint32)
-    if cfg.screen_space == "none":
+    if not cfg.screen_blocks:
         if cfg.net_orthogonal:
             a, c, m = _film_cell(cfg, seed, pixel, j, n)
             return zsobol.index_np(a, c, 0, m, 0, mix_np(g0 ^ np.uint32(FILM_ORDER_KEY))).astype(np.int64)
@@ -222,7 +222,7 @@ def screen_np(cfg, seed: int, x: int, y: int, dim: int) -> np.ndarray:
     symmetry, shift and nested scramble.  In the grouped modes (``art_tiled_screen``,
     ``art_multiclass_screen``) the film (``dim = 0``)."""
     N = cfg.sample_count
-    if cfg.screen_space == "none" or (cfg.mode != "progressive" and dim != 0):
+    if not cfg.screen_blocks or (cfg.mode != "progressive" and dim != 0):
         raise ValueError("screen_np covers the screen-space samplers' progressive dimensions (the grouped modes': "
                          "the film, dim = 0)")
     n = 1 << max(0, N - 1).bit_length()
@@ -275,7 +275,7 @@ def _tile_windows_np(cfg, seed: int, pixel: int, n: int) -> np.ndarray:
     plan = dataclasses.replace(Plan.make(table, N, cfg.projections, cfg.randomize, cfg.index_scramble),
                                digits=16 if cfg.randomize != "none" and gbits <= 16 else 32)
     key, rot = g0, g1
-    if cfg.screen_space != "none":  # the keys mixed with the pixel's code in its block (of one pixel here)
+    if cfg.screen_blocks:  # the keys mixed with the pixel's code in its block (of one pixel here)
         key, rot = _code_mixed(g0, np.uint32(0), 0x9E3779B9), _code_mixed(g1, np.uint32(0), 0x85EBCA6B)
     idx = scrambled_index_np(np.arange(N, dtype=np.uint32), N, cfg.index_scramble, key, rot).astype(np.int64)
     b, sym, owen = i.bit_length() - 1, ox & 7, cfg.randomize == "owen"
@@ -307,3 +307,55 @@ def _tile_windows_np(cfg, seed: int, pixel: int, n: int) -> np.ndarray:
             x, y = _in_cell_np(np.full(N, cx, np.float32), x, i), _in_cell_np(np.full(N, cy, np.float32), y, i)
         out[:, q, 0], out[:, q, 1] = x, y
     return out
+
+
+def _keys_shape(cfg, seed: int, x: int, y: int, dim: int, base: str):
+    """``screen_space='keys'``: dimension ``dim``'s image-wide keys ``(g0, g1)`` and pixel
+    (x, y)'s full shift ``(kx, ky)`` (:meth:`mitsuba_art.screen_keys.ScreenKeys.shape`)."""
+    from art_core.screen_keys import KEY_DIGITS, SIDE, load_keys
+
+    from .screen_keys import KEYS_SALT, OFFSET_KEY
+    bh = seed_hash(np.asarray([(cfg.seed + seed) & 0xFFFFFFFF], dtype=np.uint32))
+    g0, g1, g2, g3 = (np.uint32(h.reshape(-1)[0]) for h in hash4_np(bh, dim, KEYS_SALT))
+    o = int(mix_np(g0 ^ np.uint32(OFFSET_KEY)))
+    v = int(load_keys(base, cfg.sample_count).texture[(y + (o >> 16)) & (SIDE - 1), (x + o) & (SIDE - 1)])
+    top = 32 - KEY_DIGITS
+    return g0, g1, np.uint32(((v & (SIDE - 1)) << top) ^ int(g2)), np.uint32(((v >> KEY_DIGITS) << top) ^ int(g3))
+
+
+def keys_np(cfg, seed: int, x: int, y: int, dim: int) -> np.ndarray:
+    """What ``art_keys`` (``screen_space='keys'``, configuration ``cfg``) delivers to pixel
+    (x, y) of its film in the 2D draw of dimension ``dim``: ``(sample_count, 2)`` float32,
+    bit for bit -- ``art``'s set with the image's tile and symmetry and the texel's shift."""
+    import dataclasses
+
+    from art_core.samples import progressive_np
+    from art_core.screen_keys import KEY_DIGITS
+    pixel, j = y * cfg.film_width + x, np.arange(cfg.sample_count)
+    g0, g1, kx, ky = _keys_shape(cfg, seed, x, y, dim, "art")
+    plan = cfg.plan if dim == 0 else dataclasses.replace(cfg.plan, table=cfg.light_table,
+                                                         film_table=cfg.progressive_table)
+    f0, f1 = _keys_shape(cfg, seed, x, y, 0, "art")[:2]
+    s = (cfg.seed + seed) & 0xFFFFFFFF
+    return progressive_np(plan, pixel_keys(s, pixel, dim), j, int(g0) % plan.table.size, int(g1) & 7, dim,
+                          pixel_keys(s, pixel, 0), shift=(kx, ky), owen_from=KEY_DIGITS - SHARED_SHIFT_DIGITS,
+                          film_shape=(int(f0) % cfg.progressive_table.size, int(f1) & 7))
+
+
+def sobol_keys_np(cfg, seed: int, x: int, y: int, dim: int) -> np.ndarray:
+    """What ``sobol_keys`` delivers to pixel (x, y) in the 2D draw of dimension ``dim``:
+    ``(sample_count, 2)`` float32, bit for bit."""
+    from art_core.scramble import owen_np
+    from art_core.screen_keys import KEY_DIGITS
+    from art_core.sequence import sobol_np
+
+    from .ld import _index_np
+    s, n = (cfg.seed + seed) & 0xFFFFFFFF, cfg.sample_count
+    h0, h1, h2, h3 = (np.uint32(h.reshape(())) for h in pixel_keys(s, y * cfg.film_width + x, dim))
+    g0, g1, kx, ky = _keys_shape(cfg, seed, x, y, dim, "sobol")
+    i = _index_np(np.arange(n, dtype=np.uint32), n, h1, h2).astype(np.uint64)
+    X = owen_np(sobol_np(i, 0).astype(np.uint64), g0).astype(np.uint64) ^ np.uint64(kx)
+    Y = owen_np(sobol_np(i, 1).astype(np.uint64), g1).astype(np.uint64) ^ np.uint64(ky)
+    X = owen_digits_np(X, KEY_DIGITS, 32, mix_np(h0 ^ np.uint32(OWEN_X)))
+    Y = owen_digits_np(Y, KEY_DIGITS, 32, mix_np(h3 ^ np.uint32(OWEN_Y)))
+    return np.stack([bits_to_float_np(X), bits_to_float_np(Y)], -1)

@@ -35,6 +35,7 @@ from .jittered import MultiJittered
 from .nets import ProgressiveNets
 from .parameters import rst_table
 from .pixel import PixelSampler
+from .screen_keys import ScreenKeys
 from .screen_order import FILM_PERMUTATIONS, SHARED_PERMUTATIONS, ScreenOrder
 from .windows import LightWindows
 
@@ -51,14 +52,16 @@ class Constructions:
     screen: ScreenOrder | None                     #: the pixels' places in their blocks
     windows: LightWindows | None                   #: the tiled modes' light group
     emitters: EmitterLattice | None                #: the light group's lattice over several emitters
+    keys: ScreenKeys | None                        #: the pixels' shifts from a key texture
 
     @classmethod
     def make(cls, cfg) -> "Constructions":
-        screen = ScreenOrder(cfg) if cfg.screen_space != "none" else None
+        screen = ScreenOrder(cfg) if cfg.screen_blocks else None
+        keys = ScreenKeys(cfg) if cfg.screen_space == "keys" else None
         emitters = EmitterLattice(cfg) if cfg.split_strata else None
-        progressive = MultiJittered(cfg, emitters) if cfg.strata else ProgressiveNets(cfg, screen)
+        progressive = MultiJittered(cfg, emitters) if cfg.strata else ProgressiveNets(cfg, screen, keys)
         film = progressive if isinstance(progressive, ProgressiveNets) else None
-        return cls(progressive, screen, LightWindows(cfg, film) if cfg.grouped else None, emitters)
+        return cls(progressive, screen, LightWindows(cfg, film) if cfg.grouped else None, emitters, keys)
 
 
 class ARTSampler(PixelSampler):
@@ -100,9 +103,11 @@ class ARTSampler(PixelSampler):
         self.m_group_index = mi.UInt32(0)   # the sequence index every window tile gives sample j
         self.m_block_code = mi.UInt32(0)    # screen space: the pixel's Morton code in its block
         self.m_group_code = mi.UInt32(0)    # ... and in the block that shares its light window
+        self.m_texel = mi.UInt32(0)         # screen_space='keys': the pixel's texel (x | y << 7, mod 128)
 
     def _state(self) -> tuple[str, ...]:
-        return PixelSampler._state(self) + ("m_window", "m_group", "m_group_index", "m_block_code", "m_group_code")
+        return PixelSampler._state(self) + ("m_window", "m_group", "m_group_index", "m_block_code", "m_group_code",
+                                       "m_texel")
 
     @property
     def _constructions(self) -> Constructions:
@@ -131,6 +136,8 @@ class ARTSampler(PixelSampler):
         c = self._constructions
         if c.screen:
             c.screen.seed(self)
+        if c.keys:
+            c.keys.seed(self)
         if c.windows:
             c.windows.seed(self)
 
@@ -145,7 +152,7 @@ class ARTSampler(PixelSampler):
         the keys mixed with the pixel's Morton ``code``, default its block's: every pixel
         of a block orders its chunk its own way)."""
         mode = self.cfg.index_scramble
-        if self.cfg.screen_space != "none":
+        if self.cfg.screen_blocks:
             code = self.m_block_code if code is None else code
             key, rot = code_mixed(key, code, 0x9E3779B9), code_mixed(rot, code, 0x85EBCA6B)
         if mode == "permute":
@@ -198,7 +205,7 @@ class ARTSampler(PixelSampler):
         # cells with the film's (orthogonal arrays) or has its own set (counts that are not
         # powers of two; screen_space: the block sequence), it takes that dimension
         one_cell = cfg.light_samples == 1 and cfg.mode == "tiled" and (
-            cfg.strata or cfg.net_orthogonal or cfg.screen_space != "none")
+            cfg.strata or cfg.net_orthogonal or cfg.screen_blocks)
         if not c.windows or one_cell:
             return c.progressive.point(self, dim)
         q = self._group_position(dim)
@@ -389,10 +396,12 @@ class ZSobolSampler(PixelSampler):
 
 
 def make_classes(mi, dr):
-    """``{'art': ARTSampler, 'ld_grouped': LDGroupedSampler, 'zsobol': ZSobolSampler}`` for the
+    """``{'art': ARTSampler, 'ld_grouped': LDGroupedSampler, 'zsobol': ZSobolSampler, 'sobol_keys':
+    SobolKeysSampler}`` for the
     current variant: each class above with this variant's ``mi.Sampler`` as its base."""
     def bind(cls, base):  # the class's own namespace on this variant's base (nanobind takes one base)
         return type(cls.__name__, (base,), {k: v for k, v in vars(cls).items() if k not in ("__dict__", "__weakref__")})
     pixel = bind(PixelSampler, mi.Sampler)
+    from .sobol_keys import SobolKeysSampler
     return {"art": bind(ARTSampler, pixel), "ld_grouped": bind(LDGroupedSampler, pixel),
-            "zsobol": bind(ZSobolSampler, pixel)}
+            "zsobol": bind(ZSobolSampler, pixel), "sobol_keys": bind(SobolKeysSampler, pixel)}

@@ -114,7 +114,7 @@ class LightWindows:
         film's cell is, and the hashed code is a bijection of the cells.  Elsewhere (and
         with ``screen_space``) the permuted index j."""
         cfg = self.cfg
-        if not cfg.net_orthogonal or cfg.screen_space != "none":
+        if not cfg.net_orthogonal or cfg.screen_blocks:
             return s.m_group_index
         if s._film_chunk is not None:  # computed at this trace's first light draw
             return s._film_chunk
@@ -122,7 +122,8 @@ class LightWindows:
             a, b, _ = s._film_cell
         else:  # drawn again
             f0, f1, f2, _ = s._keys(mi.UInt32(0))
-            a, b = self.film.film_cell(s, f0, f1, s._scrambled_index(f1 >> 3, f2))
+            chunk = self.film.screen.chunk(s, f0, film=True) if self.film.screen else None
+            a, b = self.film.film_cell(s, f0, f1 & 7, chunk, s._scrambled_index(f1 >> 3, f2))
         chunk = zsobol.index_code(zsobol.morton(a, b), self.film.m, 0, mix(s.m_group.x ^ reference.FILM_ORDER_KEY))
         if s._film_cell is not None:
             s._film_chunk = chunk

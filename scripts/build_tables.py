@@ -9,6 +9,8 @@
                                                         # (and its light variant, ~1 min)
     python scripts/build_tables.py --nets --reuse       # only the prefix sizes the shipped files lack
     python scripts/build_tables.py --nets --check       # rebuild them, compare with the shipped checksums
+    python scripts/build_tables.py --keys               # the screen-space key textures (art_core.screen_keys),
+                                                        # ~40 s a count; --keys --check to verify them
 
 Tables go to ``art_core/tables/<name>.npz`` (``--out`` to change); a JSON report (timing,
 per-iteration jitter, spacing, checksum) and the unsnapped points of the last iteration
@@ -74,6 +76,37 @@ def build_nets(names, check: bool, out: Path, report: Path, progress: bool, reus
     return 1 if failures else 0
 
 
+def build_key_textures(check: bool, out: Path, report: Path, progress: bool) -> int:
+    """The screen-space key textures of every base and count (``art_core.screen_keys``), from
+    their recorded seeds; ``check``: rebuild and compare with the shipped checksums."""
+    from art_core import screen_keys
+    failures, rows = 0, []
+    for base in screen_keys.SHIPPED_KEYS:
+        for count in screen_keys.KEY_COUNTS:
+            t0 = time.perf_counter()
+            kt = screen_keys.build_keys(base, count, progress=progress)
+            wall = time.perf_counter() - t0
+            row = {"base": base, "count": count, "checksum": kt.checksum(), "wall_seconds": round(wall, 2),
+                   "energy": screen_keys.energy(kt.texture, screen_keys.conditional_errors(
+                       base, count, 2, 16, np.random.default_rng([7, count])))}
+            if check:
+                try:
+                    ok = screen_keys.load_keys(base, count).checksum() == kt.checksum()
+                except (TableError, ValueError) as e:
+                    ok = False
+                    print(f"{base} n={count}: cannot load the shipped texture: {e}")
+                failures += not ok
+                row["check"] = ok
+                print(f"{base} n={count} keys: {'OK' if ok else 'MISMATCH'} checksum {kt.checksum()[:16]} in {wall:.0f} s")
+            else:
+                path = kt.save(Path(out) / "keys" / f"{base}_n{count}.npz")
+                row["file"] = str(path)
+                print(f"{base} n={count} keys -> {path} in {wall:.0f} s")
+            rows.append(row)
+    (report / "keys.json").write_text(json.dumps(rows, indent=1))
+    return 1 if failures else 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--name", action="append", choices=sorted(SHIPPED),
@@ -88,6 +121,8 @@ def main(argv=None) -> int:
     ap.add_argument("--no-progress", action="store_true", help="no progress bars")
     ap.add_argument("--nets", action="store_true",
                     help="build the spaced flips of the net projections of the shipped tables instead")
+    ap.add_argument("--keys", action="store_true",
+                    help="build the screen-space key textures (art_core.screen_keys) instead")
     ap.add_argument("--reuse", action="store_true",
                     help="with --nets: keep the prefix sizes the shipped file already holds with the recorded "
                          "configuration and search only the others (the same file as a full build)")
@@ -98,6 +133,11 @@ def main(argv=None) -> int:
           args.seed is not None and not 0 <= args.seed < 2**32 and f"--seed must be in [0, 2^32), got {args.seed}")
     if args.reuse and (not args.nets or args.check):
         ap.error("--reuse goes with --nets and without --check (a check rebuilds every prefix)")
+    if args.keys:
+        if args.nets or args.name or args.seed is not None or args.iterations is not None:
+            ap.error("--keys builds the recorded textures; it does not combine with --nets/--name/--seed/--iterations")
+        args.report.mkdir(parents=True, exist_ok=True)
+        return build_key_textures(args.check, args.out, args.report, not args.no_progress)
     if args.nets:
         if args.seed is not None or args.iterations is not None:
             ap.error("--nets builds the recorded configuration; it does not combine with --seed/--iterations")

@@ -33,7 +33,8 @@ def main(argv=None):
     ap.add_argument("--settings", default=",".join(corpus.SETTINGS), help="direct, path, spectral")
     ap.add_argument("--counts", default=",".join(map(str, corpus.COUNTS)), help="pixel samples p (p x 1)")
     ap.add_argument("--samplers", default=",".join(d["samplers"].default),
-                    help=f"from art, {', '.join(corpus.BUILTINS)} and the ablations {', '.join(corpus.ABLATIONS)}")
+                    help=f"from art, {', '.join(corpus.BUILTINS)}, the screen-space samplers "
+                         f"{', '.join(corpus.SCREEN)} and the ablations {', '.join(corpus.ABLATIONS)}")
     ap.add_argument("--ablations", action="store_true", help="also every ablation of art (docs/corpus.md)")
     ap.add_argument("--scenes", default="", help="scene stems to keep (default: every scene of the halves)")
     ap.add_argument("--res", type=int, default=d["res"].default)

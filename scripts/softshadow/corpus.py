@@ -25,6 +25,7 @@ import numpy as np
 
 from .exr import read_exr, write_exr
 from .study import check_readme, check_writable, error_stats, render, scene_files, write_results
+from .study.metrics import perceptual_stats
 
 ROOT = Path(__file__).resolve().parents[2]
 CORPUS = ROOT / "scenes" / "corpus.json"
@@ -32,6 +33,9 @@ HALVES = ("tuning", "validation")
 SETTINGS = ("direct", "path", "spectral")
 COUNTS = (1, 4, 9, 16, 25, 49, 64)
 BUILTINS = ("independent", "stratified", "multijitter", "orthogonal", "ldsampler")
+#: The screen-space samplers, judged by their perceptual error ``pmse1`` (the mean square of
+#: the error image after a Gaussian of sigma 1 pixel) against ``zsobol``.
+SCREEN = ("zsobol", "art_keys", "sobol_keys", "art_screen")
 #: The ``art`` sampler with one mechanism switched: plugin name -> parameters it sets.
 ABLATIONS = {
     "art_randomize_digits": {"randomize": "digits"},        # a digital shift below the strata, no Owen digits
@@ -99,7 +103,7 @@ class CorpusConfig:
 
     def __post_init__(self):
         for name, values, accepted in (("halves", self.halves, HALVES), ("settings", self.settings, SETTINGS),
-                                       ("samplers", self.samplers, ("art",) + BUILTINS + tuple(ABLATIONS))):
+                                       ("samplers", self.samplers, ("art",) + BUILTINS + SCREEN + tuple(ABLATIONS))):
             bad = [v for v in values if v not in accepted] or ([] if values else ["(none)"])
             if bad:
                 raise ValueError(f"{name}: unknown {bad}; accepted: {', '.join(accepted)}")
@@ -138,6 +142,8 @@ class Cell:
     bias2: float
     bias2_stderr: float
     seconds: float
+    pmse1: float = math.nan
+    pmse1_stderr: float = math.nan
 
 
 # ---------------------------------------------------------------------------------
@@ -231,9 +237,11 @@ def render_cell(cfg: CorpusConfig, entry: Entry, sampler: str, count: int, ref, 
     integ = integrator(entry, scene, cfg.max_depth)
     t = time.perf_counter()
     imgs = [render(scene, seed, integ)[0] for seed in range(cfg.seeds)]
+    seconds = time.perf_counter() - t
     s = error_stats(imgs, ref, noise)
+    p = perceptual_stats(imgs, ref, sigmas=(1,))
     return Cell(entry.half, entry.scene.stem, entry.setting, sampler, count, s["mse_corrected"], s["mse_stderr"],
-                s["bias2"], s["bias2_stderr"], time.perf_counter() - t)
+                s["bias2"], s["bias2_stderr"], seconds, p["pmse1"], p["pmse1_stderr"])
 
 
 def code_digest() -> str:
@@ -398,6 +406,51 @@ def ablation_table(cells: list[Cell], half: str) -> str:
     return "\n".join(lines)
 
 
+def screen_rows(cells: list[Cell]) -> list[dict]:
+    """Per (entry, count) with ``zsobol``: each screen-space sampler's ``pmse1`` over
+    ``zsobol``'s and over ``sobol_keys``'s, and its MSE over ``art``'s (ratios and their
+    standard errors)."""
+    groups: dict = {}
+    for c in cells:
+        groups.setdefault((c.half, c.scene, c.setting, c.count), {})[c.sampler] = c
+    rows = []
+    for (half, scene, setting, count), g in sorted(groups.items()):
+        for name in ("art_keys", "sobol_keys", "art_screen"):
+            if name not in g or "zsobol" not in g:
+                continue
+            a, row = g[name], {"half": half, "scene": scene, "setting": setting, "count": count, "sampler": name}
+            for key, other, attr in (("pmse1_vs_zsobol", "zsobol", "pmse1"), ("pmse1_vs_sobol_keys", "sobol_keys",
+                                                                                 "pmse1"), ("mse_vs_art", "art", "mse")):
+                b = g.get(other)
+                if b is None or other == name:
+                    continue
+                r = getattr(a, attr) / getattr(b, attr)
+                row[key] = r
+                row[key + "_stderr"] = r * math.hypot(getattr(a, attr + "_stderr") / getattr(a, attr),
+                                                      getattr(b, attr + "_stderr") / getattr(b, attr))
+            rows.append(row)
+    return rows
+
+
+def screen_table(rows: list[dict], half: str, name: str = "art_keys") -> str:
+    """Markdown: per entry and count, ``pmse1 ÷ zsobol / ÷ sobol_keys / MSE ÷ art``, and
+    the geometric means per count."""
+    h = [r for r in rows if r["half"] == half and r["sampler"] == name]
+    counts = sorted({r["count"] for r in h})
+    cell = {(r["scene"], r["setting"], r["count"]): r for r in h}
+    fmt = lambda r, k: f"{r[k]:.2f}" if k in r else "—"  # noqa: E731
+    lines = ["| scene / setting | " + " | ".join(f"{c} spp" for c in counts) + " |", "|---|" + "---|" * len(counts)]
+    for scene, setting in sorted({(r["scene"], r["setting"]) for r in h}):
+        vals = [("—" if (r := cell.get((scene, setting, c))) is None else
+                 f"{fmt(r, 'pmse1_vs_zsobol')} / {fmt(r, 'pmse1_vs_sobol_keys')} / {fmt(r, 'mse_vs_art')}")
+                for c in counts]
+        lines.append(f"| {scene} / {setting} | " + " | ".join(vals) + " |")
+    means = [" / ".join(f"{geomean(r[k] for r in h if r['count'] == c and k in r):.2f}"
+                        for k in ("pmse1_vs_zsobol", "pmse1_vs_sobol_keys", "mse_vs_art")) for c in counts]
+    lines.append("| **geometric mean** | " + " | ".join(means) + " |")
+    return "\n".join(lines)
+
+
 def markdown(cells: list[Cell]) -> str:
     rs = ratios(cells)
     s = summary(rs)
@@ -414,6 +467,11 @@ def markdown(cells: list[Cell]) -> str:
                   + ", ".join(f"{k} spp {x:.3f}" for k, x in v["by_count"].items()) + ".", "",
                   ratio_table(rs, half), "",
                   "Cells that lose: " + ("; ".join(v["losses"]) if v["losses"] else "none") + ".", ""]
+        srows = screen_rows(cells)
+        for name in ("art_keys", "art_screen"):
+            if any(r["half"] == half and r["sampler"] == name for r in srows):
+                parts += [f"### Screen-space error ({half}): `{name}`'s `pmse1` ÷ `zsobol`'s / ÷ `sobol_keys`'s / "
+                          f"its MSE ÷ `art`'s", "", screen_table(srows, half, name), ""]
         if any(c.sampler in ABLATIONS for c in cells):
             parts += [f"### Ablation ({half}): MSE with the mechanism switched ÷ the default `art`'s", "",
                       ablation_table(cells, half), ""]
@@ -430,6 +488,13 @@ def write(cfg: CorpusConfig, cells: list[Cell]) -> Path:
             w = csv.DictWriter(f, fieldnames=fields)
             w.writeheader()
             w.writerows(dataclasses.asdict(r) for r in rows)
+    srows = screen_rows(cells)
+    if srows:
+        fields = sorted({k for r in srows for k in r}, key=lambda k: (k not in srows[0], k))
+        with open(out / "screen.csv", "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=fields)
+            w.writeheader()
+            w.writerows(srows)
     config = {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(cfg).items()}
     (out / "summary.json").write_text(json.dumps({"config": config, "summary": summary(ratios(cells))}, indent=1))
     md = markdown(cells)

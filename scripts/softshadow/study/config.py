@@ -8,6 +8,8 @@ import math
 from pathlib import Path
 from typing import NamedTuple
 
+from art_core.screen_keys import KEY_COUNTS
+
 MITSUBA_SAMPLERS = ("independent", "stratified", "multijitter", "orthogonal", "ldsampler")
 
 
@@ -20,14 +22,17 @@ YARDSTICKS = ("ld_grouped", "ld_grouped_xor")
 
 
 #: The screen-space yardstick (Ahmed & Wonka 2020): the anchor of the perceptual error.
-#: ``art_screen``: the ``art`` sampler with ``screen_space='morton'``.
-SCREEN_SAMPLERS = ("zsobol", "art_screen", "art_tiled_screen", "art_multiclass_screen")
+#: ``art_screen``: the ``art`` sampler with ``screen_space='morton'``; ``art_keys`` with
+#: ``screen_space='keys'``, and its yardstick ``sobol_keys`` (Owen-Sobol, the same keys).
+SCREEN_SAMPLERS = ("zsobol", "art_keys", "art_screen", "art_tiled_screen", "art_multiclass_screen", "sobol_keys")
+#: The counts with a key texture (``art_keys``, ``sobol_keys``).
+KEY_SAMPLERS = ("art_keys", "sobol_keys")
 
 
 ALL_SAMPLERS = ART_SAMPLERS + YARDSTICKS + SCREEN_SAMPLERS + MITSUBA_SAMPLERS
 
 
-DEFAULT_SAMPLERS = ART_SAMPLERS + YARDSTICKS + SCREEN_SAMPLERS[:3] + MITSUBA_SAMPLERS
+DEFAULT_SAMPLERS = ART_SAMPLERS + YARDSTICKS + SCREEN_SAMPLERS[:4] + SCREEN_SAMPLERS[5:] + MITSUBA_SAMPLERS
 
 
 #: The perceptual error: the error image filtered by a normalized Gaussian of these sigmas
@@ -37,7 +42,7 @@ PSF_SIGMAS = (1, 2)
 
 
 #: The samplers of the error-spectrum figure, in this order (those the study has).
-SPECTRUM_SAMPLERS = ("independent", "ldsampler", "ld_grouped", "zsobol", "art", "art_screen")
+SPECTRUM_SAMPLERS = ("independent", "ldsampler", "ld_grouped", "zsobol", "art", "art_screen", "art_keys", "sobol_keys")
 
 
 #: Samplers of the ``path`` setting (the light groups serve ``direct`` only).
@@ -238,6 +243,8 @@ def _cell(cfg: StudyConfig, s: str, b: Budget, table) -> list[Cell]:
         raise ValueError(f"budget {b}: sampler {s} needs a square light count k (1, 4, 9, 16, ...)")
     if s.endswith("_screen") and b.p & (b.p - 1):
         return []  # the screen-space order serves power-of-two pixel-sample counts
+    if s in KEY_SAMPLERS and b.p not in KEY_COUNTS:
+        return []  # the key textures serve the counts of KEY_COUNTS
     if s in SCREEN_SAMPLERS and cfg.screen_budgets is not None and b not in cfg.screen_budgets:
         return [Cell(s, b, 0, f"{s}: left out at {b} (the screen-space samplers render the perceptual budgets, "
                               f"--screen-budgets)")]
