@@ -6,25 +6,30 @@ the error of an image is blue noise (Heitz, Belcour, Ostromoukhov, Coeurjolly, I
 "A Low-Discrepancy Sampler that Distributes Monte Carlo Errors as a Blue Noise in Screen
 Space"; Belcour & Heitz 2021: one key set per sample count).
 
-**The construction.**  Per dimension ``d`` and render seed, the image shares one tile
-(or Sobol scramble) and symmetry -- the set's shape -- and one uniform 32-digit shift
-``delta_d`` per axis; pixel ``p`` XORs its set with ``texel(p + o_d) << (32 - KEY_DIGITS)``
-and ``delta_d``, ``o_d`` a uniform toroidal offset into the 128 x 128 texture, and its
-digits from ``KEY_DIGITS`` down are drawn apart per pixel (a nested scramble).
+**The construction.**  A count's texture fixes the set's *shape* -- one tile and
+symmetry of the default table (base ``'art'``; its light variant in the dimensions after
+the film's), or one Owen scramble of the first two
+Sobol dimensions (``'sobol'``) -- and holds, per texel of a 128 x 128 torus, the leading
+``KEY_DIGITS`` binary digits per axis of a digital shift.  In dimension ``d`` pixel ``p``
+XORs the shape's points with ``texel(p + o_d) << (32 - KEY_DIGITS)``, ``o_d`` a uniform
+toroidal offset per dimension and render seed; its digits from ``KEY_DIGITS`` down are
+drawn per pixel (a nested scramble, or a digital shift), and its samples take the
+shape's points in the pixel's own random order.
 
-**Uniform.**  ``delta_d`` is uniform and independent of everything else, so every
-sample is uniform whatever the texture holds; the ``delta_d`` of different dimensions
-are independent, so a sample's dimensions are jointly uniform.  A pixel's set is
-marginally the sampler's set under a uniform digital shift of every digit: its texel is
-uniform over the texture, a permutation of all ``4^KEY_DIGITS`` values.
+**Uniform.**  The texture is a permutation of all ``4^KEY_DIGITS`` shifts, so under the
+uniform offset a pixel's shift is uniform in its leading digits and the per-pixel
+randomization makes the rest uniform: every sample is uniform, whatever the shape.  The
+offsets of different dimensions are independent, so a sample's dimensions are jointly
+uniform.  Each pixel's set is one of the sampler's own sets, digit for digit: the
+shape's net under a uniform digital shift.
 
 **The texture** (:func:`build_keys`) minimizes ``sum_{p != q} W(p - q) <e_p, e_q>``
 over the assignment of the ``2^14`` shifts to texels, ``e_p`` the errors of the
 pixel's set on training integrands (heavisides, Gaussians and soft-shadow-like
-visibility of discs and bars) under random shapes and ``delta``, and ``W`` the Gaussian
-of sigma sqrt 2 -- the Gaussian of sigma 1 convolved with itself, so that the energy is
-the expected ``pmse1`` (the mean square of the error image after a Gaussian of sigma 1).
-Greedy swaps of texel pairs keep the permutation.
+visibility of discs and bars) and ``W`` the Gaussian of sigma sqrt 2 -- the Gaussian of
+sigma 1 convolved with itself, so that the energy is the expected ``pmse1`` (the mean
+square of the error image after a Gaussian of sigma 1).  Swaps of texel pairs keep the
+permutation; the shape is the candidate of lowest mean square error.
 """
 
 from __future__ import annotations
@@ -39,7 +44,7 @@ import numpy as np
 from .table import TABLE_DIR, TableError, read_npz, write_npz
 
 __all__ = ["SIDE", "KEY_DIGITS", "KEY_COUNTS", "SHIPPED_KEYS", "KeyTexture", "build_keys", "load_keys",
-           "key_sets_np", "training_integrands", "energy", "KEYS_DIR"]
+           "key_sets_np", "shape_points_np", "training_integrands", "energy", "KEYS_DIR"]
 
 #: Texels per side of a key texture (its offset wraps around).
 SIDE = 128
@@ -48,26 +53,28 @@ KEY_DIGITS = 7
 #: The sample counts with a key texture.
 KEY_COUNTS = (1, 2, 4, 8, 16, 32, 64)
 KEYS_DIR = TABLE_DIR / "keys"
-KEYS_FORMAT = "art-keys-1"
-#: The recorded build of every shipped texture: base set -> (seed, shape trials,
-#: integrands per trial, greedy rounds); the base ``"art"`` is the default table's.
-SHIPPED_KEYS = {"art": dict(seed=20261224, trials=8, integrands=16, rounds=1500),
-                "sobol": dict(seed=20261225, trials=8, integrands=16, rounds=1500)}
+KEYS_FORMAT = "art-keys-2"
+#: The recorded build of every shipped texture: base set -> (seed, candidate shapes,
+#: feature draws, integrands per draw, swap rounds); the base ``"art"`` is the default table's.
+SHIPPED_KEYS = {"art": dict(seed=20261224, shapes=64, trials=8, integrands=16, rounds=1500),
+                "sobol": dict(seed=20261225, shapes=64, trials=8, integrands=16, rounds=1500)}
 _M32 = np.uint64(0xFFFFFFFF)
 
 
 @dataclasses.dataclass(eq=False)
 class KeyTexture:
-    """One count's texture: ``texture[y, x]`` the shift ``kx | ky << KEY_DIGITS``."""
+    """One count's texture: ``texture[y, x]`` the shift ``kx | ky << KEY_DIGITS``, and the
+    ``shape`` it shifts (:func:`key_sets_np`)."""
 
     base: str
     count: int
+    shape: tuple
     texture: np.ndarray
     provenance: dict
 
     def _meta(self) -> dict:
         return {"format": KEYS_FORMAT, "base": self.base, "count": self.count, "side": SIDE,
-                "key_digits": KEY_DIGITS, "provenance": self.provenance}
+                "key_digits": KEY_DIGITS, "shape": [int(v) for v in self.shape], "provenance": self.provenance}
 
     def checksum(self) -> str:
         """SHA-256 over the texture and the metadata."""
@@ -87,7 +94,8 @@ class KeyTexture:
     def save(self, path) -> Path:
         """Write a byte-reproducible ``.npz`` file."""
         meta = dict(self._meta(), checksum=self.checksum())
-        return write_npz(path, {"texture": self.texture.astype(np.uint16), "meta": np.array(json.dumps(meta, sort_keys=True))})
+        return write_npz(path, {"texture": self.texture.astype(np.uint16),
+                                "meta": np.array(json.dumps(meta, sort_keys=True))})
 
 
 def keys_path(base: str, count: int) -> Path:
@@ -116,7 +124,8 @@ def load_keys(base: str, count: int, path=None) -> KeyTexture:
     entries = read_npz(path, "key texture file")
     try:
         meta = json.loads(str(entries["meta"].ravel()[0]))
-        kt = KeyTexture(meta["base"], int(meta["count"]), entries["texture"].astype(np.uint16), meta["provenance"])
+        kt = KeyTexture(meta["base"], int(meta["count"]), tuple(int(v) for v in meta["shape"]),
+                        entries["texture"].astype(np.uint16), meta["provenance"])
     except (KeyError, TypeError, ValueError) as e:
         raise TableError(f"key texture file {path}: unreadable metadata ({e})") from None
     if meta.get("format") != KEYS_FORMAT or (kt.base, kt.count) != (base, count):
@@ -142,42 +151,45 @@ def _owen_below(V, first: int, seeds) -> np.ndarray:
 
 def key_sets_np(base: str, count: int, shifts, shape, rng) -> tuple[np.ndarray, np.ndarray]:
     """The ``count`` points (``(P, count)`` x and y in [0, 1)) of pixels with texel values
-    ``shifts`` (``P`` ints) under one image-wide ``shape``: ``(tile, symmetry, dx, dy)`` of
-    the default table (base ``'art'``, its net prefix) or ``(seed_x, seed_y, dx, dy)`` of
-    an Owen-scrambled Sobol net (``'sobol'``); digits from ``KEY_DIGITS`` down drawn per
-    pixel from ``rng``."""
+    ``shifts`` (``P`` ints) and ``shape``: ``(tile, symmetry)`` of the default table's light
+    variant (base ``'art'``, its net prefix) or the Owen seeds ``(seed_x, seed_y)`` of a Sobol net
+    (``'sobol'``); digits from ``KEY_DIGITS`` down drawn per pixel from ``rng``."""
     shifts = np.asarray(shifts, dtype=np.int64)
     P = len(shifts)
-    a, b, dx, dy = shape
-    if base == "art":
-        from .samples import Plan
-        from .sequence import prefix_np
-        from .table import load_table
-        table = load_table(None)
-        plan = Plan.make(table, count)
-        pre = prefix_np(table, count, plan.projections)[a, :count].astype(np.uint64)
-        X, Y = (pre[:, 1], pre[:, 0]) if b & 4 else (pre[:, 0], pre[:, 1])
-        X, Y = X ^ (_M32 if b & 1 else np.uint64(0)), Y ^ (_M32 if b & 2 else np.uint64(0))
-    else:
-        from .scramble import owen_np
-        from .sequence import sobol_np
-        i = np.arange(count, dtype=np.uint64)
-        X = owen_np(sobol_np(i, 0).astype(np.uint64), np.uint64(a)).astype(np.uint64)
-        Y = owen_np(sobol_np(i, 1).astype(np.uint64), np.uint64(b)).astype(np.uint64)
+    X, Y = shape_points_np(base, count, shape)
     top = np.uint64(32 - KEY_DIGITS)
-    X = X[None, :] ^ ((shifts & ((1 << KEY_DIGITS) - 1)).astype(np.uint64) << top)[:, None] ^ np.uint64(dx)
-    Y = Y[None, :] ^ ((shifts >> KEY_DIGITS).astype(np.uint64) << top)[:, None] ^ np.uint64(dy)
+    X = X[None, :] ^ ((shifts & ((1 << KEY_DIGITS) - 1)).astype(np.uint64) << top)[:, None]
+    Y = Y[None, :] ^ ((shifts >> KEY_DIGITS).astype(np.uint64) << top)[:, None]
     X = _owen_below(X, KEY_DIGITS, rng.integers(0, 2**32, P, dtype=np.uint64))
     Y = _owen_below(Y, KEY_DIGITS, rng.integers(0, 2**32, P, dtype=np.uint64))
     return (X >> np.uint64(8)) * 2.0**-24, (Y >> np.uint64(8)) * 2.0**-24
 
 
+def shape_points_np(base: str, count: int, shape) -> tuple[np.ndarray, np.ndarray]:
+    """The 32-bit digits (uint64 arrays, ``count`` each) of a shape's points, unshifted."""
+    a, b = (int(v) for v in shape)
+    if base == "art":  # (the table the dimensions after the film's read)
+        from .flips import light_table
+        from .samples import Plan
+        from .sequence import apply_symmetry_digits_np, prefix_np
+        from .table import load_table
+        table = light_table(load_table(None))
+        pre = prefix_np(table, count, Plan.make(table, count).projections)[a, :count]
+        X, Y = apply_symmetry_digits_np(pre[:, 0], pre[:, 1], b)
+        return X.astype(np.uint64) & _M32, Y.astype(np.uint64) & _M32
+    from .scramble import owen_np
+    from .sequence import sobol_np
+    i = np.arange(count, dtype=np.uint64)
+    return (owen_np(sobol_np(i, 0).astype(np.uint64), np.uint64(a)).astype(np.uint64),
+            owen_np(sobol_np(i, 1).astype(np.uint64), np.uint64(b)).astype(np.uint64))
+
+
 def random_shape(base: str, rng) -> tuple:
-    """One image-wide shape of :func:`key_sets_np`, uniform."""
+    """A uniformly random shape of :func:`key_sets_np`."""
     from .table import load_table
-    first = int(rng.integers(0, load_table(None).size)) if base == "art" else int(rng.integers(0, 2**32))
-    return first, int(rng.integers(0, 8 if base == "art" else 2**32)), int(rng.integers(0, 2**32)), \
-        int(rng.integers(0, 2**32))
+    if base == "art":
+        return int(rng.integers(0, load_table(None).size)), int(rng.integers(0, 8))
+    return int(rng.integers(0, 2**32)), int(rng.integers(0, 2**32))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -246,41 +258,64 @@ def energy(texture, features) -> float:
     return float(np.sum(img * _field(img, _weights())))
 
 
-def conditional_errors(base: str, count: int, trials: int, integrands: int, rng, progress: bool = False):
-    """The errors of every shift under ``trials`` random shapes, ``integrands`` each:
-    ``(2^14, trials * integrands)``, each column scaled to unit RMS."""
+def conditional_errors(base: str, count: int, shape, trials: int, integrands: int, rng, progress: bool = False):
+    """The errors of every shift of ``shape``, ``trials`` draws of ``integrands`` random
+    integrands (and of the per-pixel digits): ``(2^14, trials * integrands)``, each
+    column scaled to unit RMS."""
     from tqdm import tqdm
     shifts = np.arange(SIDE * SIDE)
     cols = []
     for _ in tqdm(range(trials), desc=f"{base} n={count}: errors", disable=not progress, leave=False):
         f = training_integrands(integrands, rng)
-        x, y = key_sets_np(base, count, shifts, random_shape(base, rng), rng)
+        x, y = key_sets_np(base, count, shifts, shape, rng)
         cols.append(np.concatenate([f.errors(x[lo:lo + 2048], y[lo:lo + 2048])
                                     for lo in range(0, len(shifts), 2048)]))
     E = np.concatenate(cols, axis=1)
     return E / np.maximum(np.sqrt(np.mean(E**2, axis=0)), 1e-12)
 
 
-def optimize(features, rounds: int, rng, pairs: int = 512, progress: bool = False, desc: str = "swaps"):
-    """A texture (``(SIDE, SIDE)`` permutation of the shifts) of low :func:`energy`:
-    from a random permutation, ``rounds`` rounds of ``pairs`` disjoint random texel pairs,
-    each swapped where that lowers the energy (its change computed from the field)."""
+def choose_shape(base: str, count: int, shapes: int, integrands: int, rng) -> tuple:
+    """Of ``shapes`` random shapes, the one of lowest mean square error over all its shifts
+    on ``integrands`` random integrands: a pixel's error is at most the sampler's usual."""
+    f = training_integrands(integrands, rng)
+    best: tuple = ()
+    best_mse = np.inf
+    for _ in range(shapes):
+        shape = random_shape(base, rng)
+        x, y = key_sets_np(base, count, np.arange(0, SIDE * SIDE, 4), shape, rng)
+        mse = float(np.mean(f.errors(x, y) ** 2))
+        if mse < best_mse:
+            best, best_mse = shape, mse
+    return best
+
+
+def optimize(features, rounds: int, rng, pairs: int = 512, candidates: int = 16, progress: bool = False,
+             desc: str = "swaps"):
+    """A texture (``(SIDE, SIDE)`` permutation of the shifts) of low :func:`energy`: from a
+    random permutation, ``rounds`` rounds in which each of ``pairs`` random texels takes
+    the best swap of ``candidates`` random others where it lowers the energy (its change
+    computed from the field ``sum_q W(p - q) e_q``; the partners distinct)."""
     from tqdm import tqdm
     P, F = features.shape
     Wf = _weights()
     flat = rng.permutation(P)
+    rows = np.arange(pairs)
     for _ in tqdm(range(rounds), desc=desc, disable=not progress, leave=False):
         field = _field(features[flat].reshape(SIDE, SIDE, F), Wf).reshape(P, F)
-        pick = rng.permutation(P)[:2 * pairs]
-        a, b = pick[:pairs], pick[pairs:]
+        pick = rng.permutation(P)
+        a, b = pick[:pairs], pick[pairs:pairs * (candidates + 1)].reshape(pairs, candidates)
         ea, eb = features[flat[a]], features[flat[b]]
-        gain = np.sum((eb - ea) * field[a], axis=1) + np.sum((ea - eb) * field[b], axis=1)
-        ok = gain < 0
-        flat[a[ok]], flat[b[ok]] = flat[b[ok]], flat[a[ok]]
+        gain = (np.einsum("pkf,pf->pk", eb - ea[:, None], field[a])
+                + np.einsum("pkf,pkf->pk", ea[:, None] - eb, field[b]))
+        k = np.argmin(gain, axis=1)
+        partner = b[rows, k]
+        ok = gain[rows, k] < 0
+        ok[np.setdiff1d(rows, np.unique(partner, return_index=True)[1])] = False
+        flat[a[ok]], flat[partner[ok]] = flat[partner[ok]], flat[a[ok]]
     return flat.reshape(SIDE, SIDE).astype(np.uint16)
 
 
-def build_keys(base: str, count: int, seed: int | None = None, trials: int | None = None,
+def build_keys(base: str, count: int, seed: int | None = None, shapes: int | None = None, trials: int | None = None,
                integrands: int | None = None, rounds: int | None = None, progress: bool = False) -> KeyTexture:
     """The key texture of ``base`` for ``count`` samples from its recorded build
     (:data:`SHIPPED_KEYS`; any argument given overrides it): same arguments, same
@@ -289,17 +324,19 @@ def build_keys(base: str, count: int, seed: int | None = None, trials: int | Non
         raise ValueError(f"build_keys: unknown base {base!r}; accepted values: {', '.join(SHIPPED_KEYS)}")
     if count not in KEY_COUNTS:
         raise ValueError(f"build_keys: 'count' must be one of {', '.join(map(str, KEY_COUNTS))}, got {count!r}")
-    spec = dict(SHIPPED_KEYS[base])
-    for k, v in (("seed", seed), ("trials", trials), ("integrands", integrands), ("rounds", rounds)):
+    spec: dict = dict(SHIPPED_KEYS[base])
+    for k, v in (("seed", seed), ("shapes", shapes), ("trials", trials), ("integrands", integrands),
+                 ("rounds", rounds)):
         if v is not None:
             if int(v) < (0 if k == "seed" else 1):
                 raise ValueError(f"build_keys: {k!r} must be >= {0 if k == 'seed' else 1}, got {v}")
             spec[k] = int(v)
     rng = np.random.default_rng([spec["seed"], count])
-    features = conditional_errors(base, count, spec["trials"], spec["integrands"], rng, progress)
+    shape = choose_shape(base, count, spec["shapes"], spec["integrands"], rng)
+    features = conditional_errors(base, count, shape, spec["trials"], spec["integrands"], rng, progress)
     texture = optimize(features, spec["rounds"], rng, progress=progress, desc=f"{base} n={count}: swaps")
     if base == "art":
         from .table import load_table
         spec["table"] = load_table(None).name
         spec["table_checksum"] = load_table(None).checksum()
-    return KeyTexture(base, count, texture, spec)
+    return KeyTexture(base, count, shape, texture, spec)

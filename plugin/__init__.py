@@ -85,7 +85,8 @@ def register(variant: str | None = None) -> None:
         return _classes[variant]
 
     def art(mode, screen=None):
-        name = "_".join(["art"] + ([mode] if mode else []) + ([{"morton": "screen"}.get(screen, screen)] if screen else []))
+        suffix = [{"morton": "screen"}.get(screen, screen)] if screen else []
+        name = "_".join(["art"] + ([mode] if mode else []) + suffix)
         return lambda props: classes(name)["art"](props, mode=mode, screen_space=screen)
 
     constructors = {"art": art(None), "art_tiled": art("tiled"), "art_multiclass": art("multiclass"),

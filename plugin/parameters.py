@@ -45,8 +45,8 @@ PARAMETERS: tuple[Parameter, ...] = (
     Parameter("projections", "string", "``auto`` (default: ``nets`` while the precomputed sets fit), ``nets`` "
               "(every power-of-two prefix a (0, m, 2)-net), ``rooks`` (N-rooks) or ``table`` (the points as "
               "stored)."),
-    Parameter("screen_space", "string", "``none`` (default) or ``morton``: blocks of pixels take chunks of one ART "
-              "sequence in a hashed Morton order, blue-noise error on screen (power-of-two ``sample_count``)."),
+    Parameter("screen_space", "string", "``none`` (default); ``keys``: each pixel's set shifted by an optimized key "
+              "texture (counts 1-64, powers of two); ``morton``: blocks of pixels share one sequence."),
     Parameter("film_width, film_height", "int", "The film's crop size, which ``screen_space`` needs; 0 = unset "
               "(default): ``load_file``/``check_scene`` set it and refuse one that is not the sensor's."),
     Parameter("samples_per_pass", "int", "The integrator's ``samples_per_pass`` when it renders in passes "

@@ -309,37 +309,38 @@ def _tile_windows_np(cfg, seed: int, pixel: int, n: int) -> np.ndarray:
     return out
 
 
-def _keys_shape(cfg, seed: int, x: int, y: int, dim: int, base: str):
-    """``screen_space='keys'``: dimension ``dim``'s image-wide keys ``(g0, g1)`` and pixel
-    (x, y)'s full shift ``(kx, ky)`` (:meth:`mitsuba_art.screen_keys.ScreenKeys.shape`)."""
+def _keys_shift(cfg, seed: int, x: int, y: int, dim: int, base: str, kx=0, ky=0):
+    """``screen_space='keys'``: pixel (x, y)'s shift ``(kx, ky)`` in dimension ``dim``
+    (:meth:`mitsuba_art.screen_keys.ScreenKeys.shift`), the texture's shape."""
     from art_core.screen_keys import KEY_DIGITS, SIDE, load_keys
 
-    from .screen_keys import KEYS_SALT, OFFSET_KEY
+    from .screen_keys import KEYS_SALT, LOW_DIGITS
     bh = seed_hash(np.asarray([(cfg.seed + seed) & 0xFFFFFFFF], dtype=np.uint32))
-    g0, g1, g2, g3 = (np.uint32(h.reshape(-1)[0]) for h in hash4_np(bh, dim, KEYS_SALT))
-    o = int(mix_np(g0 ^ np.uint32(OFFSET_KEY)))
-    v = int(load_keys(base, cfg.sample_count).texture[(y + (o >> 16)) & (SIDE - 1), (x + o) & (SIDE - 1)])
+    g0, g1, _, _ = (int(h.reshape(-1)[0]) for h in hash4_np(bh, dim, KEYS_SALT))
+    keys = load_keys(base, cfg.sample_count)
+    v = int(keys.texture[(y + g1) & (SIDE - 1), (x + g0) & (SIDE - 1)])
     top = 32 - KEY_DIGITS
-    return g0, g1, np.uint32(((v & (SIDE - 1)) << top) ^ int(g2)), np.uint32(((v >> KEY_DIGITS) << top) ^ int(g3))
+    return keys.shape, (np.uint32(((v & (SIDE - 1)) << top) | (int(kx) & LOW_DIGITS)),
+                        np.uint32(((v >> KEY_DIGITS) << top) | (int(ky) & LOW_DIGITS)))
 
 
 def keys_np(cfg, seed: int, x: int, y: int, dim: int) -> np.ndarray:
     """What ``art_keys`` (``screen_space='keys'``, configuration ``cfg``) delivers to pixel
     (x, y) of its film in the 2D draw of dimension ``dim``: ``(sample_count, 2)`` float32,
-    bit for bit -- ``art``'s set with the image's tile and symmetry and the texel's shift."""
+    bit for bit -- ``art``'s set of the texture's tile and symmetry, the texel's shift."""
     import dataclasses
 
     from art_core.samples import progressive_np
     from art_core.screen_keys import KEY_DIGITS
     pixel, j = y * cfg.film_width + x, np.arange(cfg.sample_count)
-    g0, g1, kx, ky = _keys_shape(cfg, seed, x, y, dim, "art")
+    s = (cfg.seed + seed) & 0xFFFFFFFF
+    keys = pixel_keys(s, pixel, dim)
+    h0, _, h2, h3 = (int(np.asarray(h).reshape(())) for h in keys)
+    (tile, sym), shift = _keys_shift(cfg, seed, x, y, dim, "art", h2 ^ h0, h3)
     plan = cfg.plan if dim == 0 else dataclasses.replace(cfg.plan, table=cfg.light_table,
                                                          film_table=cfg.progressive_table)
-    f0, f1 = _keys_shape(cfg, seed, x, y, 0, "art")[:2]
-    s = (cfg.seed + seed) & 0xFFFFFFFF
-    return progressive_np(plan, pixel_keys(s, pixel, dim), j, int(g0) % plan.table.size, int(g1) & 7, dim,
-                          pixel_keys(s, pixel, 0), shift=(kx, ky), owen_from=KEY_DIGITS - SHARED_SHIFT_DIGITS,
-                          film_shape=(int(f0) % cfg.progressive_table.size, int(f1) & 7))
+    return progressive_np(plan, keys, j, tile, sym, dim, pixel_keys(s, pixel, 0), shift=shift,
+                          owen_from=KEY_DIGITS - SHARED_SHIFT_DIGITS, film_shape=(tile, sym))
 
 
 def sobol_keys_np(cfg, seed: int, x: int, y: int, dim: int) -> np.ndarray:
@@ -352,10 +353,10 @@ def sobol_keys_np(cfg, seed: int, x: int, y: int, dim: int) -> np.ndarray:
     from .ld import _index_np
     s, n = (cfg.seed + seed) & 0xFFFFFFFF, cfg.sample_count
     h0, h1, h2, h3 = (np.uint32(h.reshape(())) for h in pixel_keys(s, y * cfg.film_width + x, dim))
-    g0, g1, kx, ky = _keys_shape(cfg, seed, x, y, dim, "sobol")
+    (sx, sy), (kx, ky) = _keys_shift(cfg, seed, x, y, dim, "sobol")
     i = _index_np(np.arange(n, dtype=np.uint32), n, h1, h2).astype(np.uint64)
-    X = owen_np(sobol_np(i, 0).astype(np.uint64), g0).astype(np.uint64) ^ np.uint64(kx)
-    Y = owen_np(sobol_np(i, 1).astype(np.uint64), g1).astype(np.uint64) ^ np.uint64(ky)
+    X = owen_np(sobol_np(i, 0).astype(np.uint64), np.uint64(sx)).astype(np.uint64) ^ np.uint64(kx)
+    Y = owen_np(sobol_np(i, 1).astype(np.uint64), np.uint64(sy)).astype(np.uint64) ^ np.uint64(ky)
     X = owen_digits_np(X, KEY_DIGITS, 32, mix_np(h0 ^ np.uint32(OWEN_X)))
     Y = owen_digits_np(Y, KEY_DIGITS, 32, mix_np(h3 ^ np.uint32(OWEN_Y)))
     return np.stack([bits_to_float_np(X), bits_to_float_np(Y)], -1)

@@ -33,9 +33,9 @@ class SobolKeysSampler(PixelSampler):
     Owen-scrambled Sobol with screen-space keys (:monosp:`sobol_keys`)
     -------------------------------------------------------------------
 
-    The yardstick of ``art_keys``: the same optimized digital-shift keys over
-    Owen-scrambled Sobol (0, 2)-nets.  Every sample is uniform (a uniform shift per
-    dimension and render).
+    The yardstick of ``art_keys``: optimized digital-shift keys, built the same way, over
+    an Owen-scrambled Sobol (0, 2)-net.  Every sample is uniform (the texture is a
+    permutation of the shifts).
 
     .. pluginparameters::
 
@@ -80,10 +80,11 @@ class SobolKeysSampler(PixelSampler):
         dim = self._next_dimension("2d")
         h0, h1, h2, h3 = self._keys(dim, known=self._known)
         i = self._index(h1, h2)
-        g0, g1, kx, ky = self._texture.shape(self, dim)
+        sx, sy = self._texture.shape
+        kx, ky = self._texture.shift(self, dim)
         nbits = max(1, (self.cfg.sample_count - 1).bit_length())
-        X = ld.owen(ld.sobol_bits(i, 0), g0) ^ kx
-        Y = ld.owen(ld.sobol_bits(i, 1, nbits), g1) ^ ky
+        X = ld.owen(ld.sobol_bits(i, 0), mi.UInt32(sx)) ^ kx
+        Y = ld.owen(ld.sobol_bits(i, 1, nbits), mi.UInt32(sy)) ^ ky
         X = ld.owen_digits(X, KEY_DIGITS, 32, mix(h0 ^ OWEN_X))
         Y = ld.owen_digits(Y, KEY_DIGITS, 32, mix(h3 ^ OWEN_Y))
         return mi.Point2f(bits_to_float(X, mi.Float), bits_to_float(Y, mi.Float))

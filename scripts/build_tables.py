@@ -86,9 +86,12 @@ def build_key_textures(check: bool, out: Path, report: Path, progress: bool) -> 
             t0 = time.perf_counter()
             kt = screen_keys.build_keys(base, count, progress=progress)
             wall = time.perf_counter() - t0
-            row = {"base": base, "count": count, "checksum": kt.checksum(), "wall_seconds": round(wall, 2),
-                   "energy": screen_keys.energy(kt.texture, screen_keys.conditional_errors(
-                       base, count, 2, 16, np.random.default_rng([7, count])))}
+            # the energy on integrands the build did not see, and a random permutation's
+            held_out = screen_keys.conditional_errors(base, count, kt.shape, 2, 16, np.random.default_rng([7, count]))
+            random = np.random.default_rng(count).permutation(held_out.shape[0]).reshape(kt.texture.shape)
+            row = {"base": base, "count": count, "shape": list(kt.shape), "checksum": kt.checksum(),
+                   "wall_seconds": round(wall, 2), "energy_held_out": screen_keys.energy(kt.texture, held_out),
+                   "energy_random_permutation": screen_keys.energy(random, held_out)}
             if check:
                 try:
                     ok = screen_keys.load_keys(base, count).checksum() == kt.checksum()
@@ -97,7 +100,8 @@ def build_key_textures(check: bool, out: Path, report: Path, progress: bool) -> 
                     print(f"{base} n={count}: cannot load the shipped texture: {e}")
                 failures += not ok
                 row["check"] = ok
-                print(f"{base} n={count} keys: {'OK' if ok else 'MISMATCH'} checksum {kt.checksum()[:16]} in {wall:.0f} s")
+                print(f"{base} n={count} keys: {'OK' if ok else 'MISMATCH'} checksum {kt.checksum()[:16]} "
+                      f"in {wall:.0f} s")
             else:
                 path = kt.save(Path(out) / "keys" / f"{base}_n{count}.npz")
                 row["file"] = str(path)

@@ -46,6 +46,9 @@ ENTRIES: list[tuple[str, dict, int, int]] = [
     *[(f"ld_grouped@{p}x{k}", {"type": "ld_grouped"}, p, k) for p, k in ((4, 4), (9, 4), (16, 1))],
     ("ld_grouped_xor@4x4", {"type": "ld_grouped_xor"}, 4, 4),
     *[(f"zsobol@{p}", {"type": "zsobol"}, p, 1) for p in (1, 4, 12)],
+    *[(f"art_keys@{p}", {"type": "art_keys"}, p, 1) for p in (1, 2, 16, 64)],
+    ("art_keys@4 digits", {"type": "art_keys", "randomize": "digits"}, 4, 1),
+    *[(f"sobol_keys@{p}", {"type": "sobol_keys"}, p, 1) for p in (1, 8)],
 ]
 
 W, H = 8, 4
@@ -59,7 +62,7 @@ def sample_hash(desc: dict, p: int, k: int, seed: int = 5) -> str:
     d = dict(desc, sample_count=p)
     if desc["type"] != "zsobol" and desc["type"].startswith(("art", "ld")):
         d["light_samples"] = k
-    if "screen" in desc["type"] or desc["type"] == "zsobol":
+    if "screen" in desc["type"] or desc["type"] in ("zsobol", "art_keys", "sobol_keys"):
         d.update(film_width=W, film_height=H)
     spp_pass = max(1, p // 2) if p % 2 == 0 and desc["type"].startswith("art") and p > 1 else p
     s = mi.load_dict(dict(d, samples_per_pass=spp_pass) if spp_pass != p else d)

@@ -51,7 +51,7 @@ def test_an_edited_texture_fails_its_checksum_and_a_non_permutation_is_refused(t
     kt = load_keys("art", 4)
     t = kt.texture.copy()
     t[0, :2] = t[0, 1::-1]                                          # two texels swapped
-    path = KeyTexture("art", 4, kt.texture, kt.provenance).save(tmp_path / "k.npz")
+    path = KeyTexture("art", 4, kt.shape, kt.texture, kt.provenance).save(tmp_path / "k.npz")
     from art_core.table import read_npz, write_npz
     entries = read_npz(path)
     entries["texture"] = t
@@ -59,10 +59,10 @@ def test_an_edited_texture_fails_its_checksum_and_a_non_permutation_is_refused(t
     with pytest.raises(TableError, match="checksum mismatch"):
         load_keys("art", 4, path)
     t[0, 0] = t[0, 1]                                               # a shift twice, one never
-    bad = KeyTexture("art", 4, t, kt.provenance)
+    bad = KeyTexture("art", 4, kt.shape, t, kt.provenance)
     with pytest.raises(TableError, match="not a permutation"):
         load_keys("art", 4, bad.save(tmp_path / "bad.npz"))
-    four = KeyTexture("art", 4, kt.texture, kt.provenance).save(tmp_path / "four.npz")
+    four = KeyTexture("art", 4, kt.shape, kt.texture, kt.provenance).save(tmp_path / "four.npz")
     with pytest.raises(TableError, match="holds"):                  # another count's file
         load_keys("art", 16, four)
 
@@ -77,14 +77,28 @@ def test_unknown_bases_and_counts_are_refused_with_the_accepted_values():
 
 
 def test_the_optimizer_is_deterministic_keeps_a_permutation_and_lowers_the_energy():
-    small = dict(trials=1, integrands=4, rounds=30)
+    small = dict(shapes=2, trials=1, integrands=4, rounds=30)
     a, b = build_keys("art", 4, **small), build_keys("art", 4, **small)
-    assert a.checksum() == b.checksum() and a.problems() == []
+    assert a.checksum() == b.checksum() and a.problems() == [] and a.shape == b.shape
     assert build_keys("art", 4, seed=1, **small).checksum() != a.checksum()
-    # on integrands it has not seen, the texture's energy is below a random permutation's
-    f = screen_keys.conditional_errors("art", 4, 1, 8, np.random.default_rng(123))
+    # on integrands it has not seen, the shipped texture's energy is below a random permutation's
+    kt = load_keys("art", 4)
+    f = screen_keys.conditional_errors("art", 4, kt.shape, 1, 8, np.random.default_rng(123))
     rand = np.random.default_rng(0).permutation(1 << 14).reshape(128, 128)
-    assert energy(load_keys("art", 4).texture, f) < energy(rand, f) - 0.05 * abs(energy(rand, f))
+    assert energy(kt.texture, f) < energy(rand, f) - 0.2 * abs(energy(rand, f))
+
+
+def test_the_shape_is_the_candidate_of_least_error():
+    rng = lambda: np.random.default_rng(5)  # noqa: E731
+    chosen = screen_keys.choose_shape("art", 4, 6, 8, rng())
+    r = rng()
+    f = screen_keys.training_integrands(8, r)
+    mses = {}
+    for _ in range(6):
+        shape = screen_keys.random_shape("art", r)
+        x, y = screen_keys.key_sets_np("art", 4, np.arange(0, 1 << 14, 4), shape, r)
+        mses[shape] = np.mean(f.errors(x, y) ** 2)
+    assert chosen == min(mses, key=mses.get)
 
 
 # ---- the samplers against their references ---------------------------------------------
@@ -117,9 +131,9 @@ def test_each_pixel_set_is_a_net(plugin, n):
         assert nets(v.reshape(-1, n, 2).astype(np.float64), m)
 
 
-def test_neighbouring_pixels_take_different_shifts_and_the_shape_is_the_images():
-    """One dimension: the image shares the set up to each pixel's shift, whose leading seven
-    digits differ between neighbours (the texture is a permutation)."""
+def test_neighbouring_pixels_take_different_shifts():
+    """One dimension: every pixel of a 16 x 16 block a shift of its own (the texture is a
+    permutation), so each leading-digit cell once."""
     _, (film, light, *_) = draws("art_keys", 16, 16, 1, 5)
     top = (light[..., 0, :] * 128).astype(int)                     # (16, 16, 2): the texel digits
     codes = top[..., 0] * 128 + top[..., 1]
@@ -157,6 +171,18 @@ def test_each_sample_is_uniform_and_a_pixels_dimensions_jointly(plugin, n):
             assert c < chi2_limit(dof), (i, d, c)
         c, dof = _chi2(v[:, i, :2].reshape(seeds, 4), 1)
         assert c < chi2_limit(dof), (i, "joint", c)
+
+
+def test_a_texture_that_is_no_permutation_is_biased_and_the_test_sees_it(monkeypatch):
+    """The permutation is what makes a sample uniform: one shift for every texel leaves the
+    shape's point in its cell."""
+    import mitsuba_art.screen_keys as plugin_keys
+    kt = load_keys("art", 1)
+    monkeypatch.setattr(plugin_keys, "load_keys", lambda base, n: KeyTexture(base, n, kt.shape, kt.texture * 0,
+                                                                            kt.provenance))
+    v = np.asarray([draws("art_keys", 4, 4, 1, seed, kinds=("2d", "2d"))[1][1][1, 2, 0] for seed in range(256)])
+    c, dof = _chi2(v, 3)
+    assert c > chi2_limit(dof)
 
 
 # ---- guards ----------------------------------------------------------------------------

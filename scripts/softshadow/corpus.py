@@ -419,8 +419,9 @@ def screen_rows(cells: list[Cell]) -> list[dict]:
             if name not in g or "zsobol" not in g:
                 continue
             a, row = g[name], {"half": half, "scene": scene, "setting": setting, "count": count, "sampler": name}
-            for key, other, attr in (("pmse1_vs_zsobol", "zsobol", "pmse1"), ("pmse1_vs_sobol_keys", "sobol_keys",
-                                                                                 "pmse1"), ("mse_vs_art", "art", "mse")):
+            pairs = (("pmse1_vs_zsobol", "zsobol", "pmse1"), ("pmse1_vs_sobol_keys", "sobol_keys", "pmse1"),
+                     ("mse_vs_art", "art", "mse"))
+            for key, other, attr in pairs:
                 b = g.get(other)
                 if b is None or other == name:
                     continue
@@ -503,7 +504,7 @@ def write(cfg: CorpusConfig, cells: list[Cell]) -> Path:
     return out / "summary.md"
 
 
-def plot_ratios(rs: list[Ratio], path: Path) -> Path:
+def plot_ratios(rs: list[Ratio], path: Path) -> Path | None:
     """One panel per half: each entry's ratio to the best built-in against the count (log
     scales), coloured by setting; the geometric mean over the half in black."""
     import matplotlib
@@ -511,6 +512,9 @@ def plot_ratios(rs: list[Ratio], path: Path) -> Path:
     import matplotlib.pyplot as plt
     colours = {"direct": "#1f77b4", "path": "#d62728", "spectral": "#2ca02c"}
     fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    if not rs:  # no built-in rendered: nothing to plot
+        plt.close(fig)
+        return None
     for ax, half in zip(axes, ("validation", "tuning")):
         h = [r for r in rs if r.half == half]
         if not h:
