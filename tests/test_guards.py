@@ -29,7 +29,7 @@ GUARDS = [
     row("art.randomize", "art", [{"randomize": v} for v in ("owen", "digits", "none")],
         [{"randomize": "full"}], "accepted values: owen, digits, none", sample_count=4),
     row("art.projections", "art", [{"projections": v} for v in ("auto", "table", "rooks", "nets")],
-        [{"projections": "grid"}], "accepted values: auto, table, rooks, nets", sample_count=16),
+        [{"projections": "grid"}], "accepted values: auto, nets, rooks, table", sample_count=16),
     row("art.screen_space", "art", [{"screen_space": v} for v in ("none", "morton", "keys")],
         [{"screen_space": "hilbert"}], "accepted values: none, morton, keys", sample_count=4),
     row("ld_grouped.scramble", "ld_grouped", [{"scramble": "owen"}, {"scramble": "xor"}],

@@ -468,14 +468,17 @@ def markdown(cells: list[Cell]) -> str:
                   + ", ".join(f"{k} spp {x:.3f}" for k, x in v["by_count"].items()) + ".", "",
                   ratio_table(rs, half), "",
                   "Cells that lose: " + ("; ".join(v["losses"]) if v["losses"] else "none") + ".", ""]
-        srows = screen_rows(cells)
-        for name in ("art_keys", "art_screen"):
-            if any(r["half"] == half and r["sampler"] == name for r in srows):
-                parts += [f"### Screen-space error ({half}): `{name}`'s `pmse1` ÷ `zsobol`'s / ÷ `sobol_keys`'s / "
-                          f"its MSE ÷ `art`'s", "", screen_table(srows, half, name), ""]
         if any(c.sampler in ABLATIONS for c in cells):
             parts += [f"### Ablation ({half}): MSE with the mechanism switched ÷ the default `art`'s", "",
                       ablation_table(cells, half), ""]
+    srows = screen_rows(cells)
+    for half in ("validation", "tuning"):
+        for name in ("art_keys", "art_screen"):
+            if any(r["half"] == half and r["sampler"] == name for r in srows):
+                parts += [f"## Screen-space error ({half} half): `{name}`", "",
+                          f"`pmse1` (the error image after a Gaussian of sigma 1 pixel, mean square) ÷ `zsobol`'s / "
+                          f"÷ `sobol_keys`'s (the same keys over Owen-Sobol nets) / MSE ÷ `art`'s, p × 1 samples.",
+                          "", screen_table(srows, half, name), ""]
     return "\n".join(parts)
 
 
