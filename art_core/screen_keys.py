@@ -44,7 +44,7 @@ import numpy as np
 from .table import TABLE_DIR, TableError, read_npz, write_npz
 
 __all__ = ["SIDE", "KEY_DIGITS", "KEY_COUNTS", "SHIPPED_KEYS", "KeyTexture", "build_keys", "load_keys",
-           "key_sets_np", "shape_points_np", "training_integrands", "energy", "KEYS_DIR"]
+           "key_sets_np", "shape_points_np", "training_integrands", "energy", "KEYS_DIR", "OFFSET_SALT", "LOW_DIGITS"]
 
 #: Texels per side of a key texture (its offset wraps around).
 SIDE = 128
@@ -53,6 +53,10 @@ KEY_DIGITS = 7
 #: The sample counts with a key texture.
 KEY_COUNTS = (1, 2, 4, 8, 16, 32, 64)
 KEYS_DIR = TABLE_DIR / "keys"
+#: The samplers' hash input of a dimension's texture offset, and the digits below the
+#: texture's that stay the pixel's own.
+OFFSET_SALT = 0x2545F491
+LOW_DIGITS = 0xFFFFFFFF >> KEY_DIGITS
 KEYS_FORMAT = "art-keys-2"
 #: The recorded build of every shipped texture: base set -> (seed, candidate shapes,
 #: feature draws, integrands per draw, swap rounds); the base ``"art"`` is the default table's.

@@ -312,11 +312,9 @@ def _tile_windows_np(cfg, seed: int, pixel: int, n: int) -> np.ndarray:
 def _keys_shift(cfg, seed: int, x: int, y: int, dim: int, base: str, kx=0, ky=0):
     """``screen_space='keys'``: pixel (x, y)'s shift ``(kx, ky)`` in dimension ``dim``
     (:meth:`mitsuba_art.screen_keys.ScreenKeys.shift`), the texture's shape."""
-    from art_core.screen_keys import KEY_DIGITS, SIDE, load_keys
-
-    from .screen_keys import KEYS_SALT, LOW_DIGITS
+    from art_core.screen_keys import KEY_DIGITS, LOW_DIGITS, OFFSET_SALT, SIDE, load_keys
     bh = seed_hash(np.asarray([(cfg.seed + seed) & 0xFFFFFFFF], dtype=np.uint32))
-    g0, g1, _, _ = (int(h.reshape(-1)[0]) for h in hash4_np(bh, dim, KEYS_SALT))
+    g0, g1, _, _ = (int(h.reshape(-1)[0]) for h in hash4_np(bh, dim, OFFSET_SALT))
     keys = load_keys(base, cfg.sample_count)
     v = int(keys.texture[(y + g1) & (SIDE - 1), (x + g0) & (SIDE - 1)])
     top = 32 - KEY_DIGITS

@@ -15,19 +15,14 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from art_core.screen_keys import KEY_DIGITS, SIDE, load_keys
+from art_core.screen_keys import KEY_DIGITS, LOW_DIGITS, OFFSET_SALT, SIDE, load_keys
 
 from .common import hash4
-
-#: Hash input of a dimension's texture offset.
-KEYS_SALT = 0x2545F491
-#: The per-pixel digital shift below the texture's digits.
-LOW_DIGITS = 0xFFFFFFFF >> KEY_DIGITS
 
 
 def texture_offset(base_hash, dim):
     """Dimension ``dim``'s toroidal offset ``(ox, oy)`` into the texture (any uint32 array kind)."""
-    g0, g1, _, _ = hash4(base_hash, dim, KEYS_SALT)
+    g0, g1, _, _ = hash4(base_hash, dim, OFFSET_SALT)
     return g0 & (SIDE - 1), g1 & (SIDE - 1)
 
 

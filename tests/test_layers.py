@@ -20,6 +20,7 @@ LAYERS = [
     # Algorithm 2, projections, windows, the uniform level; then what the sampler delivers
     ["art_core.sequence"],
     ["art_core.samples", "art_core.screen"],
+    ["art_core.screen_keys"],
     # measurement of point sets
     ["art_core.analysis"],
     # construction
@@ -39,9 +40,10 @@ LAYERS = [
     ["mitsuba_art.config", "mitsuba_art.parameters"],
     # the constructions, each in its module, below the samplers that dispatch to them
     ["mitsuba_art.common"],
-    ["mitsuba_art.screen_order", "mitsuba_art.emitters"],
+    ["mitsuba_art.screen_order", "mitsuba_art.emitters", "mitsuba_art.screen_keys"],
     ["mitsuba_art.nets", "mitsuba_art.jittered", "mitsuba_art.windows"],
     ["mitsuba_art.pixel"],
+    ["mitsuba_art.sobol_keys"],
     ["mitsuba_art.sampler"],
     ["mitsuba_art"],
     ["mitsuba_art.capture"],
