@@ -88,6 +88,24 @@ def test_the_optimizer_is_deterministic_keeps_a_permutation_and_lowers_the_energ
     assert energy(kt.texture, f) < energy(rand, f) - 0.2 * abs(energy(rand, f))
 
 
+@pytest.mark.parametrize("base,plugin,ref", [("art", "art_keys", "keys_np"), ("sobol", "sobol_keys", "sobol_keys_np")])
+@pytest.mark.parametrize("n", [1, 16])
+def test_the_optimizer_models_the_samplers_sets(base, plugin, ref, n):
+    """The sets the optimizer scores (``key_sets_np``) are the sampler's: a pixel's points in a
+    light dimension, for its texel's shift, agree with the sampler's in their leading
+    ``KEY_DIGITS`` digits per axis (below them each draws the pixel's own)."""
+    from art_core.screen_keys import KEY_DIGITS
+    kt = load_keys(base, n)
+    s = mi.load_dict({"type": plugin, "sample_count": n, "film_width": 8, "film_height": 4})
+    for x, y, dim in ((0, 0, 1), (5, 3, 2), (7, 1, 1)):
+        _, (kx, ky) = reference._keys_shift(s.cfg, 4, x, y, dim, base)
+        v = (int(kx) >> (32 - KEY_DIGITS)) | ((int(ky) >> (32 - KEY_DIGITS)) << KEY_DIGITS)
+        mx, my = screen_keys.key_sets_np(base, n, [v], kt.shape, np.random.default_rng(0))
+        model = sorted(zip((mx[0] * 128).astype(int), (my[0] * 128).astype(int)))
+        got = getattr(reference, ref)(s.cfg, 4, x, y, dim)
+        assert model == sorted(zip((got[:, 0] * 128).astype(int), (got[:, 1] * 128).astype(int))), (x, y, dim)
+
+
 def test_the_shape_is_the_candidate_of_least_error():
     rng = lambda: np.random.default_rng(5)  # noqa: E731
     chosen = screen_keys.choose_shape("art", 4, 6, 8, rng())

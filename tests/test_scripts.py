@@ -80,3 +80,19 @@ def test_argument_ranges_are_inclusive():
     assert in_range(10, 10, 26, "--lanes") is None and in_range(26, 10, 26, "--lanes") is None
     assert "--lanes must be in [10, 26]" in in_range(27, 10, 26, "--lanes")
     assert "--lanes" in in_range(9, 10, 26, "--lanes")
+    from argcheck import at_least
+    assert at_least(1, 1, "--seeds") is None and "--seeds must be >= 1, got 0" in at_least(0, 1, "--seeds")
+
+
+@pytest.mark.parametrize("extra", [["--name", "art64_2x2"], ["--nets"], ["--seed", "3"], ["--iterations", "2"]])
+def test_build_script_builds_the_key_textures_alone(extra, capsys, monkeypatch):
+    """``--keys`` builds the recorded textures: it combines with none of the table options."""
+    from art_core import screen_keys
+
+    def refuse(*a, **k):
+        raise AssertionError("--keys with a table option went on to build")
+    monkeypatch.setattr(screen_keys, "build_keys", refuse)
+    script = _script("build_tables")
+    with pytest.raises(SystemExit):
+        script.main(["--keys", *extra])
+    assert "--keys builds the recorded textures" in capsys.readouterr().err
