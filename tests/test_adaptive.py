@@ -60,6 +60,19 @@ def test_counts_per_region_follow_the_density(small_table, n):
     assert np.all((s.points >= 0) & (s.points < 1))
 
 
+def test_a_density_that_grows_with_y_gets_its_share_in_y(small_table):
+    """The pruning pyramid of a callable is oriented as the rectangle (rows top to bottom):
+    a density of y alone puts its counts in its y bands, the dense top included."""
+    n = 4000
+    s = adaptive_sample_np(lambda x, y: 0.01 + y ** 4, n, table=small_table)
+    assert abs(len(s) - n) < 4 * np.sqrt(n)
+    e = np.linspace(0, 1, 6)
+    mass = lambda a, b: 0.01 * (b - a) + (b ** 5 - a ** 5) / 5  # noqa: E731
+    exp = n * mass(e[:-1], e[1:]) / mass(0.0, 1.0)
+    cnt = np.histogram(s.points[:, 1], e)[0]
+    assert np.all(np.abs(cnt - exp) < 4 * np.sqrt(exp) + 2), (cnt, exp)
+
+
 def test_four_orders_of_magnitude(small_table):
     """Fig. 7: a density spanning 10^4 -- even the sparsest decile gets its share."""
     n = 40000
