@@ -476,8 +476,8 @@ def markdown(cells: list[Cell]) -> str:
         for name in ("art_keys", "art_screen"):
             if any(r["half"] == half and r["sampler"] == name for r in srows):
                 parts += [f"## Screen-space error ({half} half): `{name}`", "",
-                          f"`pmse1` (the error image after a Gaussian of sigma 1 pixel, mean square) ÷ `zsobol`'s / "
-                          f"÷ `sobol_keys`'s (the same keys over Owen-Sobol nets) / MSE ÷ `art`'s, p × 1 samples.",
+                          "`pmse1` (the error image after a Gaussian of sigma 1 pixel, mean square) ÷ `zsobol`'s / "
+                          "÷ `sobol_keys`'s (the same keys over Owen-Sobol nets) / MSE ÷ `art`'s, p × 1 samples.",
                           "", screen_table(srows, half, name), ""]
     return "\n".join(parts)
 
