@@ -53,6 +53,9 @@ class SobolKeysSampler(PixelSampler):
        - As for ``art``.
     """
 
+    #: Its texture is uploaded at the first seed, which a frozen recording cannot take as an input.
+    freezable = False
+
     def __init__(self, props=None, config=None):
         props = mi.Properties() if props is None else props
         PixelSampler.__init__(self, props, config or SobolKeysConfig.from_properties(props, mi.is_spectral))

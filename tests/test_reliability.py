@@ -371,7 +371,7 @@ def test_frozen_renders_equal_plain_renders(plugin):
 
 
 @needs_stable_freeze
-@pytest.mark.parametrize("plugin", ["art", "art_tiled", "art_multiclass", "art_screen"])
+@pytest.mark.parametrize("plugin", ["art", "art_tiled", "art_multiclass", "art_screen", "art_keys", "sobol_keys"])
 def test_frozen_renders_of_art_are_refused_by_name(plugin):
     sc = scene({"type": plugin, "sample_count": 4}, emitter_samples=1)
     mitsuba_art.check_scene(sc)
