@@ -259,12 +259,11 @@ class SamplerConfig(GroupConfig):
                                  f"projections={self.projections!r}: use screen_space='none'")
             self.screen_levels = screen_levels(spp)
         if self.screen_space == "keys":
-            from art_core.screen_keys import KEY_COUNTS
+            from art_core.screen_keys import KEY_COUNTS, load_keys
             if self.mode != "progressive" or spp not in KEY_COUNTS or self.randomize == "none":
                 raise ValueError(f"art sampler: screen_space='keys' needs mode 'progressive', a 'sample_count' in "
                                  f"{', '.join(map(str, KEY_COUNTS))} (one key texture each) and randomize 'owen' or "
                                  f"'digits', got mode={self.mode!r}, sample_count={spp}, randomize={self.randomize!r}")
-            from art_core.screen_keys import load_keys
             try:  # read (and checksum) the texture now, not at the first render
                 load_keys("art", spp)
             except TableError as e:
