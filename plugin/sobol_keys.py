@@ -3,11 +3,10 @@ screen-space keys (Heitz et al. 2019, "A Low-Discrepancy Sampler that Distribute
 Carlo Errors as a Blue Noise in Screen Space", here with digital-shift keys), so that a
 comparison of the two isolates ART's sets.
 
-Per dimension and render seed the image shares one Owen scramble of the first two Sobol
-dimensions and one uniform shift ``delta``; pixel ``p`` takes the first ``N`` points in its
-own hashed order, XORs them with its texel's shift (a texture of its own, built by the same
-optimizer: :func:`art_core.screen_keys.build_keys` with base ``'sobol'``) and ``delta``,
-and scrambles its digits from :data:`~art_core.screen_keys.KEY_DIGITS` down.
+The texture fixes one Owen scramble of the first two Sobol dimensions; pixel ``p`` takes
+its first ``N`` points in its own hashed order, XORs them with its texel's shift (a texture
+of its own, built by the same optimizer: :func:`art_core.screen_keys.build_keys` with base
+``'sobol'``) and scrambles its digits from :data:`~art_core.screen_keys.KEY_DIGITS` down.
 """
 
 from __future__ import annotations
