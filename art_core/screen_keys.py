@@ -123,14 +123,14 @@ def load_keys(base: str, count: int, path=None) -> KeyTexture:
         raise ValueError(f"key textures: no texture for sample_count={count}; accepted values: "
                          f"{', '.join(map(str, KEY_COUNTS))}")
     path = Path(path) if path is not None else keys_path(base, count)
-    if path in _LOADED:
-        return _LOADED[path]
+    if (path, base, count) in _LOADED:
+        return _LOADED[path, base, count]
     entries = read_npz(path, "key texture file")
     try:
         meta = json.loads(str(entries["meta"].ravel()[0]))
         kt = KeyTexture(meta["base"], int(meta["count"]), tuple(int(v) for v in meta["shape"]),
                         entries["texture"].astype(np.uint16), meta["provenance"])
-    except (KeyError, TypeError, ValueError) as e:
+    except (KeyError, TypeError, ValueError, IndexError) as e:
         raise TableError(f"key texture file {path}: unreadable metadata ({e})") from None
     if meta.get("format") != KEYS_FORMAT or (kt.base, kt.count) != (base, count):
         raise TableError(f"key texture file {path} holds {meta.get('format')!r} {kt.base!r} n={kt.count}, expected "
@@ -140,7 +140,7 @@ def load_keys(base: str, count: int, path=None) -> KeyTexture:
                          f"{kt.checksum()}): the file is corrupt or was edited")
     if kt.problems():
         raise TableError(f"key texture file {path}: " + "; ".join(kt.problems()))
-    _LOADED[path] = kt
+    _LOADED[path, base, count] = kt
     return kt
 
 

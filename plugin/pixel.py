@@ -261,6 +261,8 @@ class PixelSampler(_Sampler):
         other = type(self)(config=self.cfg.copy())
         if with_state and self._seeded:
             mi.Sampler.seed(other, 0, self.wavefront_size())
+            # the seed's hash, which the per-pixel keys and texture offsets derive from
+            other._base_hash = self._base_hash
             for a in self._state():
                 v = getattr(self, a)
                 setattr(other, a, type(v)(v))

@@ -325,18 +325,23 @@ def _keys_shift(cfg, seed: int, x: int, y: int, dim: int, base: str, kx=0, ky=0)
 def keys_np(cfg, seed: int, x: int, y: int, dim: int) -> np.ndarray:
     """What ``art_keys`` (``screen_space='keys'``, configuration ``cfg``) delivers to pixel
     (x, y) of its film in the 2D draw of dimension ``dim``: ``(sample_count, 2)`` float32,
-    bit for bit -- ``art``'s set of the texture's tile and symmetry, the texel's shift."""
+    bit for bit -- ``art``'s set of the texture's tile and symmetry, the texel's shift (one
+    emitter: the emitter lattice is not modelled here)."""
     import dataclasses
 
     from art_core.samples import progressive_np
     from art_core.screen_keys import KEY_DIGITS
+    if cfg.split_strata:
+        raise ValueError("keys_np: the emitter lattice (several emitters) is not part of this reference")
     pixel, j = y * cfg.film_width + x, np.arange(cfg.sample_count)
     s = (cfg.seed + seed) & 0xFFFFFFFF
     keys = pixel_keys(s, pixel, dim)
     h0, _, h2, h3 = (int(np.asarray(h).reshape(())) for h in keys)
     (tile, sym), shift = _keys_shift(cfg, seed, x, y, dim, "art", h2 ^ h0, h3)
-    plan = cfg.plan if dim == 0 else dataclasses.replace(cfg.plan, table=cfg.light_table,
-                                                         film_table=cfg.progressive_table)
+    # the film's pairing reaches the light group's last dimension (cfg.paired_dimensions)
+    plan = dataclasses.replace(cfg.plan, light_end=cfg.light_dimension + max(cfg.light_samples, 1) - 1)
+    if dim:
+        plan = dataclasses.replace(plan, table=cfg.light_table, film_table=cfg.progressive_table)
     return progressive_np(plan, keys, j, tile, sym, dim, pixel_keys(s, pixel, 0), shift=shift,
                           owen_from=KEY_DIGITS - SHARED_SHIFT_DIGITS, film_shape=(tile, sym))
 

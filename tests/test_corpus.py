@@ -161,3 +161,23 @@ def test_each_reference_setting_has_its_own_cache_file(tmp_path):
         assert corpus.reference_path(dataclasses.replace(cfg, **change), entry) != base, change
     other = next(e for e in cfg.entries() if e.setting != "path")
     assert corpus.reference_path(cfg, other) != base
+
+
+def test_screen_samplers_are_left_out_at_counts_they_refuse():
+    """The key and chunk modes refuse some counts at load; the corpus leaves those cells out
+    (``rendered_count`` 0) instead of failing."""
+    entry = next(e for e in corpus.load_corpus() if e.setting == "direct")
+    mi.set_variant("llvm_ad_rgb")
+    for sampler, count, ok in (("art_keys", 9, False), ("art_keys", 4, True), ("sobol_keys", 25, False),
+                               ("art_screen", 9, False), ("art_screen", 16, True), ("art", 9, True)):
+        assert corpus.serves(sampler, count) == ok
+        assert (corpus.rendered_count(entry, sampler, count, 16) == count) == ok
+
+
+def test_screen_rows_divide_pmse1_by_zsobol_and_mse_by_art():
+    cell = lambda s, mse, p: corpus.Cell("validation", "a", "direct", s, 4, mse, 0.1 * mse, 0, 0, 1, p, 0.1 * p)  # noqa: E731
+    rows = corpus.screen_rows([cell("art", 2.0, 8.0), cell("zsobol", 3.0, 4.0), cell("art_keys", 1.0, 2.0),
+                               cell("sobol_keys", 1.0, 1.0)])
+    r = next(r for r in rows if r["sampler"] == "art_keys")
+    assert (r["pmse1_vs_zsobol"], r["pmse1_vs_sobol_keys"], r["mse_vs_art"]) == (0.5, 2.0, 0.5)
+    assert r["pmse1_vs_zsobol_stderr"] == pytest.approx(0.5 * np.hypot(0.1, 0.1))

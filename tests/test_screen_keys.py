@@ -131,6 +131,34 @@ def test_art_keys_delivers_its_reference_bit_for_bit(n):
             np.testing.assert_array_equal(reference.keys_np(s.cfg, 3, x, y, dim), got[dim][y, x], err_msg=str(dim))
 
 
+@pytest.mark.parametrize("n,k", [(16, 4), (64, 16), (4, 4)])
+def test_art_keys_reference_with_a_light_group(n, k):
+    """With k light samples the film pairs with every dimension of the group (16 and 64 spp)."""
+    w, h = 6, 5
+    s, got = draws("art_keys", w, h, n, 2, kinds=("2d",) * (k + 2), light_samples=k)
+    for dim in range(k + 2):
+        np.testing.assert_array_equal(reference.keys_np(s.cfg, 2, 4, 3, dim), got[dim][3, 4], err_msg=str(dim))
+
+
+@pytest.mark.parametrize("plugin", ["art_keys", "sobol_keys", "art"])
+def test_a_clone_draws_what_the_sampler_draws(plugin):
+    """``clone()`` keeps the seed's hash: the texture offsets and the per-pixel keys."""
+    s = mi.load_dict({"type": plugin, "sample_count": 16, "film_width": 5, "film_height": 3})
+    s.seed(11, 5 * 3 * 16)
+    s.next_2d()
+    c = s.clone()
+    a, b = s.next_2d(), c.next_2d()
+    np.testing.assert_array_equal(a.x.numpy(), b.x.numpy())
+    np.testing.assert_array_equal(a.y.numpy(), b.y.numpy())
+
+
+def test_a_cached_texture_is_checked_for_its_base_and_count():
+    from art_core.screen_keys import keys_path
+    load_keys("art", 4)
+    with pytest.raises(TableError, match="holds"):
+        load_keys("sobol", 16, keys_path("art", 4))
+
+
 @pytest.mark.parametrize("n", [1, 8, 64])
 def test_sobol_keys_delivers_its_reference_bit_for_bit(n):
     w, h = 9, 7

@@ -212,9 +212,19 @@ def reference(cfg: CorpusConfig, entry: Entry):
     return img, noise
 
 
+def serves(sampler: str, count: int) -> bool:
+    """Whether ``sampler`` renders ``count`` at all (the screen-space modes refuse other counts)."""
+    from art_core.screen_keys import KEY_COUNTS
+    if sampler in ("art_keys", "sobol_keys"):
+        return count in KEY_COUNTS
+    return not (sampler == "art_screen" and count & (count - 1))
+
+
 def rendered_count(entry: Entry, sampler: str, count: int, res: int) -> int:
-    """The count ``sampler`` renders when asked for ``count``."""
+    """The count ``sampler`` renders when asked for ``count`` (0: it refuses the count)."""
     import warnings
+    if not serves(sampler, count):
+        return 0
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         scene = load(entry, sampler, count, res)
