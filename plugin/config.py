@@ -265,9 +265,14 @@ class SamplerConfig(GroupConfig):
                                  f"{', '.join(map(str, KEY_COUNTS))} (one key texture each) and randomize 'owen' or "
                                  f"'digits', got mode={self.mode!r}, sample_count={spp}, randomize={self.randomize!r}")
             try:  # read (and checksum) the texture now, not at the first render
-                load_keys("art", spp)
+                keys = load_keys("art", spp)
             except TableError as e:
                 raise ValueError(f"art sampler: screen_space='keys': {e}") from None
+            built = keys.provenance.get("table")
+            if keys.provenance.get("table_checksum") != self.progressive_table.checksum() or self.projections != "nets":
+                raise ValueError(f"art sampler: screen_space='keys': the key textures shift a tile of table "
+                                 f"{built!r} with the net projections; got table={self.progressive_table.name!r}, "
+                                 f"projections={self.projections!r}")
 
     @property
     def paired_dimensions(self):

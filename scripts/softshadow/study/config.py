@@ -8,7 +8,7 @@ import math
 from pathlib import Path
 from typing import NamedTuple
 
-from art_core.screen_keys import KEY_COUNTS
+from art_core.screen_keys import KEY_COUNTS, load_keys
 
 MITSUBA_SAMPLERS = ("independent", "stratified", "multijitter", "orthogonal", "ldsampler")
 
@@ -25,7 +25,7 @@ YARDSTICKS = ("ld_grouped", "ld_grouped_xor")
 #: ``art_screen``: the ``art`` sampler with ``screen_space='morton'``; ``art_keys`` with
 #: ``screen_space='keys'``, and its yardstick ``sobol_keys`` (Owen-Sobol, the same keys).
 SCREEN_SAMPLERS = ("zsobol", "art_keys", "art_screen", "art_tiled_screen", "art_multiclass_screen", "sobol_keys")
-#: The counts with a key texture (``art_keys``, ``sobol_keys``).
+#: The samplers with key textures (at the counts of ``KEY_COUNTS``).
 KEY_SAMPLERS = ("art_keys", "sobol_keys")
 
 
@@ -245,6 +245,10 @@ def _cell(cfg: StudyConfig, s: str, b: Budget, table) -> list[Cell]:
         return []  # the screen-space order serves power-of-two pixel-sample counts
     if s in KEY_SAMPLERS and b.p not in KEY_COUNTS:
         return []  # the key textures serve the counts of KEY_COUNTS
+    key_table = load_keys("art", b.p).provenance.get("table") if s == "art_keys" else None
+    if s == "art_keys" and (cfg.table or table.name) != key_table:
+        return [Cell(s, b, 0, f"art_keys: left out with table {cfg.table or table.name!r} (its key textures shift "
+                              f"a tile of {key_table!r})")]
     if s in SCREEN_SAMPLERS and cfg.screen_budgets is not None and b not in cfg.screen_budgets:
         return [Cell(s, b, 0, f"{s}: left out at {b} (the screen-space samplers render the perceptual budgets, "
                               f"--screen-budgets)")]
