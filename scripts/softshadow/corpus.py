@@ -25,6 +25,7 @@ import numpy as np
 
 from .exr import read_exr, write_exr
 from .study import check_readme, check_writable, error_stats, render, scene_files, write_results
+from .study.config import serves
 from .study.metrics import perceptual_stats
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -210,14 +211,6 @@ def reference(cfg: CorpusConfig, entry: Entry):
     noise = float(imgs.var(0, ddof=1).mean() / cfg.ref_passes)
     write_exr(path, img.astype(np.float32), {"files": files, "noise": noise, "spp": cfg.ref_spp * cfg.ref_passes})
     return img, noise
-
-
-def serves(sampler: str, count: int) -> bool:
-    """Whether ``sampler`` renders ``count`` at all (the screen-space modes refuse other counts)."""
-    from art_core.screen_keys import KEY_COUNTS
-    if sampler in ("art_keys", "sobol_keys"):
-        return count in KEY_COUNTS
-    return not (sampler == "art_screen" and count & (count - 1))
 
 
 def rendered_count(entry: Entry, sampler: str, count: int, res: int) -> int:

@@ -236,15 +236,21 @@ def _check_table(cfg: StudyConfig):
     return table
 
 
+def serves(sampler: str, count: int) -> bool:
+    """Whether ``sampler`` renders ``count`` pixel samples at all: the screen-space order
+    serves powers of two, the key textures the counts of ``KEY_COUNTS``."""
+    if sampler in KEY_SAMPLERS:
+        return count in KEY_COUNTS
+    return not (sampler.endswith("_screen") and count & (count - 1))
+
+
 def _cell(cfg: StudyConfig, s: str, b: Budget, table) -> list[Cell]:
     """Sampler ``s`` at budget ``b``: one cell, or none where it does not apply."""
     base = s.removesuffix("_screen")
     if base in ("art_tiled", "art_multiclass") and math.isqrt(b.k) ** 2 != b.k:
         raise ValueError(f"budget {b}: sampler {s} needs a square light count k (1, 4, 9, 16, ...)")
-    if s.endswith("_screen") and b.p & (b.p - 1):
-        return []  # the screen-space order serves power-of-two pixel-sample counts
-    if s in KEY_SAMPLERS and b.p not in KEY_COUNTS:
-        return []  # the key textures serve the counts of KEY_COUNTS
+    if not serves(s, b.p):
+        return []
     key_table = load_keys("art", b.p).provenance.get("table") if s == "art_keys" else None
     if s == "art_keys" and (cfg.table or table.name) != key_table:
         return [Cell(s, b, 0, f"art_keys: left out with table {cfg.table or table.name!r} (its key textures shift "
