@@ -6,30 +6,40 @@ the error of an image is blue noise (Heitz, Belcour, Ostromoukhov, Coeurjolly, I
 "A Low-Discrepancy Sampler that Distributes Monte Carlo Errors as a Blue Noise in Screen
 Space"; Belcour & Heitz 2021: one key set per sample count).
 
-**The construction.**  A count's texture fixes the set's *shape* -- one tile and
-symmetry of the default table (base ``'art'``; its light variant in the dimensions after
-the film's), or one Owen scramble of the first two
-Sobol dimensions (``'sobol'``) -- and holds, per texel of a 128 x 128 torus, the leading
-``KEY_DIGITS`` binary digits per axis of a digital shift.  In dimension ``d`` pixel ``p``
-XORs the shape's points with ``texel(p + o_d) << (32 - KEY_DIGITS)``, ``o_d`` a uniform
-toroidal offset per dimension and render seed; its digits from ``KEY_DIGITS`` down are
-drawn per pixel (a nested scramble, or a digital shift), and its samples take the
-shape's points in the pixel's own random order.
+**The construction.**  A count's file holds a *pool* of shapes -- tiles of the default
+table (base ``'art'``; its light variant in the dimensions after the film's), or Owen
+scrambles of the first two Sobol dimensions (``'sobol'``) -- and for each a texture: per
+texel of a 128 x 128 torus, the leading ``KEY_DIGITS`` binary digits per axis of a digital
+shift.  In dimension ``d`` every pixel of a render takes pool entry ``j_d`` under symmetry
+``c_d`` (swap, then mirrors), and pixel ``p`` XORs that set with ``texel_j(p + o_d)``
+(its two axes exchanged where ``c_d`` swaps) ``<< (32 - KEY_DIGITS)``; ``j_d``, ``c_d`` and
+the toroidal offset ``o_d`` are hashed per dimension and render seed.  The pixel's digits
+from ``KEY_DIGITS`` down are its own (a nested scramble, or a digital shift), and its
+samples take the points in the pixel's own random order.
 
-**Uniform.**  The texture is a permutation of all ``4^KEY_DIGITS`` shifts, so under the
-uniform offset a pixel's shift is uniform in its leading digits and the per-pixel
-randomization makes the rest uniform: every sample is uniform, whatever the shape.  The
-offsets of different dimensions are independent, so a sample's dimensions are jointly
-uniform.  Each pixel's set is one of the sampler's own sets, digit for digit: the
-shape's net under a uniform digital shift.
+**Why a pool and a symmetry.**  A digital shift leaves a set's Walsh coefficients'
+magnitudes alone, so under one fixed shape some integrands (a checkerboard light) keep
+the shape's error whatever the shift; drawing the shape per render averages it as the
+sampler's random tile does.  The symmetry is free: ``c(A xor s) = c(A) xor swap_c(s)``,
+and the training integrands are symmetric, so a texture built for ``A`` serves ``c(A)``.
 
-**The texture** (:func:`build_keys`) minimizes ``sum_{p != q} W(p - q) <e_p, e_q>``
+**Uniform.**  Each texture is a permutation of all ``4^KEY_DIGITS`` shifts (the swap is a
+bijection of them), so under the uniform offset a pixel's shift is uniform in its leading
+digits whatever the entry and symmetry, and the per-pixel randomization makes the rest
+uniform: every sample is uniform.  The offsets of different dimensions are independent, so
+a sample's dimensions are jointly uniform.  Each pixel's set is one of the sampler's own
+sets, digit for digit: a tile's net under a symmetry and a uniform digital shift.
+
+**A texture** (:func:`build_keys`) minimizes ``sum_{p != q} W(p - q) <e_p, e_q>``
 over the assignment of the ``2^14`` shifts to texels, ``e_p`` the errors of the
 pixel's set on training integrands (heavisides, Gaussians and soft-shadow-like
 visibility of discs and bars) and ``W`` the Gaussian of sigma sqrt 2 -- the Gaussian of
 sigma 1 convolved with itself, so that the energy is the expected ``pmse1`` (the mean
 square of the error image after a Gaussian of sigma 1).  Swaps of texel pairs keep the
-permutation; the shape is the candidate of lowest mean square error.
+permutation.  The pool is a uniform sample of the shapes, not a selection: a pixel's
+expected square error is then the sampler's own for every integrand, where shapes chosen
+for low error on the training integrands lose on others (a set's Walsh coefficients have a
+fixed sum of squares, so lowering some raises others).
 """
 
 from __future__ import annotations
@@ -44,7 +54,8 @@ import numpy as np
 from .table import TABLE_DIR, TableError, read_npz, write_npz
 
 __all__ = ["SIDE", "KEY_DIGITS", "KEY_COUNTS", "SHIPPED_KEYS", "KeyTexture", "build_keys", "load_keys",
-           "key_sets_np", "shape_points_np", "training_integrands", "energy", "KEYS_DIR", "OFFSET_SALT", "LOW_DIGITS"]
+           "key_sets_np", "shape_points_np", "training_integrands", "energy", "KEYS_DIR", "OFFSET_SALT", "LOW_DIGITS",
+           "texel_shift"]
 
 #: Texels per side of a key texture (its offset wraps around).
 SIDE = 128
@@ -53,32 +64,33 @@ KEY_DIGITS = 7
 #: The sample counts with a key texture.
 KEY_COUNTS = (1, 2, 4, 8, 16, 32, 64)
 KEYS_DIR = TABLE_DIR / "keys"
-#: The samplers' hash input of a dimension's texture offset, and the digits below the
-#: texture's that stay the pixel's own.
+#: The samplers' hash input of a dimension's texture offset, pool entry and symmetry, and
+#: the digits below the texture's that stay the pixel's own.
 OFFSET_SALT = 0x2545F491
 LOW_DIGITS = 0xFFFFFFFF >> KEY_DIGITS
-KEYS_FORMAT = "art-keys-2"
-#: The recorded build of every shipped texture: base set -> (seed, candidate shapes,
-#: feature draws, integrands per draw, swap rounds); the base ``"art"`` is the default table's.
-SHIPPED_KEYS = {"art": dict(seed=20261224, shapes=64, trials=8, integrands=16, rounds=1500),
-                "sobol": dict(seed=20261225, shapes=64, trials=8, integrands=16, rounds=1500)}
+KEYS_FORMAT = "art-keys-3"
+#: The recorded build of every shipped file: base set -> (seed, shapes in the pool, feature
+#: draws, integrands per draw, swap rounds); the base ``"art"`` is the default table's.
+SHIPPED_KEYS = {"art": dict(seed=20261226, pool=16, trials=8, integrands=16, rounds=500),
+                "sobol": dict(seed=20261227, pool=8, trials=8, integrands=16, rounds=500)}
 _M32 = np.uint64(0xFFFFFFFF)
 
 
 @dataclasses.dataclass(eq=False)
 class KeyTexture:
-    """One count's texture: ``texture[y, x]`` the shift ``kx | ky << KEY_DIGITS``, and the
-    ``shape`` it shifts (:func:`key_sets_np`)."""
+    """One count's pool: ``shapes[j]`` (:func:`key_sets_np`) and its texture
+    ``texture[j, y, x]``, the shift ``kx | ky << KEY_DIGITS``."""
 
     base: str
     count: int
-    shape: tuple
+    shapes: tuple
     texture: np.ndarray
     provenance: dict
 
     def _meta(self) -> dict:
         return {"format": KEYS_FORMAT, "base": self.base, "count": self.count, "side": SIDE,
-                "key_digits": KEY_DIGITS, "shape": [int(v) for v in self.shape], "provenance": self.provenance}
+                "key_digits": KEY_DIGITS, "shapes": [[int(v) for v in sh] for sh in self.shapes],
+                "provenance": self.provenance}
 
     def checksum(self) -> str:
         """SHA-256 over the texture and the metadata."""
@@ -87,12 +99,14 @@ class KeyTexture:
         return h.hexdigest()
 
     def problems(self) -> list[str]:
-        """What makes the texture unusable: the wrong shape, or not a permutation."""
+        """What makes the pool unusable: the wrong shape, or a texture not a permutation."""
         t = np.asarray(self.texture)
-        if t.shape != (SIDE, SIDE):
-            return [f"texture shape {t.shape}, expected {(SIDE, SIDE)}"]
-        if not np.array_equal(np.sort(t.ravel().astype(np.int64)), np.arange(SIDE * SIDE)):
-            return ["texture is not a permutation of 0 .. 2^14 - 1 (its shifts would not be uniform)"]
+        if t.ndim != 3 or t.shape[1:] != (SIDE, SIDE) or t.shape[0] != len(self.shapes) or not len(self.shapes):
+            return [f"texture shape {t.shape}, expected ({len(self.shapes)}, {SIDE}, {SIDE}) (one per shape)"]
+        bad = [j for j in range(t.shape[0])
+               if not np.array_equal(np.sort(t[j].ravel().astype(np.int64)), np.arange(SIDE * SIDE))]
+        if bad:
+            return [f"texture {bad[0]} is not a permutation of 0 .. 2^14 - 1 (its shifts would not be uniform)"]
         return []
 
     def save(self, path) -> Path:
@@ -115,7 +129,7 @@ def load_keys(base: str, count: int, path=None) -> KeyTexture:
     (one of :data:`KEY_COUNTS`), checked against its checksum and as a permutation.
 
     >>> load_keys("art", 4).texture.shape
-    (128, 128)
+    (16, 128, 128)
     """
     if base not in SHIPPED_KEYS:
         raise ValueError(f"key textures: unknown base {base!r}; accepted values: {', '.join(SHIPPED_KEYS)}")
@@ -128,11 +142,16 @@ def load_keys(base: str, count: int, path=None) -> KeyTexture:
     entries = read_npz(path, "key texture file")
     try:
         meta = json.loads(str(entries["meta"].ravel()[0]))
-        kt = KeyTexture(meta["base"], int(meta["count"]), tuple(int(v) for v in meta["shape"]),
+        if meta.get("format") != KEYS_FORMAT:
+            raise TableError(f"key texture file {path} holds format {meta.get('format')!r}, expected {KEYS_FORMAT!r} "
+                             f"(rebuild it: python scripts/build_tables.py --keys)")
+        kt = KeyTexture(meta["base"], int(meta["count"]), tuple(tuple(int(v) for v in sh) for sh in meta["shapes"]),
                         entries["texture"].astype(np.uint16), meta["provenance"])
-    except (KeyError, TypeError, ValueError, IndexError) as e:
+    except TableError:
+        raise
+    except (KeyError, TypeError, ValueError, IndexError, AttributeError) as e:
         raise TableError(f"key texture file {path}: unreadable metadata ({e})") from None
-    if meta.get("format") != KEYS_FORMAT or (kt.base, kt.count) != (base, count):
+    if (kt.base, kt.count) != (base, count):
         raise TableError(f"key texture file {path} holds {meta.get('format')!r} {kt.base!r} n={kt.count}, expected "
                          f"{KEYS_FORMAT!r} {base!r} n={count}")
     if kt.checksum() != meta.get("checksum"):
@@ -153,46 +172,59 @@ def _owen_below(V, first: int, seeds) -> np.ndarray:
     return owen_digits_np(V, first, 32, seeds[:, None]).astype(np.uint64)
 
 
-def key_sets_np(base: str, count: int, shifts, shape, rng) -> tuple[np.ndarray, np.ndarray]:
+def texel_shift(v, symmetry=0):
+    """The leading ``KEY_DIGITS`` digits ``(kx, ky)`` per axis of texel value(s) ``v``, the axes
+    exchanged where ``symmetry`` swaps (so ``c(A xor s) = c(A) xor (kx, ky)``)."""
+    kx, ky = v & ((1 << KEY_DIGITS) - 1), v >> KEY_DIGITS
+    swap = (np.asarray(symmetry) & 4) != 0
+    return np.where(swap, ky, kx), np.where(swap, kx, ky)
+
+
+def key_sets_np(base: str, count: int, shifts, shape, rng, symmetry: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """The ``count`` points (``(P, count)`` x and y in [0, 1)) of pixels with texel values
-    ``shifts`` (``P`` ints) and ``shape``: ``(tile, symmetry)`` of the default table's light
-    variant (base ``'art'``, its net prefix) or the Owen seeds ``(seed_x, seed_y)`` of a Sobol net
-    (``'sobol'``); digits from ``KEY_DIGITS`` down drawn per pixel from ``rng``."""
+    ``shifts`` (``P`` ints), ``shape`` (a pool entry: ``(tile,)`` of the default table's light
+    variant, its net prefix, for base ``'art'``; the Owen seeds ``(seed_x, seed_y)`` of a Sobol
+    net for ``'sobol'``) and ``symmetry``; digits from ``KEY_DIGITS`` down drawn per pixel
+    from ``rng``."""
     shifts = np.asarray(shifts, dtype=np.int64)
     P = len(shifts)
-    X, Y = shape_points_np(base, count, shape)
+    X, Y = shape_points_np(base, count, shape, symmetry)
     top = np.uint64(32 - KEY_DIGITS)
-    X = X[None, :] ^ ((shifts & ((1 << KEY_DIGITS) - 1)).astype(np.uint64) << top)[:, None]
-    Y = Y[None, :] ^ ((shifts >> KEY_DIGITS).astype(np.uint64) << top)[:, None]
+    kx, ky = texel_shift(shifts, symmetry)
+    X = X[None, :] ^ (kx.astype(np.uint64) << top)[:, None]
+    Y = Y[None, :] ^ (ky.astype(np.uint64) << top)[:, None]
     X = _owen_below(X, KEY_DIGITS, rng.integers(0, 2**32, P, dtype=np.uint64))
     Y = _owen_below(Y, KEY_DIGITS, rng.integers(0, 2**32, P, dtype=np.uint64))
     return (X >> np.uint64(8)) * 2.0**-24, (Y >> np.uint64(8)) * 2.0**-24
 
 
-def shape_points_np(base: str, count: int, shape) -> tuple[np.ndarray, np.ndarray]:
-    """The 32-bit digits (uint64 arrays, ``count`` each) of a shape's points, unshifted."""
-    a, b = (int(v) for v in shape)
+def shape_points_np(base: str, count: int, shape, symmetry: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """The 32-bit digits (uint64 arrays, ``count`` each) of a shape's points under
+    ``symmetry``, unshifted."""
+    from .sequence import apply_symmetry_digits_np
     if base == "art":  # (the table the dimensions after the film's read)
         from .flips import light_table
         from .samples import Plan
-        from .sequence import apply_symmetry_digits_np, prefix_np
+        from .sequence import prefix_np
         from .table import load_table
         table = light_table(load_table(None))
-        pre = prefix_np(table, count, Plan.make(table, count).projections)[a, :count]
-        X, Y = apply_symmetry_digits_np(pre[:, 0], pre[:, 1], b)
-        return X.astype(np.uint64) & _M32, Y.astype(np.uint64) & _M32
-    from .scramble import owen_np
-    from .sequence import sobol_np
-    i = np.arange(count, dtype=np.uint64)
-    return (owen_np(sobol_np(i, 0).astype(np.uint64), np.uint64(a)).astype(np.uint64),
-            owen_np(sobol_np(i, 1).astype(np.uint64), np.uint64(b)).astype(np.uint64))
+        pre = prefix_np(table, count, Plan.make(table, count).projections)[int(shape[0]), :count]
+        X, Y = pre[:, 0].astype(np.uint32), pre[:, 1].astype(np.uint32)
+    else:
+        from .scramble import owen_np
+        from .sequence import sobol_np
+        i = np.arange(count, dtype=np.uint64)
+        X = owen_np(sobol_np(i, 0).astype(np.uint64), np.uint64(shape[0])).astype(np.uint32)
+        Y = owen_np(sobol_np(i, 1).astype(np.uint64), np.uint64(shape[1])).astype(np.uint32)
+    X, Y = apply_symmetry_digits_np(X, Y, symmetry)
+    return X.astype(np.uint64) & _M32, Y.astype(np.uint64) & _M32
 
 
 def random_shape(base: str, rng) -> tuple:
-    """A uniformly random shape of :func:`key_sets_np`."""
+    """A uniformly random shape of :func:`key_sets_np`: a tile, or two Owen seeds."""
     from .table import load_table
     if base == "art":
-        return int(rng.integers(0, load_table(None).size)), int(rng.integers(0, 8))
+        return (int(rng.integers(0, load_table(None).size)),)
     return int(rng.integers(0, 2**32)), int(rng.integers(0, 2**32))
 
 
@@ -278,21 +310,6 @@ def conditional_errors(base: str, count: int, shape, trials: int, integrands: in
     return E / np.maximum(np.sqrt(np.mean(E**2, axis=0)), 1e-12)
 
 
-def choose_shape(base: str, count: int, shapes: int, integrands: int, rng) -> tuple:
-    """Of ``shapes`` random shapes, the one of lowest mean square error over all its shifts
-    on ``integrands`` random integrands: a pixel's error is at most the sampler's usual."""
-    f = training_integrands(integrands, rng)
-    best: tuple = ()
-    best_mse = np.inf
-    for _ in range(shapes):
-        shape = random_shape(base, rng)
-        x, y = key_sets_np(base, count, np.arange(0, SIDE * SIDE, 4), shape, rng)
-        mse = float(np.mean(f.errors(x, y) ** 2))
-        if mse < best_mse:
-            best, best_mse = shape, mse
-    return best
-
-
 def optimize(features, rounds: int, rng, pairs: int = 512, candidates: int = 16, progress: bool = False,
              desc: str = "swaps"):
     """A texture (``(SIDE, SIDE)`` permutation of the shifts) of low :func:`energy`: from a
@@ -319,28 +336,31 @@ def optimize(features, rounds: int, rng, pairs: int = 512, candidates: int = 16,
     return flat.reshape(SIDE, SIDE).astype(np.uint16)
 
 
-def build_keys(base: str, count: int, seed: int | None = None, shapes: int | None = None, trials: int | None = None,
+def build_keys(base: str, count: int, seed: int | None = None, pool: int | None = None, trials: int | None = None,
                integrands: int | None = None, rounds: int | None = None, progress: bool = False) -> KeyTexture:
-    """The key texture of ``base`` for ``count`` samples from its recorded build
+    """The key pool of ``base`` for ``count`` samples from its recorded build
     (:data:`SHIPPED_KEYS`; any argument given overrides it): same arguments, same
-    texture and checksum."""
+    textures and checksum."""
     if base not in SHIPPED_KEYS:
         raise ValueError(f"build_keys: unknown base {base!r}; accepted values: {', '.join(SHIPPED_KEYS)}")
     if count not in KEY_COUNTS:
         raise ValueError(f"build_keys: 'count' must be one of {', '.join(map(str, KEY_COUNTS))}, got {count!r}")
     spec: dict = dict(SHIPPED_KEYS[base])
-    for k, v in (("seed", seed), ("shapes", shapes), ("trials", trials), ("integrands", integrands),
-                 ("rounds", rounds)):
+    for k, v in (("seed", seed), ("pool", pool), ("trials", trials),
+                 ("integrands", integrands), ("rounds", rounds)):
         if v is not None:
             if int(v) < (0 if k == "seed" else 1):
                 raise ValueError(f"build_keys: {k!r} must be >= {0 if k == 'seed' else 1}, got {v}")
             spec[k] = int(v)
     rng = np.random.default_rng([spec["seed"], count])
-    shape = choose_shape(base, count, spec["shapes"], spec["integrands"], rng)
-    features = conditional_errors(base, count, shape, spec["trials"], spec["integrands"], rng, progress)
-    texture = optimize(features, spec["rounds"], rng, progress=progress, desc=f"{base} n={count}: swaps")
+    chosen = tuple(random_shape(base, rng) for _ in range(spec["pool"]))  # a uniform sample of the shapes
+    textures = []
+    for j, shape in enumerate(chosen):
+        features = conditional_errors(base, count, shape, spec["trials"], spec["integrands"], rng, progress)
+        textures.append(optimize(features, spec["rounds"], rng, progress=progress,
+                                 desc=f"{base} n={count} ({j + 1}/{len(chosen)}): swaps"))
     if base == "art":
         from .table import load_table
         spec["table"] = load_table(None).name
         spec["table_checksum"] = load_table(None).checksum()
-    return KeyTexture(base, count, shape, texture, spec)
+    return KeyTexture(base, count, chosen, np.stack(textures), spec)

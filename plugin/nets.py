@@ -65,9 +65,8 @@ class ProgressiveNets:
         chunk = self.screen.chunk(s, h0, film=known == 0) if self.screen else None
         # dimensions 1 .. paired_dimensions take an orthogonal-array cell over the film's
         paired = cfg.net_orthogonal and known != 0 and (known is None or known <= cfg.paired_dimensions)
-        if self.keys:  # the texture's tile and symmetry, the texel's shift (mitsuba_art.screen_keys)
-            tile, sym = mi.UInt32(self.keys.shape[0]), mi.UInt32(self.keys.shape[1])
-            kx, ky = self.keys.shift(s, dim, h2 ^ h0, h3)
+        if self.keys:  # the pool entry's tile, the render's symmetry, the texel's shift (plugin.screen_keys)
+            (tile,), sym, kx, ky = self.keys.draw(s, dim, h2 ^ h0, h3)
             owen_from = KEY_DIGITS - SHARED_SHIFT_DIGITS
         else:
             tile, sym, (kx, ky), owen_from = h0, h1 & 7, s._shift_keys(h2 ^ h0, h3, bits), bits
@@ -152,7 +151,7 @@ class ProgressiveNets:
         else:  # drawn again
             f0, f1, f2, _ = s._keys(mi.UInt32(0))
             chunk = self.screen.chunk(s, f0, film=True) if self.screen else None
-            tile, fsym = (mi.UInt32(self.keys.shape[0]), mi.UInt32(self.keys.shape[1])) if self.keys else (f0, f1 & 7)
+            (tile,), fsym = self.keys.shape(s, mi.UInt32(0)) if self.keys else ((f0,), f1 & 7)
             a, b = self.film_cell(s, tile, fsym, chunk, s._scrambled_index(f1 >> 3, f2))
             start = dr.mul_hi(mix(f0 ^ OA_PAIR), mi.UInt32(S - 1))
         t = (dim - 1 + start) % (S - 1)

@@ -310,22 +310,23 @@ def _tile_windows_np(cfg, seed: int, pixel: int, n: int) -> np.ndarray:
 
 
 def _keys_shift(cfg, seed: int, x: int, y: int, dim: int, base: str, kx=0, ky=0):
-    """``screen_space='keys'``: pixel (x, y)'s shift ``(kx, ky)`` in dimension ``dim``
-    (:meth:`mitsuba_art.screen_keys.ScreenKeys.shift`), the texture's shape."""
-    from art_core.screen_keys import KEY_DIGITS, LOW_DIGITS, OFFSET_SALT, SIDE, load_keys
+    """``screen_space='keys'``: dimension ``dim``'s pool shape and symmetry, and pixel
+    (x, y)'s shift ``(kx, ky)`` (:meth:`plugin.screen_keys.ScreenKeys.draw`)."""
+    from art_core.screen_keys import KEY_DIGITS, LOW_DIGITS, OFFSET_SALT, SIDE, load_keys, texel_shift
     bh = seed_hash(np.asarray([(cfg.seed + seed) & 0xFFFFFFFF], dtype=np.uint32))
-    g0, g1, _, _ = (int(h.reshape(-1)[0]) for h in hash4_np(bh, dim, OFFSET_SALT))
+    g0, g1, g2, g3 = (int(h.reshape(-1)[0]) for h in hash4_np(bh, dim, OFFSET_SALT))
     keys = load_keys(base, cfg.sample_count)
-    v = int(keys.texture[(y + g1) & (SIDE - 1), (x + g0) & (SIDE - 1)])
+    j, sym = g2 % len(keys.shapes), g3 & 7
+    tx, ty = (int(t) for t in texel_shift(int(keys.texture[j, (y + g1) & (SIDE - 1), (x + g0) & (SIDE - 1)]), sym))
     top = 32 - KEY_DIGITS
-    return keys.shape, (np.uint32(((v & (SIDE - 1)) << top) | (int(kx) & LOW_DIGITS)),
-                        np.uint32(((v >> KEY_DIGITS) << top) | (int(ky) & LOW_DIGITS)))
+    return keys.shapes[j], sym, (np.uint32((tx << top) | (int(kx) & LOW_DIGITS)),
+                                 np.uint32((ty << top) | (int(ky) & LOW_DIGITS)))
 
 
 def keys_np(cfg, seed: int, x: int, y: int, dim: int) -> np.ndarray:
     """What ``art_keys`` (``screen_space='keys'``, configuration ``cfg``) delivers to pixel
     (x, y) of its film in the 2D draw of dimension ``dim``: ``(sample_count, 2)`` float32,
-    bit for bit -- ``art``'s set of the texture's tile and symmetry, the texel's shift (one
+    bit for bit -- ``art``'s set of the dimension's pool tile and symmetry, the texel's shift (one
     emitter: the emitter lattice is not modelled here)."""
     import dataclasses
 
@@ -337,13 +338,14 @@ def keys_np(cfg, seed: int, x: int, y: int, dim: int) -> np.ndarray:
     s = (cfg.seed + seed) & 0xFFFFFFFF
     keys = pixel_keys(s, pixel, dim)
     h0, _, h2, h3 = (int(np.asarray(h).reshape(())) for h in keys)
-    (tile, sym), shift = _keys_shift(cfg, seed, x, y, dim, "art", h2 ^ h0, h3)
+    (tile,), sym, shift = _keys_shift(cfg, seed, x, y, dim, "art", h2 ^ h0, h3)
+    (film_tile,), film_sym, _ = _keys_shift(cfg, seed, x, y, 0, "art")
     # the film's pairing reaches the light group's last dimension (cfg.paired_dimensions)
     plan = dataclasses.replace(cfg.plan, light_end=cfg.light_dimension + max(cfg.light_samples, 1) - 1)
     if dim:
         plan = dataclasses.replace(plan, table=cfg.light_table, film_table=cfg.progressive_table)
     return progressive_np(plan, keys, j, tile, sym, dim, pixel_keys(s, pixel, 0), shift=shift,
-                          owen_from=KEY_DIGITS - SHARED_SHIFT_DIGITS, film_shape=(tile, sym))
+                          owen_from=KEY_DIGITS - SHARED_SHIFT_DIGITS, film_shape=(film_tile, film_sym))
 
 
 def sobol_keys_np(cfg, seed: int, x: int, y: int, dim: int) -> np.ndarray:
@@ -351,15 +353,16 @@ def sobol_keys_np(cfg, seed: int, x: int, y: int, dim: int) -> np.ndarray:
     ``(sample_count, 2)`` float32, bit for bit."""
     from art_core.scramble import owen_np
     from art_core.screen_keys import KEY_DIGITS
-    from art_core.sequence import sobol_np
+    from art_core.sequence import apply_symmetry_digits_np, sobol_np
 
     from .ld import _index_np
     s, n = (cfg.seed + seed) & 0xFFFFFFFF, cfg.sample_count
     h0, h1, h2, h3 = (np.uint32(h.reshape(())) for h in pixel_keys(s, y * cfg.film_width + x, dim))
-    (sx, sy), (kx, ky) = _keys_shift(cfg, seed, x, y, dim, "sobol")
+    (sx, sy), sym, (kx, ky) = _keys_shift(cfg, seed, x, y, dim, "sobol")
     i = _index_np(np.arange(n, dtype=np.uint32), n, h1, h2).astype(np.uint64)
-    X = owen_np(sobol_np(i, 0).astype(np.uint64), np.uint64(sx)).astype(np.uint64) ^ np.uint64(kx)
-    Y = owen_np(sobol_np(i, 1).astype(np.uint64), np.uint64(sy)).astype(np.uint64) ^ np.uint64(ky)
+    X, Y = apply_symmetry_digits_np(owen_np(sobol_np(i, 0).astype(np.uint64), np.uint64(sx)).astype(np.uint32),
+                                    owen_np(sobol_np(i, 1).astype(np.uint64), np.uint64(sy)).astype(np.uint32), sym)
+    X, Y = X.astype(np.uint64) ^ np.uint64(kx), Y.astype(np.uint64) ^ np.uint64(ky)
     X = owen_digits_np(X, KEY_DIGITS, 32, mix_np(h0 ^ np.uint32(OWEN_X)))
     Y = owen_digits_np(Y, KEY_DIGITS, 32, mix_np(h3 ^ np.uint32(OWEN_Y)))
     return np.stack([bits_to_float_np(X), bits_to_float_np(Y)], -1)

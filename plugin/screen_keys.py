@@ -1,12 +1,13 @@
 """``screen_space='keys'``: every pixel keeps one of ``art``'s own sets; its digital shift
 comes from an optimized key texture (:mod:`art_core.screen_keys`; Heitz et al. 2019).
 
-A count's texture fixes the set's shape (a tile and symmetry, or for ``sobol_keys`` an
-Owen scramble of a Sobol net).  In each dimension pixel ``p`` XORs the shape with
-``texel(p + o) << 25``, ``o`` a toroidal offset hashed per dimension and render seed, and
-keeps its own index permutation, orthogonal-array pairing and randomization of the
-digits from :data:`~art_core.screen_keys.KEY_DIGITS` down.  Every sample is uniform: the
-texture is a permutation of the shifts, and the offset is uniform.
+A count's file holds a pool of shapes (tiles, or for ``sobol_keys`` Owen scrambles of a
+Sobol net), each with its texture.  In each dimension the render draws a pool entry and a
+symmetry, and pixel ``p`` XORs that set with ``texel(p + o) << 25`` (its axes exchanged
+where the symmetry swaps), ``o`` a toroidal offset; all three are hashed per dimension and
+render seed.  The pixel keeps its own index permutation, orthogonal-array pairing and
+randomization of the digits from :data:`~art_core.screen_keys.KEY_DIGITS` down.  Every
+sample is uniform: each texture is a permutation of the shifts, and the offset is uniform.
 """
 
 from __future__ import annotations
@@ -20,20 +21,23 @@ from art_core.screen_keys import KEY_DIGITS, LOW_DIGITS, OFFSET_SALT, SIDE, load
 from .common import hash4
 
 
-def texture_offset(base_hash, dim):
-    """Dimension ``dim``'s toroidal offset ``(ox, oy)`` into the texture (any uint32 array kind)."""
-    g0, g1, _, _ = hash4(base_hash, dim, OFFSET_SALT)
-    return g0 & (SIDE - 1), g1 & (SIDE - 1)
+def pool_draw(base_hash, dim, pool: int):
+    """Dimension ``dim``'s toroidal offset ``(ox, oy)``, pool entry and symmetry (any uint32
+    array kind): one hash of the render seed and the dimension."""
+    g0, g1, g2, g3 = hash4(base_hash, dim, OFFSET_SALT)
+    return g0 & (SIDE - 1), g1 & (SIDE - 1), g2 % pool, g3 & 7
 
 
 class ScreenKeys:
-    """The texture of the configuration's count, its shape, and each lane's texel
+    """The pool of the configuration's count (shapes and textures), and each lane's texel
     ``m_texel`` (``x mod 128 | (y mod 128) << 7``, set at :meth:`seed`)."""
 
     def __init__(self, cfg, base: str = "art"):
         self.cfg = cfg
         keys = load_keys(base, cfg.sample_count)
-        self.shape = keys.shape
+        self.pool = len(keys.shapes)
+        self.shapes = [mi.UInt32(np.array([sh[k] for sh in keys.shapes], dtype=np.uint32))
+                       for k in range(len(keys.shapes[0]))]
         self.texture = mi.UInt32(keys.texture.ravel().astype(np.uint32))
 
     def seed(self, s) -> None:
@@ -42,13 +46,22 @@ class ScreenKeys:
         px = s._lane_pixel
         s.m_texel = ((px % w) & (SIDE - 1)) | (((px // w) & (SIDE - 1)) << KEY_DIGITS)
 
-    def shift(self, s, dim, kx=0, ky=0):
-        """The pixel's shift keys ``(kx, ky)`` in dimension ``dim``: its texel's leading
-        digits over the per-pixel keys' digits below them (``kx``, ``ky``)."""
-        ox, oy = texture_offset(s._base_hash, dim)
+    def shape(self, s, dim):
+        """Dimension ``dim``'s set: its pool entry's shape (a tuple of UInt32) and symmetry."""
+        _, _, j, sym = pool_draw(s._base_hash, dim, self.pool)
+        return tuple(dr.gather(mi.UInt32, c, j) for c in self.shapes), sym
+
+    def draw(self, s, dim, kx=0, ky=0):
+        """Dimension ``dim``'s shape, symmetry and the pixel's shift keys ``(kx, ky)``: its
+        texel's leading digits (exchanged where the symmetry swaps) over the per-pixel
+        keys' digits below them (``kx``, ``ky``)."""
+        ox, oy, j, sym = pool_draw(s._base_hash, dim, self.pool)
         t = s.m_texel
         texel = ((t + ox) & (SIDE - 1)) | ((((t >> KEY_DIGITS) + oy) & (SIDE - 1)) << KEY_DIGITS)
-        v = dr.gather(mi.UInt32, self.texture, texel)
+        v = dr.gather(mi.UInt32, self.texture, j * (SIDE * SIDE) + texel)
+        tx, ty = v & (SIDE - 1), v >> KEY_DIGITS
+        swap = (sym & 4) != 0
+        tx, ty = dr.select(swap, ty, tx), dr.select(swap, tx, ty)
         top = 32 - KEY_DIGITS
-        return (((v & (SIDE - 1)) << top) | (kx & LOW_DIGITS),
-                ((v >> KEY_DIGITS) << top) | (ky & LOW_DIGITS))
+        shape = tuple(dr.gather(mi.UInt32, c, j) for c in self.shapes)
+        return shape, sym, (tx << top) | (kx & LOW_DIGITS), (ty << top) | (ky & LOW_DIGITS)

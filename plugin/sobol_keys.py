@@ -3,10 +3,11 @@ screen-space keys (Heitz et al. 2019, "A Low-Discrepancy Sampler that Distribute
 Carlo Errors as a Blue Noise in Screen Space", here with digital-shift keys), so that a
 comparison of the two isolates ART's sets.
 
-The texture fixes one Owen scramble of the first two Sobol dimensions; pixel ``p`` takes
-its first ``N`` points in its own hashed order, XORs them with its texel's shift (a texture
-of its own, built by the same optimizer: :func:`art_core.screen_keys.build_keys` with base
-``'sobol'``) and scrambles its digits from :data:`~art_core.screen_keys.KEY_DIGITS` down.
+Its pool holds Owen scrambles of the first two Sobol dimensions, each with a texture built
+by the same optimizer (:func:`art_core.screen_keys.build_keys` with base ``'sobol'``).  In
+each dimension the render draws an entry and a symmetry; pixel ``p`` takes the first ``N``
+points in its own hashed order, XORs them with its texel's shift and scrambles their digits
+from :data:`~art_core.screen_keys.KEY_DIGITS` down.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from __future__ import annotations
 import drjit as dr
 import mitsuba as mi
 
-from art_core.device import bits_to_float
+from art_core.device import bits_to_float, to_unit
 from art_core.samples import OWEN_X, OWEN_Y, SALT_1D
 from art_core.scramble import mix
 from art_core.screen_keys import KEY_DIGITS
@@ -82,14 +83,12 @@ class SobolKeysSampler(PixelSampler):
         dim = self._next_dimension("2d")
         h0, h1, h2, h3 = self._keys(dim, known=self._known)
         i = self._index(h1, h2)
-        sx, sy = self._texture.shape
-        kx, ky = self._texture.shift(self, dim)
+        (sx, sy), sym, kx, ky = self._texture.draw(self, dim)
         nbits = max(1, (self.cfg.sample_count - 1).bit_length())
-        X = ld.owen(ld.sobol_bits(i, 0), mi.UInt32(sx)) ^ kx
-        Y = ld.owen(ld.sobol_bits(i, 1, nbits), mi.UInt32(sy)) ^ ky
-        X = ld.owen_digits(X, KEY_DIGITS, 32, mix(h0 ^ OWEN_X))
-        Y = ld.owen_digits(Y, KEY_DIGITS, 32, mix(h3 ^ OWEN_Y))
-        return mi.Point2f(bits_to_float(X, mi.Float), bits_to_float(Y, mi.Float))
+        X, Y = ld.owen(ld.sobol_bits(i, 0), sx), ld.owen(ld.sobol_bits(i, 1, nbits), sy)
+        p = to_unit(X, Y, sym, kx, ky, lambda X, Y: (ld.owen_digits(X, KEY_DIGITS, 32, mix(h0 ^ OWEN_X)),
+                                                     ld.owen_digits(Y, KEY_DIGITS, 32, mix(h3 ^ OWEN_Y))))
+        return mi.Point2f(p.x, p.y)
 
     def to_string(self) -> str:
         c = self.cfg

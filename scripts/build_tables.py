@@ -9,8 +9,8 @@
                                                         # (and its light variant, ~1 min)
     python scripts/build_tables.py --nets --reuse       # only the prefix sizes the shipped files lack
     python scripts/build_tables.py --nets --check       # rebuild them, compare with the shipped checksums
-    python scripts/build_tables.py --keys               # the screen-space key textures (art_core.screen_keys),
-                                                        # ~40 s a count; --keys --check to verify them
+    python scripts/build_tables.py --keys               # the screen-space key pools (art_core.screen_keys),
+                                                        # ~4 min a count (art), 2 (sobol); --keys --check verifies
 
 Tables go to ``art_core/tables/<name>.npz`` (``--out`` to change); a JSON report (timing,
 per-iteration jitter, spacing, checksum) and the unsnapped points of the last iteration
@@ -76,22 +76,26 @@ def build_nets(names, check: bool, out: Path, report: Path, progress: bool, reus
     return 1 if failures else 0
 
 
-def build_key_textures(check: bool, out: Path, report: Path, progress: bool) -> int:
-    """The screen-space key textures of every base and count (``art_core.screen_keys``), from
-    their recorded seeds; ``check``: rebuild and compare with the shipped checksums."""
+def build_key_textures(check: bool, out: Path, report: Path, progress: bool, bases=None, counts=None) -> int:
+    """The screen-space key pools of every base and count (``art_core.screen_keys``; or of
+    ``bases`` and ``counts``), from their recorded seeds; ``check``: rebuild and compare with
+    the shipped checksums."""
     from art_core import screen_keys
     failures, rows = 0, []
-    for base in screen_keys.SHIPPED_KEYS:
-        for count in screen_keys.KEY_COUNTS:
+    for base in bases or screen_keys.SHIPPED_KEYS:
+        for count in counts or screen_keys.KEY_COUNTS:
             t0 = time.perf_counter()
             kt = screen_keys.build_keys(base, count, progress=progress)
             wall = time.perf_counter() - t0
-            # the energy on integrands the build did not see, and a random permutation's
-            held_out = screen_keys.conditional_errors(base, count, kt.shape, 2, 16, np.random.default_rng([7, count]))
-            random = np.random.default_rng(count).permutation(held_out.shape[0]).reshape(kt.texture.shape)
-            row = {"base": base, "count": count, "shape": list(kt.shape), "checksum": kt.checksum(),
-                   "wall_seconds": round(wall, 2), "energy_held_out": screen_keys.energy(kt.texture, held_out),
-                   "energy_random_permutation": screen_keys.energy(random, held_out)}
+            # per shape, the energy on integrands the build did not see, and a random permutation's
+            held, rand = [], []
+            for shape, texture in zip(kt.shapes, kt.texture):
+                held_out = screen_keys.conditional_errors(base, count, shape, 2, 16, np.random.default_rng([7, count]))
+                random = np.random.default_rng(count).permutation(held_out.shape[0]).reshape(texture.shape)
+                held.append(screen_keys.energy(texture, held_out))
+                rand.append(screen_keys.energy(random, held_out))
+            row = {"base": base, "count": count, "shapes": [list(sh) for sh in kt.shapes], "checksum": kt.checksum(),
+                   "wall_seconds": round(wall, 2), "energy_held_out": held, "energy_random_permutation": rand}
             if check:
                 try:
                     ok = screen_keys.load_keys(base, count).checksum() == kt.checksum()
@@ -107,7 +111,11 @@ def build_key_textures(check: bool, out: Path, report: Path, progress: bool) -> 
                 row["file"] = str(path)
                 print(f"{base} n={count} keys -> {path} in {wall:.0f} s")
             rows.append(row)
-    (report / "keys.json").write_text(json.dumps(rows, indent=1))
+    path = report / "keys.json"  # (a partial build replaces its own rows)
+    done = {(r["base"], r["count"]) for r in rows}
+    old = json.loads(path.read_text()) if path.exists() else []
+    keep = [r for r in old if isinstance(r, dict) and (r.get("base"), r.get("count")) not in done]
+    path.write_text(json.dumps(keep + rows, indent=1))
     return 1 if failures else 0
 
 
@@ -127,6 +135,10 @@ def main(argv=None) -> int:
                     help="build the spaced flips of the net projections of the shipped tables instead")
     ap.add_argument("--keys", action="store_true",
                     help="build the screen-space key textures (art_core.screen_keys) instead")
+    ap.add_argument("--key-counts", help="with --keys: only these counts (comma-separated, of "
+                                         "art_core.screen_keys.KEY_COUNTS)")
+    ap.add_argument("--key-base", action="append", choices=("art", "sobol"),
+                    help="with --keys: only this base (repeatable; default both)")
     ap.add_argument("--reuse", action="store_true",
                     help="with --nets: keep the prefix sizes the shipped file already holds with the recorded "
                          "configuration and search only the others (the same file as a full build)")
@@ -140,8 +152,19 @@ def main(argv=None) -> int:
     if args.keys:
         if args.nets or args.name or args.seed is not None or args.iterations is not None:
             ap.error("--keys builds the recorded textures; it does not combine with --nets/--name/--seed/--iterations")
+        from art_core.screen_keys import KEY_COUNTS
+        counts = None
+        if args.key_counts:
+            try:
+                counts = [int(v) for v in args.key_counts.split(",")]
+            except ValueError:
+                counts = [-1]
+            if any(c not in KEY_COUNTS for c in counts):
+                ap.error(f"--key-counts takes counts of {', '.join(map(str, KEY_COUNTS))}, got {args.key_counts!r}")
         args.report.mkdir(parents=True, exist_ok=True)
-        return build_key_textures(args.check, args.out, args.report, not args.no_progress)
+        return build_key_textures(args.check, args.out, args.report, not args.no_progress, args.key_base, counts)
+    if args.key_counts or args.key_base:
+        ap.error("--key-counts and --key-base go with --keys")
     if args.nets:
         if args.seed is not None or args.iterations is not None:
             ap.error("--nets builds the recorded configuration; it does not combine with --seed/--iterations")

@@ -42,29 +42,49 @@ def draws(plugin, w, h, spp, at, kinds=("2d",) * 4, **extra):
 def test_every_shipped_texture_is_a_checksummed_permutation(base):
     for n in KEY_COUNTS:
         kt = load_keys(base, n)
-        assert kt.problems() == [] and kt.texture.shape == (128, 128) and kt.count == n
-        assert np.array_equal(np.sort(kt.texture.ravel()), np.arange(1 << 14))
+        pool = screen_keys.SHIPPED_KEYS[base]["pool"]
+        assert kt.problems() == [] and kt.texture.shape == (pool, 128, 128) and kt.count == n
+        assert len(set(kt.shapes)) == pool
+        for texture in kt.texture:
+            assert np.array_equal(np.sort(texture.ravel()), np.arange(1 << 14))
         assert kt.provenance["seed"] == screen_keys.SHIPPED_KEYS[base]["seed"]
 
 
 def test_an_edited_texture_fails_its_checksum_and_a_non_permutation_is_refused(tmp_path):
     kt = load_keys("art", 4)
     t = kt.texture.copy()
-    t[0, :2] = t[0, 1::-1]                                          # two texels swapped
-    path = KeyTexture("art", 4, kt.shape, kt.texture, kt.provenance).save(tmp_path / "k.npz")
+    t[-1, 0, :2] = t[-1, 0, 1::-1]                                  # two texels swapped
+    path = KeyTexture("art", 4, kt.shapes, kt.texture, kt.provenance).save(tmp_path / "k.npz")
     from art_core.table import read_npz, write_npz
     entries = read_npz(path)
     entries["texture"] = t
     write_npz(path, entries)
     with pytest.raises(TableError, match="checksum mismatch"):
         load_keys("art", 4, path)
-    t[0, 0] = t[0, 1]                                               # a shift twice, one never
-    bad = KeyTexture("art", 4, kt.shape, t, kt.provenance)
-    with pytest.raises(TableError, match="not a permutation"):
+    t[-1, 0, 0] = t[-1, 0, 1]                                       # a shift twice, one never
+    bad = KeyTexture("art", 4, kt.shapes, t, kt.provenance)
+    with pytest.raises(TableError, match=f"texture {len(kt.shapes) - 1} is not a permutation"):
         load_keys("art", 4, bad.save(tmp_path / "bad.npz"))
-    four = KeyTexture("art", 4, kt.shape, kt.texture, kt.provenance).save(tmp_path / "four.npz")
+    short = KeyTexture("art", 4, kt.shapes[:-1], kt.texture, kt.provenance)   # a texture without its shape
+    with pytest.raises(TableError, match="one per shape"):
+        load_keys("art", 4, short.save(tmp_path / "short.npz"))
+    four = KeyTexture("art", 4, kt.shapes, kt.texture, kt.provenance).save(tmp_path / "four.npz")
     with pytest.raises(TableError, match="holds"):                  # another count's file
         load_keys("art", 16, four)
+
+
+def test_a_file_of_an_older_format_is_refused_with_the_rebuild_command(tmp_path):
+    import json
+
+    from art_core.table import read_npz, write_npz
+    path = load_keys("art", 4)
+    path = KeyTexture("art", 4, path.shapes, path.texture, path.provenance).save(tmp_path / "old.npz")
+    entries = read_npz(path)
+    meta = json.loads(str(entries["meta"].ravel()[0]))
+    entries["meta"] = np.array(json.dumps(dict(meta, format="art-keys-2")))
+    write_npz(path, entries)
+    with pytest.raises(TableError, match="holds format 'art-keys-2'.*build_tables.py --keys"):
+        load_keys("art", 4, path)
 
 
 def test_unknown_bases_and_counts_are_refused_with_the_accepted_values():
@@ -74,18 +94,21 @@ def test_unknown_bases_and_counts_are_refused_with_the_accepted_values():
         load_keys("owen", 4)
     with pytest.raises(ValueError, match="'rounds' must be >= 1"):
         build_keys("art", 4, rounds=0)
+    with pytest.raises(ValueError, match="'pool' must be >= 1"):
+        build_keys("art", 4, pool=0)
 
 
 def test_the_optimizer_is_deterministic_keeps_a_permutation_and_lowers_the_energy():
-    small = dict(shapes=2, trials=1, integrands=4, rounds=30)
+    small = dict(pool=2, trials=1, integrands=4, rounds=30)
     a, b = build_keys("art", 4, **small), build_keys("art", 4, **small)
-    assert a.checksum() == b.checksum() and a.problems() == [] and a.shape == b.shape
+    assert a.checksum() == b.checksum() and a.problems() == [] and a.shapes == b.shapes and len(a.shapes) == 2
     assert build_keys("art", 4, seed=1, **small).checksum() != a.checksum()
-    # on integrands it has not seen, the shipped texture's energy is below a random permutation's
+    # on integrands it has not seen, each shipped texture's energy is below a random permutation's
     kt = load_keys("art", 4)
-    f = screen_keys.conditional_errors("art", 4, kt.shape, 1, 8, np.random.default_rng(123))
     rand = np.random.default_rng(0).permutation(1 << 14).reshape(128, 128)
-    assert energy(kt.texture, f) < energy(rand, f) - 0.2 * abs(energy(rand, f))
+    for shape, texture in zip(kt.shapes[:2], kt.texture):
+        f = screen_keys.conditional_errors("art", 4, shape, 1, 8, np.random.default_rng(123))
+        assert energy(texture, f) < energy(rand, f) - 0.2 * abs(energy(rand, f))
 
 
 @pytest.mark.parametrize("base,plugin,ref", [("art", "art_keys", "keys_np"), ("sobol", "sobol_keys", "sobol_keys_np")])
@@ -97,26 +120,48 @@ def test_the_optimizer_models_the_samplers_sets(base, plugin, ref, n):
     from art_core.screen_keys import KEY_DIGITS
     kt = load_keys(base, n)
     s = mi.load_dict({"type": plugin, "sample_count": n, "film_width": 8, "film_height": 4})
-    for x, y, dim in ((0, 0, 1), (5, 3, 2), (7, 1, 1)):
-        _, (kx, ky) = reference._keys_shift(s.cfg, 4, x, y, dim, base)
-        v = (int(kx) >> (32 - KEY_DIGITS)) | ((int(ky) >> (32 - KEY_DIGITS)) << KEY_DIGITS)
-        mx, my = screen_keys.key_sets_np(base, n, [v], kt.shape, np.random.default_rng(0))
+    seen = set()
+    for x, y, dim in ((0, 0, 1), (5, 3, 2), (7, 1, 1), (2, 2, 3), (1, 3, 4), (6, 0, 5)):
+        shape, sym, (kx, ky) = reference._keys_shift(s.cfg, 4, x, y, dim, base)
+        tx, ty = int(kx) >> (32 - KEY_DIGITS), int(ky) >> (32 - KEY_DIGITS)
+        v = (ty | tx << KEY_DIGITS) if sym & 4 else (tx | ty << KEY_DIGITS)        # the texel, unswapped
+        assert shape in kt.shapes
+        seen.add(sym & 4)
+        mx, my = screen_keys.key_sets_np(base, n, [v], shape, np.random.default_rng(0), sym)
         model = sorted(zip((mx[0] * 128).astype(int), (my[0] * 128).astype(int)))
         got = getattr(reference, ref)(s.cfg, 4, x, y, dim)
         assert model == sorted(zip((got[:, 0] * 128).astype(int), (got[:, 1] * 128).astype(int))), (x, y, dim)
+    assert seen == {0, 4}                                           # swapped and unswapped symmetries both checked
 
 
-def test_the_shape_is_the_candidate_of_least_error():
-    rng = lambda: np.random.default_rng(5)  # noqa: E731
-    chosen = screen_keys.choose_shape("art", 4, 6, 8, rng())
-    r = rng()
-    f = screen_keys.training_integrands(8, r)
-    mses = {}
-    for _ in range(6):
-        shape = screen_keys.random_shape("art", r)
-        x, y = screen_keys.key_sets_np("art", 4, np.arange(0, 1 << 14, 4), shape, r)
-        mses[shape] = np.mean(f.errors(x, y) ** 2)
-    assert chosen == min(mses, key=mses.get)
+@pytest.mark.parametrize("base", ["art", "sobol"])
+def test_a_texture_serves_every_symmetry_of_its_shape(base):
+    """``c(A xor s) = c(A) xor swap_c(s)``: the set of symmetry ``c`` at texel ``v`` is the
+    symmetric image of the set at ``v`` in its leading digits, so the texture's arrangement
+    carries over to every symmetry of the training integrands."""
+    from art_core.sequence import apply_symmetry_digits_np
+    kt = load_keys(base, 16)
+    v = np.arange(0, 1 << 14, 997)
+    top = lambda a: (a * 2**32).astype(np.uint64).astype(np.uint32) >> 25  # noqa: E731
+    x0, y0 = screen_keys.key_sets_np(base, 16, v, kt.shapes[0], np.random.default_rng(1))
+    for c in range(8):
+        x, y = screen_keys.key_sets_np(base, 16, v, kt.shapes[0], np.random.default_rng(2), c)
+        X, Y = apply_symmetry_digits_np(top(x0) << 25, top(y0) << 25, c)
+        np.testing.assert_array_equal(top(x), X >> 25)
+        np.testing.assert_array_equal(top(y), Y >> 25)
+
+
+def test_each_dimension_draws_every_pool_entry_and_symmetry_uniformly():
+    """Over render seeds, a dimension's (pool entry, symmetry) is uniform: the pixel's
+    expected error is the pool's average over the shapes and their symmetries."""
+    from art_core.samples import seed_hash
+    from mitsuba_art.screen_keys import pool_draw
+    with np.errstate(over="ignore"):
+        base = seed_hash(np.arange(4096, dtype=np.uint32))
+    _, _, j, c = (a.numpy() for a in pool_draw(mi.UInt32(base), mi.UInt32(3), 8))
+    counts = np.bincount((j * 8 + c).astype(np.int64), minlength=64)
+    e = len(base) / 64
+    assert ((counts - e) ** 2 / e).sum() < chi2_limit(63)
 
 
 # ---- the samplers against their references ---------------------------------------------
@@ -224,7 +269,7 @@ def test_a_texture_that_is_no_permutation_is_biased_and_the_test_sees_it(monkeyp
     shape's point in its cell."""
     import mitsuba_art.screen_keys as plugin_keys
     kt = load_keys("art", 1)
-    monkeypatch.setattr(plugin_keys, "load_keys", lambda base, n: KeyTexture(base, n, kt.shape, kt.texture * 0,
+    monkeypatch.setattr(plugin_keys, "load_keys", lambda base, n: KeyTexture(base, n, kt.shapes, kt.texture * 0,
                                                                             kt.provenance))
     v = np.asarray([draws("art_keys", 4, 4, 1, seed, kinds=("2d", "2d"))[1][1][1, 2, 0] for seed in range(256)])
     c, dof = _chi2(v, 3)

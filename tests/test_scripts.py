@@ -96,3 +96,35 @@ def test_build_script_builds_the_key_textures_alone(extra, capsys, monkeypatch):
     with pytest.raises(SystemExit):
         script.main(["--keys", *extra])
     assert "--keys builds the recorded textures" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv,match", [(["--keys", "--key-counts", "3"], "--key-counts takes counts of 1, 2, 4"),
+                                        (["--keys", "--key-counts", "4,x"], "--key-counts takes counts of"),
+                                        (["--key-counts", "4"], "--key-counts and --key-base go with --keys"),
+                                        (["--key-base", "art"], "--key-counts and --key-base go with --keys")])
+def test_build_script_refuses_key_filters_it_cannot_use(argv, match, capsys, monkeypatch):
+    from art_core import screen_keys
+
+    def refuse(*a, **k):
+        raise AssertionError("a refused --key-* option went on to build")
+    monkeypatch.setattr(screen_keys, "build_keys", refuse)
+    with pytest.raises(SystemExit):
+        _script("build_tables").main(argv)
+    assert match in capsys.readouterr().err
+
+
+def test_build_script_key_filters_build_only_what_they_name(tmp_path, monkeypatch):
+    """``--key-base sobol --key-counts 2`` builds that one pool, and the report keeps the rows
+    of the others."""
+    from art_core import screen_keys
+    built = []
+    real = screen_keys.build_keys
+    monkeypatch.setattr(screen_keys, "build_keys", lambda base, count, progress=False: built.append((base, count))
+                        or real(base, count, pool=1, trials=1, integrands=2, rounds=1))
+    (tmp_path / "keys.json").write_text('[{"base": "art", "count": 4, "kept": true}]')
+    assert _script("build_tables").main(["--keys", "--key-base", "sobol", "--key-counts", "2", "--out", str(tmp_path),
+                                         "--report", str(tmp_path), "--no-progress"]) == 0
+    assert built == [("sobol", 2)] and (tmp_path / "keys" / "sobol_n2.npz").is_file()
+    import json
+    rows = json.loads((tmp_path / "keys.json").read_text())
+    assert {(r["base"], r["count"]) for r in rows} == {("art", 4), ("sobol", 2)}
