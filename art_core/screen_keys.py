@@ -8,10 +8,11 @@ Space"; Belcour & Heitz 2021: one key set per sample count).
 
 **The construction.**  A count's file holds a *pool* of shapes -- tiles of the default
 table (base ``'art'``; its light variant in the dimensions after the film's), or Owen
-scrambles of the first two Sobol dimensions (``'sobol'``) -- and for each a texture: per
-texel of a 128 x 128 torus, the leading ``KEY_DIGITS`` binary digits per axis of a digital
-shift.  In dimension ``d`` every pixel of a render takes pool entry ``j_d`` under symmetry
-``c_d`` (swap, then mirrors), and pixel ``p`` XORs that set with ``texel_j(p + o_d)``
+scrambles of the first two Sobol dimensions (``'sobol'``) -- and ``T`` textures, shape ``j``
+taking texture ``j mod T``: per texel of a 128 x 128 torus, the leading ``KEY_DIGITS``
+binary digits per axis of a digital shift.  In dimension ``d`` every pixel of a render
+takes pool entry ``j_d`` under symmetry ``c_d`` (swap, then mirrors), and pixel ``p`` XORs
+that set with ``texel(p + o_d)`` of the entry's texture
 (its two axes exchanged where ``c_d`` swaps) ``<< (32 - KEY_DIGITS)``; ``j_d``, ``c_d`` and
 the toroidal offset ``o_d`` are hashed per dimension and render seed.  The pixel's digits
 from ``KEY_DIGITS`` down are its own (a nested scramble, or a digital shift), and its
@@ -20,7 +21,8 @@ samples take the points in the pixel's own random order.
 **Why a pool and a symmetry.**  A digital shift leaves a set's Walsh coefficients'
 magnitudes alone, so under one fixed shape some integrands (a checkerboard light) keep
 the shape's error whatever the shift; drawing the shape per render averages it as the
-sampler's random tile does.  The symmetry is free: ``c(A xor s) = c(A) xor swap_c(s)``,
+sampler's random tile does; a texture shared by several shapes is optimized for their
+average error, so that the pool can be large.  The symmetry is free: ``c(A xor s) = c(A) xor swap_c(s)``,
 and the training integrands are symmetric, so a texture built for ``A`` serves ``c(A)``.
 
 **Uniform.**  Each texture is a permutation of all ``4^KEY_DIGITS`` shifts (the swap is a
@@ -69,9 +71,10 @@ KEYS_DIR = TABLE_DIR / "keys"
 OFFSET_SALT = 0x2545F491
 LOW_DIGITS = 0xFFFFFFFF >> KEY_DIGITS
 KEYS_FORMAT = "art-keys-3"
-#: The recorded build of every shipped file: base set -> (seed, shapes in the pool, feature
-#: draws, integrands per draw, swap rounds); the base ``"art"`` is the default table's.
-SHIPPED_KEYS = {"art": dict(seed=20261226, pool=16, trials=8, integrands=16, rounds=500),
+#: The recorded build of every shipped file: base set -> (seed, shapes in the pool, textures
+#: (default: one a shape), feature draws per shape, integrands per draw, swap rounds); the
+#: base ``"art"`` is the default table's.
+SHIPPED_KEYS = {"art": dict(seed=20261226, pool=64, textures=16, trials=2, integrands=16, rounds=500),
                 "sobol": dict(seed=20261227, pool=8, trials=8, integrands=16, rounds=500)}
 _M32 = np.uint64(0xFFFFFFFF)
 
@@ -79,7 +82,7 @@ _M32 = np.uint64(0xFFFFFFFF)
 @dataclasses.dataclass(eq=False)
 class KeyTexture:
     """One count's pool: ``shapes[j]`` (:func:`key_sets_np`) and its texture
-    ``texture[j, y, x]``, the shift ``kx | ky << KEY_DIGITS``."""
+    ``texture[j % len(texture), y, x]``, the shift ``kx | ky << KEY_DIGITS``."""
 
     base: str
     count: int
@@ -101,8 +104,10 @@ class KeyTexture:
     def problems(self) -> list[str]:
         """What makes the pool unusable: the wrong shape, or a texture not a permutation."""
         t = np.asarray(self.texture)
-        if t.ndim != 3 or t.shape[1:] != (SIDE, SIDE) or t.shape[0] != len(self.shapes) or not len(self.shapes):
-            return [f"texture shape {t.shape}, expected ({len(self.shapes)}, {SIDE}, {SIDE}) (one per shape)"]
+        if t.ndim != 3 or t.shape[1:] != (SIDE, SIDE) or not t.shape[0] or len(self.shapes) % t.shape[0] \
+                or not len(self.shapes):
+            return [f"texture shape {t.shape}, expected (T, {SIDE}, {SIDE}) with T dividing the "
+                    f"{len(self.shapes)} shapes (a whole number of shapes a texture)"]
         bad = [j for j in range(t.shape[0])
                if not np.array_equal(np.sort(t[j].ravel().astype(np.int64)), np.arange(SIDE * SIDE))]
         if bad:
@@ -336,8 +341,9 @@ def optimize(features, rounds: int, rng, pairs: int = 512, candidates: int = 16,
     return flat.reshape(SIDE, SIDE).astype(np.uint16)
 
 
-def build_keys(base: str, count: int, seed: int | None = None, pool: int | None = None, trials: int | None = None,
-               integrands: int | None = None, rounds: int | None = None, progress: bool = False) -> KeyTexture:
+def build_keys(base: str, count: int, seed: int | None = None, pool: int | None = None, textures: int | None = None,
+               trials: int | None = None, integrands: int | None = None, rounds: int | None = None,
+               progress: bool = False) -> KeyTexture:
     """The key pool of ``base`` for ``count`` samples from its recorded build
     (:data:`SHIPPED_KEYS`; any argument given overrides it): same arguments, same
     textures and checksum."""
@@ -346,21 +352,25 @@ def build_keys(base: str, count: int, seed: int | None = None, pool: int | None 
     if count not in KEY_COUNTS:
         raise ValueError(f"build_keys: 'count' must be one of {', '.join(map(str, KEY_COUNTS))}, got {count!r}")
     spec: dict = dict(SHIPPED_KEYS[base])
-    for k, v in (("seed", seed), ("pool", pool), ("trials", trials),
+    for k, v in (("seed", seed), ("pool", pool), ("textures", textures), ("trials", trials),
                  ("integrands", integrands), ("rounds", rounds)):
         if v is not None:
             if int(v) < (0 if k == "seed" else 1):
                 raise ValueError(f"build_keys: {k!r} must be >= {0 if k == 'seed' else 1}, got {v}")
             spec[k] = int(v)
+    T = spec.get("textures", spec["pool"])
+    if spec["pool"] % T:
+        raise ValueError(f"build_keys: 'textures' ({T}) must divide 'pool' ({spec['pool']})")
     rng = np.random.default_rng([spec["seed"], count])
     chosen = tuple(random_shape(base, rng) for _ in range(spec["pool"]))  # a uniform sample of the shapes
-    textures = []
-    for j, shape in enumerate(chosen):
-        features = conditional_errors(base, count, shape, spec["trials"], spec["integrands"], rng, progress)
-        textures.append(optimize(features, spec["rounds"], rng, progress=progress,
-                                 desc=f"{base} n={count} ({j + 1}/{len(chosen)}): swaps"))
+    maps = []
+    for g in range(T):  # texture g serves shapes g, g + T, ...: its energy is their average
+        features = np.concatenate([conditional_errors(base, count, shape, spec["trials"], spec["integrands"], rng,
+                                                      progress) for shape in chosen[g::T]], axis=1)
+        maps.append(optimize(features, spec["rounds"], rng, progress=progress,
+                             desc=f"{base} n={count} ({g + 1}/{T}): swaps"))
     if base == "art":
         from .table import load_table
         spec["table"] = load_table(None).name
         spec["table_checksum"] = load_table(None).checksum()
-    return KeyTexture(base, count, chosen, np.stack(textures), spec)
+    return KeyTexture(base, count, chosen, np.stack(maps), spec)

@@ -317,7 +317,8 @@ def _keys_shift(cfg, seed: int, x: int, y: int, dim: int, base: str, kx=0, ky=0)
     g0, g1, g2, g3 = (int(h.reshape(-1)[0]) for h in hash4_np(bh, dim, OFFSET_SALT))
     keys = load_keys(base, cfg.sample_count)
     j, sym = g2 % len(keys.shapes), g3 & 7
-    tx, ty = (int(t) for t in texel_shift(int(keys.texture[j, (y + g1) & (SIDE - 1), (x + g0) & (SIDE - 1)]), sym))
+    v = int(keys.texture[j % len(keys.texture), (y + g1) & (SIDE - 1), (x + g0) & (SIDE - 1)])
+    tx, ty = (int(t) for t in texel_shift(v, sym))
     top = 32 - KEY_DIGITS
     return keys.shapes[j], sym, (np.uint32((tx << top) | (int(kx) & LOW_DIGITS)),
                                  np.uint32((ty << top) | (int(ky) & LOW_DIGITS)))

@@ -89,7 +89,7 @@ def build_key_textures(check: bool, out: Path, report: Path, progress: bool, bas
             wall = time.perf_counter() - t0
             # per shape, the energy on integrands the build did not see, and a random permutation's
             held, rand = [], []
-            for shape, texture in zip(kt.shapes, kt.texture):
+            for shape, texture in zip(kt.shapes, kt.texture):  # (each texture with its first shape)
                 held_out = screen_keys.conditional_errors(base, count, shape, 2, 16, np.random.default_rng([7, count]))
                 random = np.random.default_rng(count).permutation(held_out.shape[0]).reshape(texture.shape)
                 held.append(screen_keys.energy(texture, held_out))

@@ -42,9 +42,10 @@ def draws(plugin, w, h, spp, at, kinds=("2d",) * 4, **extra):
 def test_every_shipped_texture_is_a_checksummed_permutation(base):
     for n in KEY_COUNTS:
         kt = load_keys(base, n)
-        pool = screen_keys.SHIPPED_KEYS[base]["pool"]
-        assert kt.problems() == [] and kt.texture.shape == (pool, 128, 128) and kt.count == n
-        assert len(set(kt.shapes)) == pool
+        spec = screen_keys.SHIPPED_KEYS[base]
+        assert kt.problems() == [] and kt.count == n
+        assert kt.texture.shape == (spec.get("textures", spec["pool"]), 128, 128)
+        assert len(kt.shapes) == spec["pool"] and len(set(kt.shapes)) > spec["pool"] // 2   # drawn with replacement
         for texture in kt.texture:
             assert np.array_equal(np.sort(texture.ravel()), np.arange(1 << 14))
         assert kt.provenance["seed"] == screen_keys.SHIPPED_KEYS[base]["seed"]
@@ -63,10 +64,10 @@ def test_an_edited_texture_fails_its_checksum_and_a_non_permutation_is_refused(t
         load_keys("art", 4, path)
     t[-1, 0, 0] = t[-1, 0, 1]                                       # a shift twice, one never
     bad = KeyTexture("art", 4, kt.shapes, t, kt.provenance)
-    with pytest.raises(TableError, match=f"texture {len(kt.shapes) - 1} is not a permutation"):
+    with pytest.raises(TableError, match=f"texture {len(kt.texture) - 1} is not a permutation"):
         load_keys("art", 4, bad.save(tmp_path / "bad.npz"))
-    short = KeyTexture("art", 4, kt.shapes[:-1], kt.texture, kt.provenance)   # a texture without its shape
-    with pytest.raises(TableError, match="one per shape"):
+    short = KeyTexture("art", 4, kt.shapes[:-1], kt.texture, kt.provenance)   # a texture short of a shape
+    with pytest.raises(TableError, match="a whole number of shapes a texture"):
         load_keys("art", 4, short.save(tmp_path / "short.npz"))
     four = KeyTexture("art", 4, kt.shapes, kt.texture, kt.provenance).save(tmp_path / "four.npz")
     with pytest.raises(TableError, match="holds"):                  # another count's file
@@ -96,17 +97,23 @@ def test_unknown_bases_and_counts_are_refused_with_the_accepted_values():
         build_keys("art", 4, rounds=0)
     with pytest.raises(ValueError, match="'pool' must be >= 1"):
         build_keys("art", 4, pool=0)
+    with pytest.raises(ValueError, match=r"'textures' \(3\) must divide 'pool' \(4\)"):
+        build_keys("art", 4, pool=4, textures=3)
 
 
 def test_the_optimizer_is_deterministic_keeps_a_permutation_and_lowers_the_energy():
-    small = dict(pool=2, trials=1, integrands=4, rounds=30)
+    small = dict(pool=4, textures=2, trials=1, integrands=4, rounds=30)
     a, b = build_keys("art", 4, **small), build_keys("art", 4, **small)
-    assert a.checksum() == b.checksum() and a.problems() == [] and a.shapes == b.shapes and len(a.shapes) == 2
+    assert a.checksum() == b.checksum() and a.problems() == [] and a.shapes == b.shapes
+    assert len(a.shapes) == 4 and a.texture.shape == (2, 128, 128)
     assert build_keys("art", 4, seed=1, **small).checksum() != a.checksum()
-    # on integrands it has not seen, each shipped texture's energy is below a random permutation's
+    # on integrands it has not seen, a shipped texture's energy is below a random permutation's
+    # for each shape it serves (shape j takes texture j mod T)
     kt = load_keys("art", 4)
     rand = np.random.default_rng(0).permutation(1 << 14).reshape(128, 128)
-    for shape, texture in zip(kt.shapes[:2], kt.texture):
+    T = len(kt.texture)
+    for shape, texture in ((kt.shapes[0], kt.texture[0]), (kt.shapes[1], kt.texture[1]),
+                           (kt.shapes[T + 1], kt.texture[1])):
         f = screen_keys.conditional_errors("art", 4, shape, 1, 8, np.random.default_rng(123))
         assert energy(texture, f) < energy(rand, f) - 0.2 * abs(energy(rand, f))
 
