@@ -12,18 +12,19 @@ scrambles of the first two Sobol dimensions (``'sobol'``) -- and ``T`` textures,
 taking texture ``j mod T``: per texel of a 128 x 128 torus, the leading ``KEY_DIGITS``
 binary digits per axis of a digital shift.  In dimension ``d`` every pixel of a render
 takes pool entry ``j_d`` under symmetry ``c_d`` (swap, then mirrors), and pixel ``p`` XORs
-that set with ``texel(p + o_d)`` of the entry's texture
-(its two axes exchanged where ``c_d`` swaps) ``<< (32 - KEY_DIGITS)``; ``j_d``, ``c_d`` and
-the toroidal offset ``o_d`` are hashed per dimension and render seed.  The pixel's digits
+that set with ``texel(p + o_d) << (32 - KEY_DIGITS)`` of the entry's texture (its two axes
+exchanged where ``c_d`` swaps); ``j_d``, ``c_d`` and the toroidal offset ``o_d`` are hashed
+per dimension and render seed.  The pixel's digits
 from ``KEY_DIGITS`` down are its own (a nested scramble, or a digital shift), and its
 samples take the points in the pixel's own random order.
 
 **Why a pool and a symmetry.**  A digital shift leaves a set's Walsh coefficients'
 magnitudes alone, so under one fixed shape some integrands (a checkerboard light) keep
 the shape's error whatever the shift; drawing the shape per render averages it as the
-sampler's random tile does; a texture shared by several shapes is optimized for their
-average error, so that the pool can be large.  The symmetry is free: ``c(A xor s) = c(A) xor swap_c(s)``,
-and the training integrands are symmetric, so a texture built for ``A`` serves ``c(A)``.
+sampler's random tile does.  A texture shared by several shapes is optimized for their
+average error, so that the pool can be large.  The symmetry is free:
+``c(A xor s) = c(A) xor swap_c(s)`` and the training integrands are symmetric, so a
+texture built for ``A`` serves ``c(A)``.
 
 **Uniform.**  Each texture is a permutation of all ``4^KEY_DIGITS`` shifts (the swap is a
 bijection of them), so under the uniform offset a pixel's shift is uniform in its leading
