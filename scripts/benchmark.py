@@ -119,6 +119,67 @@ def next_2d(fig, table, args):
         fig[f"{key}_vs_ldsampler_next2d"] = fig[f"{name}_next2d_Msps"] / fig["ldsampler_next2d_Msps"]
 
 
+def render_draws(fig, args):
+    """The sampler's share of a warm render (256² at 16 spp x 16 light samples), in ms:
+    ``draws`` times the 1 + 16 ``next_2d`` calls of every pixel sample (the film's, then
+    the light group's) alone, seeded as the render seeds them; ``in_render`` times the
+    render with this sampler's draws computed but ldsampler's points used (so the rays
+    are ldsampler's), minus ldsampler's render.  Run in a fresh process per sampler
+    (:func:`draws_in_render` wraps the sampler class)."""
+    import mitsuba as mi
+
+    import mitsuba_art
+    res, p, k = args.res, 16, 16
+    names = ["ldsampler", "art", "art_tiled"]
+    samplers = {n: mitsuba_art.load_file(args.scene, sampler=n, spp=p, light_samples=k, res=res).sensors()[0].sampler()
+                for n in names}
+
+    def draws(s):
+        acc = mi.Float(0)
+        for d in range(1 + k):
+            q = s.next_2d()
+            acc += q.x * (d + 1) + q.y
+        return acc
+    best = round_robin({n: (lambda s=s: draws(s)) for n, s in samplers.items()}, args,
+                       setups={n: (lambda s=s: s.seed(0, res * res * p)) for n, s in samplers.items()})
+    for n in names:
+        fig[f"{n}_draws_{res}_{p}x{k}_ms"] = best[n] * 1e3
+    for n in names[1:]:
+        with tempfile.TemporaryDirectory() as home:
+            cmd = [sys.executable, __file__, "--variant", args.variant, "--scene", args.scene,
+                   "--rounds", str(args.rounds), "--repeats", str(args.repeats), "--draws-in-render", n, str(res)]
+            out = subprocess.run(cmd, env={**os.environ, "HOME": home}, check=True, capture_output=True, text=True)
+        fig[f"{n}_draws_in_render_{res}_{p}x{k}_ms"] = float(out.stdout.strip().splitlines()[-1])
+
+
+def draws_in_render(args):
+    """(--draws-in-render) the render with ``name``'s draws computed and ldsampler's points
+    used, minus ldsampler's render, in ms: the cost of ``name``'s draws inside a render."""
+    import mitsuba as mi
+
+    import mitsuba_art
+    mi.set_variant(args.variant)
+    name, res = args.draws_in_render[0], int(args.draws_in_render[1])
+    p, k = 16, 16
+    scenes = {n: mitsuba_art.load_file(args.scene, sampler=n, spp=p, light_samples=k, res=res)
+              for n in ("ldsampler", name)}
+    wrapped = scenes[name].sensors()[0].sampler()
+    cls, ld = type(wrapped), mi.load_dict({"type": "ldsampler", "sample_count": p})
+    seed, draw = cls.seed, cls.next_2d
+
+    def seed_both(self, value, wavefront_size=2**32 - 1):
+        seed(self, value, wavefront_size)
+        ld.seed(value, wavefront_size)
+
+    def draw_both(self, active=True):  # ldsampler's point; this sampler's kept alive below it
+        a, b = draw(self, active), ld.next_2d(active)
+        return mi.Point2f(b.x + a.x * 1e-30, b.y + a.y * 1e-30)
+    cls.seed, cls.next_2d = seed_both, draw_both
+    seeds = iter(range(1, 10**6))
+    best = round_robin({n: (lambda sc=sc: mi.render(sc, seed=next(seeds))) for n, sc in scenes.items()}, args)
+    print((best[name] - best["ldsampler"]) * 1e3)
+
+
 def renders(fig, args):
     """Whole renders of the soft-shadow scene at equal spp and light samples, in seconds,
     and ratios to ldsampler.  ``art_multiclass`` takes one pixel sample per class (4), so
@@ -179,9 +240,12 @@ def main(argv=None):
     ap.add_argument("--skip-large", action="store_true", help="skip the 1024² x 64 spp renders")
     ap.add_argument("--skip-adaptive", action="store_true")
     ap.add_argument("--first-render", nargs=4, metavar=("SAMPLER", "RES", "SPP", "K"), help=argparse.SUPPRESS)
+    ap.add_argument("--draws-in-render", nargs=2, metavar=("SAMPLER", "RES"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.first_render:
         return first_render(args)
+    if args.draws_in_render:
+        return draws_in_render(args)
     from argcheck import at_least, check, in_range, writable_file
     check(ap, in_range(args.lanes, 10, 26, "--lanes", "log2 of the lanes: 2^26 lanes hold about 2 GiB per array"),
           at_least(args.repeats, 1, "--repeats"), at_least(args.rounds, 1, "--rounds"), at_least(args.res, 8, "--res"),
@@ -209,6 +273,7 @@ def main(argv=None):
     next_2d(fig, table, args)
     if not args.skip_render:
         renders(fig, args)
+        render_draws(fig, args)
         first_renders(fig, args)
     # -- adaptive sampling (paper §5.2; the paper: 13 M/s on one Core i7 core) ----------
     if not args.skip_adaptive:
