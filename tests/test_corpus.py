@@ -113,6 +113,28 @@ def test_a_small_study_runs_writes_and_resumes(tmp_path, monkeypatch):
     assert (tmp_path / "docs" / "corpus_results.md").is_file() and (tmp_path / "docs" / "corpus_ratios.png").is_file()
 
 
+def test_a_run_without_ablations_keeps_the_last_ablation_tables():
+    """docs/corpus_results.md keeps each half's ablation table, marked as carried over,
+    when a run has none; a run with its own replaces them."""
+    def doc(tag, ablation):
+        out = ["# Study", ""]
+        for half in ("Validation", "Tuning"):
+            out += [f"## {half} half", "", f"{tag} {half} table", ""]
+            if ablation:
+                out += [f"### Ablation ({half.lower()}): MSE", "", f"{tag} {half} ablation", ""]
+        return "\n".join(out + ["## Screen-space error (validation half): `art_keys`", "", f"{tag} screen", ""])
+    old, new = doc("old", True), doc("new", False)
+    out = corpus.carry_ablations(new, old)
+    assert out.count(corpus.CARRIED) == 2 and "old" not in out.replace("old Validation ablation", "").replace(
+        "old Tuning ablation", "")
+    v, t, sc = (out.index(x) for x in ("old Validation ablation", "old Tuning ablation", "new screen"))
+    assert out.index("new Validation table") < v < out.index("## Tuning half") < t < sc   # each in its half
+    again = corpus.carry_ablations(new, out)                      # carried twice: marked once
+    assert again.count(corpus.CARRIED) == 2 and again.count("old Tuning ablation") == 1
+    assert corpus.carry_ablations(doc("mine", True), old) == doc("mine", True)
+    assert corpus.carry_ablations(new, "") == new
+
+
 def test_stored_cells_are_keyed_by_the_shipped_tables_too(tmp_path, monkeypatch):
     """code_digest covers the sampler's code, its JSON and its tables (.npz): a table that
     changes makes the stored cells stale; other files do not."""

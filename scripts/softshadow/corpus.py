@@ -550,12 +550,47 @@ def plot_ratios(rs: list[Ratio], path: Path) -> Path | None:
 
 README_MARKERS = ("<!-- corpus:begin -->", "<!-- corpus:end -->")
 
+#: The heading of a half's ablation table in the summary (:func:`markdown`).
+ABLATION_HEADING = "### Ablation ("
+CARRIED = "_Carried over from the last run with the ablations (this run had none)._"
+
+
+def carry_ablations(new: str, old: str) -> str:
+    """The summary ``new``, with ``old``'s ablation sections kept where ``new`` has none
+    (a run without ``--ablations`` must not erase the last ablation study): each goes at
+    the end of its half's section, marked as carried over."""
+    if ABLATION_HEADING in new or ABLATION_HEADING not in old:
+        return new
+
+    def sections(text):  # heading line -> its section (up to the next heading of level <= 3)
+        out, head = {}, None
+        for line in text.splitlines():
+            if line.startswith(("## ", "### ")):
+                head = line
+                out[head] = []
+            elif head is not None:
+                out[head].append(line)
+        return out
+    kept = {h: body for h, body in sections(old).items() if h.startswith(ABLATION_HEADING)}
+    lines, half = [], None
+    for line in new.splitlines() + ["## end"]:
+        if line.startswith("## ") and half is not None:
+            for h, body in kept.items():
+                if h.startswith(f"{ABLATION_HEADING}{half})"):
+                    lines += [h, "", CARRIED] + [b for b in body if b != CARRIED]
+            half = None
+        if line.startswith("## ") and line.endswith(" half"):
+            half = line[3:-5].lower()
+        lines.append(line)
+    return "\n".join(lines[:-1]) + "\n"
+
 
 def update_readme(readme, cells: list[Cell], summary_md: Path, image_dir: str = "docs") -> None:
     """The corpus study's headline: the validation half's geometric mean into the README
     (between :data:`README_MARKERS`), its table and plot into ``docs/results.md``
     (:func:`~softshadow.study.write_results`); the whole summary goes to
-    ``docs/corpus_results.md``."""
+    ``docs/corpus_results.md`` (keeping its ablation tables when this run has none:
+    :func:`carry_ablations`)."""
     readme = Path(readme)
     check_readme(readme, image_dir, README_MARKERS)
     rs = ratios(cells)
@@ -563,7 +598,8 @@ def update_readme(readme, cells: list[Cell], summary_md: Path, image_dir: str = 
     if s is None:
         raise ValueError("the README's headline is the validation half's: run the study with it")
     docs = readme.parent / image_dir
-    (docs / "corpus_results.md").write_text(summary_md.read_text())
+    results = docs / "corpus_results.md"
+    results.write_text(carry_ablations(summary_md.read_text(), results.read_text() if results.is_file() else ""))
     import shutil
     shutil.copyfile(summary_md.with_name("summary.png"), docs / "corpus_ratios.png")
     by_setting = ", ".join(f"{k} {v:.3f}" for k, v in s["by_setting"].items())
