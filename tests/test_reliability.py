@@ -25,14 +25,18 @@ def variant():
     mi.set_variant("llvm_ad_rgb")
 
 
-def scene(sampler, emitter_samples=4, bsdf_samples=0, res=8, **integ):
+def scene(sampler, emitter_samples=4, bsdf_samples=0, res=8, rfilter="gaussian", **integ):
+    """The test scene; ``rfilter="box"``: every sample splats into its own pixel, so the
+    image does not depend on the order in which threads add overlapping splats (with
+    the default Gaussian, renders of one seed differ in the last bit under load)."""
     T = mi.ScalarTransform4f
     return mi.load_dict({
         "type": "scene",
         "integrator": {"type": "direct", "emitter_samples": emitter_samples, "bsdf_samples": bsdf_samples, **integ},
         "sensor": {"type": "perspective", "fov": 50,
                    "to_world": T().look_at(origin=[0, 3, 3], target=[0, 0, 0], up=[0, 1, 0]),
-                   "film": {"type": "hdrfilm", "width": res, "height": res}, "sampler": sampler},
+                   "film": {"type": "hdrfilm", "width": res, "height": res, "rfilter": {"type": rfilter}},
+                   "sampler": sampler},
         "floor": {"type": "rectangle", "to_world": T().scale(3).rotate([1, 0, 0], -90)},
         "occluder": {"type": "sphere", "radius": 0.4, "center": [0, 0.6, 0]},
         "light": {"type": "rectangle", "to_world": T().translate([0, 2.5, 0]).rotate([1, 0, 0], 90).scale(0.7),
@@ -362,7 +366,7 @@ needs_stable_freeze = pytest.mark.skipif(tuple(int(v) for v in dr.__version__.sp
 @needs_stable_freeze
 @pytest.mark.parametrize("plugin", ["zsobol", "ld_grouped"])
 def test_frozen_renders_equal_plain_renders(plugin):
-    sc = scene({"type": plugin, "sample_count": 4}, emitter_samples=1)
+    sc = scene({"type": plugin, "sample_count": 4}, emitter_samples=1, rfilter="box")
     mitsuba_art.check_scene(sc)
     frozen, plain = _frozen_and_plain(sc)
     for a, b in zip(frozen, plain):
