@@ -28,7 +28,7 @@ class Parameter(NamedTuple):
 
 PARAMETERS: tuple[Parameter, ...] = (
     Parameter("sample_count", "int", "Pixel samples per pixel, any count (default: 4)."),
-    Parameter("seed", "int", "Seed offset (default: 0); the same seed gives a bit-identical image."),
+    Parameter("seed", "int", "Seed offset (default: 0); the same seed gives the same samples, bit for bit."),
     Parameter("table", "string", "A shipped table (``art_core.tables()``; default: the first) or a table file. "
               "``multiclass`` defaults to the shipped table with ``sample_count`` classes."),
     Parameter("mode", "string", "``progressive`` (default): each (pixel, dimension) its own ART sequence; "
