@@ -120,11 +120,11 @@ def next_2d(fig, table, args):
 
 
 def render_draws(fig, args):
-    """The sampler's share of a warm render (256² at 16 spp x 16 light samples), in ms:
-    ``draws`` times the 1 + 16 ``next_2d`` calls of every pixel sample (the film's, then
-    the light group's) alone, seeded as the render seeds them; ``in_render`` times the
-    render with this sampler's draws computed but ldsampler's points used (so the rays
-    are ldsampler's), minus ldsampler's render.  Run in a fresh process per sampler
+    """The sampler's share of a warm render (``--res``² at 16 spp x 16 light samples), in
+    ms: ``*_draws_*`` times the 1 + 16 ``next_2d`` calls of every pixel sample (the film's,
+    then the light group's) alone, seeded as the render seeds them; ``*_draws_in_render_*``
+    the render with this sampler's draws computed but ldsampler's points used (so the rays
+    are ldsampler's), minus ldsampler's render, in a fresh process per sampler
     (:func:`draws_in_render` wraps the sampler class)."""
     import mitsuba as mi
 
